@@ -1,0 +1,100 @@
+cmake_minimum_required(VERSION 3.25)
+project(mocarc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
+
+option(MOCARC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MOCARC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(MOCARC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every dependency comes from a Debian 12 package (scripts/setup.sh installs them).
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SQLite3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+
+# One library per module; links point one way:
+# cli -> service -> {store, codec, io} -> motion -> core.
+function(mocarc_module name)
+  cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  list(FILTER sources EXCLUDE REGEX "_test\\.cpp$")
+  if(NOT sources)  # a module whose first source is not written yet
+    file(WRITE ${PROJECT_BINARY_DIR}/empty_${name}.cpp "")
+    set(sources ${PROJECT_BINARY_DIR}/empty_${name}.cpp)
+  endif()
+  add_library(mocarc_${name} STATIC ${sources} ${M_EXTRA_SOURCES})
+  target_include_directories(mocarc_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(mocarc_${name} PUBLIC ${M_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+endfunction()
+
+mocarc_module(core DEPS Eigen3::Eigen PRIVATE_DEPS PkgConfig::XXHASH)
+mocarc_module(motion DEPS mocarc_core)
+mocarc_module(io DEPS mocarc_motion)
+mocarc_module(codec DEPS mocarc_motion PRIVATE_DEPS PkgConfig::ZSTD)
+
+# The schema's numbered SQL files become a generated source of the store module.
+file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*.sql)
+set(schema_cpp ${PROJECT_BINARY_DIR}/generated/schema_migrations.cpp)
+add_custom_command(
+  OUTPUT ${schema_cpp}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${schema_cpp} -DSCHEMA_DIR=${PROJECT_SOURCE_DIR}/schema
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
+  DEPENDS ${schema_files} ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
+  COMMENT "Embedding schema migrations")
+mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3)
+target_sources(mocarc_store PRIVATE ${schema_cpp})
+
+mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nlohmann_json
+              Threads::Threads)
+
+file(GLOB cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
+list(FILTER cli_sources EXCLUDE REGEX "main\\.cpp$")
+add_library(mocarc_cli STATIC ${cli_sources})
+target_include_directories(mocarc_cli PUBLIC ${PROJECT_SOURCE_DIR}/cli)
+target_link_libraries(mocarc_cli PUBLIC mocarc_service CLI11::CLI11)
+add_executable(mocarc ${PROJECT_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(mocarc PRIVATE mocarc_cli)
+
+add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
+target_link_libraries(mocarc_bench PRIVATE mocarc_service)
+
+if(MOCARC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB support_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/support/*.cpp)
+  add_library(mocarc_test_support STATIC ${support_sources})
+  target_include_directories(mocarc_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(mocarc_test_support PUBLIC mocarc_service GTest::gtest)
+  target_compile_definitions(mocarc_test_support PUBLIC
+    MOCARC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+    MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"
+    MOCARC_BINARY="$<TARGET_FILE:mocarc>")
+  # One test program per module, one test file per header (tests/MODULE/NAME_test.cpp).
+  foreach(module core motion io codec store service cli)
+    file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${module}/*_test.cpp)
+    if(test_sources)
+      add_executable(${module}_tests ${test_sources})
+      target_link_libraries(${module}_tests PRIVATE mocarc_test_support mocarc_cli GTest::gtest_main)
+      add_dependencies(${module}_tests mocarc)
+      gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    endif()
+  endforeach()
+endif()

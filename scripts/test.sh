@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Sets up the dependencies, builds mocarc and runs the whole test suite through CTest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
+cmake --build build -j"$(nproc)"
+ctest --test-dir build --output-on-failure -j"$(nproc)"

@@ -1,0 +1,16 @@
+// BVH writer: the skeleton's hierarchy, offsets and channel layout as the source had them, and
+// the frames with enough digits that a round trip adds no error above 1e-6 of the values' range.
+#pragma once
+
+#include <ostream>
+#include <string>
+
+#include "motion/clip.h"
+#include "motion/skeleton.h"
+
+namespace mocarc::io {
+
+void write_bvh(std::ostream& out, const motion::Skeleton& skeleton, const motion::Clip& clip);
+std::string write_bvh(const motion::Skeleton& skeleton, const motion::Clip& clip);
+
+}  // namespace mocarc::io

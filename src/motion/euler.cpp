@@ -1,0 +1,101 @@
+#include "motion/euler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace mocarc::motion {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+Eigen::Quaterniond axis_rotation(int axis, double angle) {
+  const double h = 0.5 * angle;
+  Eigen::Quaterniond q(std::cos(h), 0.0, 0.0, 0.0);
+  q.coeffs()[axis] = std::sin(h);  // coeffs() is (x, y, z, w)
+  return q;
+}
+
+// The angle about `axis` of a rotation that is (up to rounding) a pure rotation about it.
+// In [-pi, pi]: q and -q are the same rotation, so take the one with w >= 0.
+double twist_angle(const Eigen::Quaterniond& q, int axis) {
+  const double sign = q.w() < 0.0 ? -1.0 : 1.0;
+  return 2.0 * std::atan2(sign * q.coeffs()[axis], sign * q.w());
+}
+
+double wrap_near(double angle, double hint) {
+  return angle + 2.0 * kPi * std::round((hint - angle) / (2.0 * kPi));
+}
+
+// Tait-Bryan decomposition R = R_i(a) R_j(b) R_k(c) for distinct axes i, j, k.
+void decompose_three(int i, int j, int k, const Eigen::Quaterniond& q, double out[3]) {
+  const Eigen::Matrix3d m = q.toRotationMatrix();
+  // Parity of (i, j, k): +1 for cyclic orders (XYZ, YZX, ZXY), -1 otherwise.
+  const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
+  const double sin_b = std::clamp(s * m(i, k), -1.0, 1.0);
+  const double b = std::asin(sin_b);
+  const double cos_b = std::sqrt(std::max(0.0, 1.0 - sin_b * sin_b));
+  // At gimbal lock only a + c (or a - c) is defined: take a = 0 and let c absorb the rest.
+  const double a = cos_b > 1e-10 ? std::atan2(-s * m(j, k), m(k, k)) : 0.0;
+  // c from the residual rotation, which stays accurate near the lock.
+  const Eigen::Quaterniond residual = (axis_rotation(i, a) * axis_rotation(j, b)).conjugate() * q;
+  out[0] = a;
+  out[1] = b;
+  out[2] = twist_angle(residual, k);
+}
+
+}  // namespace
+
+Eigen::Quaterniond euler_to_quaternion(const RotationOrder& order, const double* angles_rad) {
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  for (int s = 0; s < order.count; ++s) q = q * axis_rotation(order.axes[s], angles_rad[s]);
+  return q;
+}
+
+void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q_in,
+                         double* angles_rad, const double* hint_rad) {
+  const Eigen::Quaterniond q = q_in.normalized();
+  if (order.count == 0) return;
+  if (order.count == 1) {
+    angles_rad[0] = twist_angle(q, order.axes[0]);
+    if (hint_rad) angles_rad[0] = wrap_near(angles_rad[0], hint_rad[0]);
+    return;
+  }
+  const int i = order.axes[0], j = order.axes[1];
+  const int k = order.count == 3 ? order.axes[2] : 3 - i - j;
+  double angles[3];
+  decompose_three(i, j, k, q, angles);
+  if (order.count == 2) {
+    // A rotation R_i(a) R_j(b) with |b| > 90 degrees decomposes canonically as
+    // (a - pi, pi - b, pi): move to the branch where the third angle is near zero, then drop it.
+    if (std::abs(angles[2]) > kPi / 2) {
+      angles[0] += kPi;
+      angles[1] = kPi - angles[1];
+    }
+    for (int s = 0; s < 2; ++s) angles_rad[s] = hint_rad ? wrap_near(angles[s], hint_rad[s]) : angles[s];
+    return;
+  }
+  if (!hint_rad) {
+    for (int s = 0; s < 3; ++s) angles_rad[s] = angles[s];
+    return;
+  }
+  // The same rotation also has the angles (a + pi, pi - b, c + pi); with 2 pi turns, pick the
+  // set nearest the hint.
+  const double alternative[3] = {angles[0] + kPi, kPi - angles[1], angles[2] + kPi};
+  double best_cost = 1e300;
+  const double* candidates[2] = {angles, alternative};
+  for (const double* candidate : candidates) {
+    double wrapped[3], cost = 0.0;
+    for (int s = 0; s < 3; ++s) {
+      wrapped[s] = wrap_near(candidate[s], hint_rad[s]);
+      cost += std::abs(wrapped[s] - hint_rad[s]);
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      for (int s = 0; s < 3; ++s) angles_rad[s] = wrapped[s];
+    }
+  }
+}
+
+}  // namespace mocarc::motion
