@@ -30,7 +30,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 # One library per module; links point one way:
-# cli -> service -> {store, codec, io} -> motion -> core.
+# cli -> service -> {store, codec, io} -> {motion, math} -> core.
 function(mocarc_module name)
   cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
@@ -45,9 +45,10 @@ function(mocarc_module name)
 endfunction()
 
 mocarc_module(core DEPS Eigen3::Eigen PRIVATE_DEPS PkgConfig::XXHASH)
+mocarc_module(math DEPS mocarc_core)
 mocarc_module(motion DEPS mocarc_core)
 mocarc_module(io DEPS mocarc_motion)
-mocarc_module(codec DEPS mocarc_motion PRIVATE_DEPS PkgConfig::ZSTD)
+mocarc_module(codec DEPS mocarc_motion mocarc_math PRIVATE_DEPS PkgConfig::ZSTD)
 
 # The schema's numbered SQL files become a generated source of the store module.
 file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*.sql)
@@ -88,7 +89,7 @@ if(MOCARC_BUILD_TESTS)
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"
     MOCARC_BINARY="$<TARGET_FILE:mocarc>")
   # One test program per module, one test file per header (tests/MODULE/NAME_test.cpp).
-  foreach(module core motion io codec store service cli)
+  foreach(module core math motion io codec store service cli)
     file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${module}/*_test.cpp)
     if(test_sources)
       add_executable(${module}_tests ${test_sources})

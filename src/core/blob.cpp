@@ -45,8 +45,9 @@ Result<OpenedBlob> open_blob(ByteView blob, BlobKind kind, std::uint16_t max_ver
                    std::to_string(static_cast<int>(kind)));
   }
   if (version == 0 || version > max_version) {
-    return corrupt("format version " + std::to_string(version) + " is not supported (this build reads up to " +
-                   std::to_string(max_version) + ")");
+    return corrupt("format version " + std::to_string(version) +
+                   " is not supported (this build reads up to " + std::to_string(max_version) +
+                   ")");
   }
   if (size != blob.size() - kBlobHeaderBytes) {
     return corrupt("payload size " + std::to_string(size) + " does not match the blob's " +

@@ -99,8 +99,9 @@ class ByteReader {
     return true;
   }
   bool bytes(std::size_t n, ByteView& out) {
-    if (n > remaining()) return fail("truncated: needs " + std::to_string(n) + " bytes, has " +
-                                     std::to_string(remaining()));
+    if (n > remaining())
+      return fail("truncated: needs " + std::to_string(n) + " bytes, has " +
+                  std::to_string(remaining()));
     out = data_.subspan(pos_, n);
     pos_ += n;
     return true;
@@ -121,8 +122,9 @@ class ByteReader {
 
   // The first failure, as a corrupt-data error naming the structure and the offset.
   Error error() const {
-    return make_error(ErrorCode::kCorrupt, what_ + ": at byte " + std::to_string(fail_pos_) + ": " +
-                                               (fail_message_.empty() ? "malformed" : fail_message_));
+    return make_error(ErrorCode::kCorrupt,
+                      what_ + ": at byte " + std::to_string(fail_pos_) + ": " +
+                          (fail_message_.empty() ? "malformed" : fail_message_));
   }
   bool fail(std::string message) {
     if (fail_message_.empty()) {

@@ -9,12 +9,12 @@
 namespace mocarc {
 
 enum class ErrorCode {
-  kInvalidInput,  // a source file or argument is malformed
-  kUsage,         // a request that makes no sense (bad range, bad option value)
-  kNotFound,      // no such clip, file or collection
-  kConflict,      // a changed file under a name already archived
-  kCorrupt,       // stored bytes fail their checksum, version or structure checks
-  kIo,            // the operating system or SQLite refused
+  kInvalidInput,     // a source file or argument is malformed
+  kUsage,            // a request that makes no sense (bad range, bad option value)
+  kNotFound,         // no such clip, file or collection
+  kConflict,         // a changed file under a name already archived
+  kCorrupt,          // stored bytes fail their checksum, version or structure checks
+  kIo,               // the operating system or SQLite refused
   kToleranceMissed,  // an encoder could not meet the error target
 };
 
@@ -23,13 +23,15 @@ struct Error {
   std::string message;
 };
 
-inline Error make_error(ErrorCode code, std::string message) { return Error{code, std::move(message)}; }
+inline Error make_error(ErrorCode code, std::string message) {
+  return Error{code, std::move(message)};
+}
 
 // A value or an error. Kept tiny on purpose: C++20 has no std::expected.
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : state_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : state_(std::move(value)) {}      // NOLINT: implicit by design
   Result(Error error) : state_(std::move(error)) {}  // NOLINT: implicit by design
 
   bool ok() const { return state_.index() == 0; }
@@ -68,8 +70,8 @@ class [[nodiscard]] Status {
 }  // namespace mocarc
 
 // Returns early from the enclosing function when `expr` (a Status) failed.
-#define MOCARC_RETURN_IF_ERROR(expr)          \
-  do {                                        \
-    ::mocarc::Status mocarc_status_ = (expr); \
+#define MOCARC_RETURN_IF_ERROR(expr)                         \
+  do {                                                       \
+    ::mocarc::Status mocarc_status_ = (expr);                \
     if (!mocarc_status_.ok()) return mocarc_status_.error(); \
   } while (0)

@@ -23,7 +23,7 @@ inline bool is_separator(char c) { return c == ' ' || c == '\t' || c == '\r' || 
 // long mantissas, junk) returns false and goes to std::from_chars.
 inline bool parse_plain_decimal(const char* first, const char* end, double& value,
                                 const char** last_out) {
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6, 1e7,
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                       1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
   const char* p = first;
   const bool negative = p < end && *p == '-';
@@ -79,6 +79,7 @@ inline NumberStatus parse_number(const char* first, const char* end, double& val
     std::memcpy(buffer, first, n);
     buffer[n] = '\0';
     value = std::strtod(buffer, nullptr);
+    if (!std::isfinite(value)) return NumberStatus::kOutOfRange;
   }
   if (!std::isfinite(value)) return NumberStatus::kNotFinite;
   if (std::abs(value) > ReadLimits::kMaxAbsValue) return NumberStatus::kOutOfRange;

@@ -17,7 +17,8 @@ Clip Clip::slice(std::size_t first, std::size_t count) const {
   const std::size_t t = translated_joints.size();
   out.rotations.assign(rotations.begin() + first * joint_count,
                        rotations.begin() + (first + count) * joint_count);
-  out.translations.assign(translations.begin() + first * t, translations.begin() + (first + count) * t);
+  out.translations.assign(translations.begin() + first * t,
+                          translations.begin() + (first + count) * t);
   return out;
 }
 

@@ -73,7 +73,8 @@ void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q
       angles[0] += kPi;
       angles[1] = kPi - angles[1];
     }
-    for (int s = 0; s < 2; ++s) angles_rad[s] = hint_rad ? wrap_near(angles[s], hint_rad[s]) : angles[s];
+    for (int s = 0; s < 2; ++s)
+      angles_rad[s] = hint_rad ? wrap_near(angles[s], hint_rad[s]) : angles[s];
     return;
   }
   if (!hint_rad) {

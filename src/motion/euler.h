@@ -14,7 +14,7 @@ Eigen::Quaterniond euler_to_quaternion(const RotationOrder& order, const double*
 // Angles whose composition is `q` (for subsets, the nearest such rotation). When `hint` is
 // given, the result is the equivalent angle set closest to it (other branch, 2 pi turns), so that
 // a sequence of frames stays continuous.
-void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q, double* angles_rad,
-                         const double* hint_rad = nullptr);
+void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q,
+                         double* angles_rad, const double* hint_rad = nullptr);
 
 }  // namespace mocarc::motion

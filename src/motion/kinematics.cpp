@@ -25,7 +25,8 @@ void ForwardKinematics::positions(const Eigen::Quaterniond* rotations,
                                   const Eigen::Vector3d* translations, Eigen::Vector3d* out) const {
   const int n = static_cast<int>(parent_.size());
   for (int j = 0; j < n; ++j) {
-    const Eigen::Vector3d& t = translated_slot_[j] >= 0 ? translations[translated_slot_[j]] : offset_[j];
+    const Eigen::Vector3d& t =
+        translated_slot_[j] >= 0 ? translations[translated_slot_[j]] : offset_[j];
     const int p = parent_[j];
     if (p < 0) {
       global_rotation_[j] = rotations[j];
@@ -47,7 +48,8 @@ void ForwardKinematics::positions(const Clip& clip, std::size_t frame, Eigen::Ve
 
 std::vector<Eigen::Vector3d> ForwardKinematics::all_positions(const Clip& clip) const {
   std::vector<Eigen::Vector3d> out(clip.frame_count * point_count_);
-  for (std::size_t f = 0; f < clip.frame_count; ++f) positions(clip, f, out.data() + f * point_count_);
+  for (std::size_t f = 0; f < clip.frame_count; ++f)
+    positions(clip, f, out.data() + f * point_count_);
   return out;
 }
 

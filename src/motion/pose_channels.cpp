@@ -60,7 +60,8 @@ void PoseChannels::from_clip(const Clip& clip, std::size_t f, double* values,
     if (l.order.count > 0) {
       double angles[3], hint[3];
       if (previous) {
-        for (int s = 0; s < l.order.count; ++s) hint[s] = previous[l.rotation_channel[s]] * kDegToRad;
+        for (int s = 0; s < l.order.count; ++s)
+          hint[s] = previous[l.rotation_channel[s]] * kDegToRad;
       }
       quaternion_to_euler(l.order, rotations[j], angles, previous ? hint : nullptr);
       for (int s = 0; s < l.order.count; ++s) values[l.rotation_channel[s]] = angles[s] * kRadToDeg;

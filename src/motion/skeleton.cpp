@@ -36,7 +36,8 @@ int Skeleton::find(std::string_view name) const {
 RotationOrder Skeleton::rotation_order(int joint) const {
   RotationOrder order;
   for (ChannelType c : joints[joint].channels) {
-    if (is_rotation(c) && order.count < 3) order.axes[order.count++] = static_cast<std::int8_t>(channel_axis(c));
+    if (is_rotation(c) && order.count < 3)
+      order.axes[order.count++] = static_cast<std::int8_t>(channel_axis(c));
   }
   return order;
 }
@@ -79,7 +80,8 @@ Status Skeleton::validate() const {
                      std::to_string(SkeletonLimits::kMaxNameLength) + " bytes");
     }
     for (unsigned char ch : j.name) {
-      if (ch < 0x20 || ch == 0x7f) return invalid("joint " + std::to_string(i) + " name holds a control character");
+      if (ch < 0x20 || ch == 0x7f)
+        return invalid("joint " + std::to_string(i) + " name holds a control character");
     }
     if (!names.insert(j.name).second) return invalid("duplicate joint name '" + j.name + "'");
     if (i == 0 && j.parent != -1) return invalid(who + " is first but has a parent");
@@ -90,7 +92,8 @@ Status Skeleton::validate() const {
     if (i > 0) {
       depth[i] = depth[j.parent] + 1;
       if (depth[i] > SkeletonLimits::kMaxDepth) {
-        return invalid(who + " is deeper than the cap of " + std::to_string(SkeletonLimits::kMaxDepth));
+        return invalid(who + " is deeper than the cap of " +
+                       std::to_string(SkeletonLimits::kMaxDepth));
       }
     }
     if (!j.offset.allFinite() || (j.end_site && !j.end_site->allFinite())) {
@@ -134,7 +137,8 @@ Result<Skeleton> Skeleton::deserialize(ByteView bytes) {
   std::uint64_t count = 0;
   if (!r.varint(count)) return r.error();
   // Each joint takes at least 29 bytes, which caps the count by what the bytes can hold.
-  if (count > static_cast<std::uint64_t>(SkeletonLimits::kMaxJoints) || count * 29 > r.remaining()) {
+  if (count > static_cast<std::uint64_t>(SkeletonLimits::kMaxJoints) ||
+      count * 29 > r.remaining()) {
     r.fail("joint count " + std::to_string(count) + " is impossible");
     return r.error();
   }
@@ -179,7 +183,8 @@ Result<Skeleton> Skeleton::deserialize(ByteView bytes) {
     r.fail("trailing bytes");
     return r.error();
   }
-  if (Status st = s.validate(); !st) return make_error(ErrorCode::kCorrupt, "skeleton: " + st.error().message);
+  if (Status st = s.validate(); !st)
+    return make_error(ErrorCode::kCorrupt, "skeleton: " + st.error().message);
   return s;
 }
 
@@ -188,8 +193,9 @@ bool Skeleton::operator==(const Skeleton& other) const {
   for (std::size_t i = 0; i < joints.size(); ++i) {
     const Joint& a = joints[i];
     const Joint& b = other.joints[i];
-    if (a.name != b.name || a.parent != b.parent || a.offset != b.offset || a.channels != b.channels ||
-        a.end_site.has_value() != b.end_site.has_value() || (a.end_site && *a.end_site != *b.end_site)) {
+    if (a.name != b.name || a.parent != b.parent || a.offset != b.offset ||
+        a.channels != b.channels || a.end_site.has_value() != b.end_site.has_value() ||
+        (a.end_site && *a.end_site != *b.end_site)) {
       return false;
     }
   }

@@ -30,10 +30,10 @@ const char* channel_name(ChannelType c);
 
 struct Joint {
   std::string name;
-  int parent = -1;  // index into Skeleton::joints, -1 for the root
+  int parent = -1;                                   // index into Skeleton::joints, -1 for the root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // rest translation from the parent
-  std::vector<ChannelType> channels;                  // the source's layout, in file order
-  std::optional<Eigen::Vector3d> end_site;            // End Site offset, where the file has one
+  std::vector<ChannelType> channels;                 // the source's layout, in file order
+  std::optional<Eigen::Vector3d> end_site;           // End Site offset, where the file has one
 };
 
 // The axes of a joint's rotation channels in file order: R = R_axes[0] * R_axes[1] * R_axes[2].

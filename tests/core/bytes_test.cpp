@@ -9,7 +9,14 @@ namespace {
 
 TEST(Bytes, VarintsRoundTripAtTheEdges) {
   ByteWriter w;
-  const std::int64_t values[] = {0, 1, -1, 63, -64, 64, 1 << 20, std::numeric_limits<std::int64_t>::max(),
+  const std::int64_t values[] = {0,
+                                 1,
+                                 -1,
+                                 63,
+                                 -64,
+                                 64,
+                                 1 << 20,
+                                 std::numeric_limits<std::int64_t>::max(),
                                  std::numeric_limits<std::int64_t>::min()};
   for (std::int64_t v : values) w.svarint(v);
   w.varint(std::numeric_limits<std::uint64_t>::max());

@@ -39,7 +39,8 @@ TEST(ForwardKinematics, RotationsAndTranslationsCompose) {
   EXPECT_NEAR((p[0] - Eigen::Vector3d(1, 0, 0)).norm(), 0.0, 1e-12);
   EXPECT_NEAR((p[1] - Eigen::Vector3d(-9, 0, 0)).norm(), 0.0, 1e-12);
   EXPECT_NEAR((p[5] - Eigen::Vector3d(-16, 0, 0)).norm(), 0.0, 1e-12);
-  // arm offset (3, 8, 0) rotated by 90 about Z is (-8, 3, 0), hand adds (4, 0, 0) rotated: (0, 4, 0).
+  // arm offset (3, 8, 0) rotated by 90 about Z is (-8, 3, 0), hand adds (4, 0, 0) rotated: (0, 4,
+  // 0).
   EXPECT_NEAR((p[4] - Eigen::Vector3d(1 - 8, 3 + 4, 0)).norm(), 0.0, 1e-12);
 }
 
@@ -49,7 +50,8 @@ TEST(PoseChannels, RowsRoundTripThroughTheClip) {
   ASSERT_EQ(channels.channel_count(), s.channel_count());
   std::vector<double> rows;
   for (int f = 0; f < 50; ++f) {
-    for (int c = 0; c < s.channel_count(); ++c) rows.push_back(std::sin(0.1 * f + c) * 170.0 + 3.0 * f);
+    for (int c = 0; c < s.channel_count(); ++c)
+      rows.push_back(std::sin(0.1 * f + c) * 170.0 + 3.0 * f);
   }
   const Clip clip = clip_from_rows(s, 1.0 / 120, rows, 50);
   const std::vector<double> back = channels.all_rows(clip);

@@ -49,7 +49,9 @@ TEST(Skeleton, ValidateRejects) {
   EXPECT_NE(dup.validate().error().message.find("duplicate joint name 'spine'"), std::string::npos);
 
   Skeleton control = testing::small_skeleton();
-  control.joints[2].name = std::string("he\x01" "ad");
+  control.joints[2].name = std::string(
+      "he\x01"
+      "ad");
   EXPECT_NE(control.validate().error().message.find("control character"), std::string::npos);
 
   Skeleton order = testing::small_skeleton();

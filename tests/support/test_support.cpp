@@ -1,10 +1,10 @@
 #include "support/test_support.h"
 
+#include <unistd.h>
 #include <atomic>
 #include <chrono>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 namespace mocarc::test {
 

@@ -38,11 +38,11 @@ double rotation_distance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& 
 
 }  // namespace mocarc::test
 
-#define MOCARC_SKIP_WITHOUT_CORPUS()                                                        \
-  do {                                                                                      \
-    if (!::mocarc::test::corpus_present())                                                  \
-      GTEST_SKIP() << "corpus not found at " << ::mocarc::test::corpus_dir()                \
-                   << " (../shared/corpus beside the repository); this test needs it";     \
+#define MOCARC_SKIP_WITHOUT_CORPUS()                                                   \
+  do {                                                                                 \
+    if (!::mocarc::test::corpus_present())                                             \
+      GTEST_SKIP() << "corpus not found at " << ::mocarc::test::corpus_dir()           \
+                   << " (../shared/corpus beside the repository); this test needs it"; \
   } while (0)
 
 #define EXPECT_QUAT_NEAR(a, b, tol_rad) \

@@ -1,0 +1,155 @@
+// mocarc ingest [--db FILE] [--collection NAME] [--units U] [--tolerance T | --target-distortion D]
+//               [--codec pga|reference] [--shared-models on|off] [--jobs N] [--replace] PATH...
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "command.h"
+#include "service/ingest.h"
+
+namespace mocarc::cli {
+
+namespace {
+
+struct IngestArgs {
+  std::string db;
+  std::string collection = "default";
+  std::string units;
+  std::string tolerance;
+  std::string distortion;
+  std::string codec = "reference";
+  std::string shared_models = "on";
+  std::string asf;
+  int jobs = 0;
+  bool replace = false;
+  bool json = false;
+  std::vector<std::string> paths;
+};
+
+const char* outcome_name(service::IngestOutcome o) {
+  switch (o) {
+    case service::IngestOutcome::kArchived:
+      return "archived";
+    case service::IngestOutcome::kReplaced:
+      return "replaced";
+    case service::IngestOutcome::kUnchanged:
+      return "unchanged";
+    case service::IngestOutcome::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+int run_ingest(const IngestArgs& args, Io& io) {
+  service::IngestOptions options;
+  options.collection = args.collection;
+  options.units = args.units;
+  options.codec = args.codec;
+  options.replace = args.replace;
+  options.jobs = args.jobs;
+  if (!args.asf.empty()) options.asf = args.asf;
+  if (!args.tolerance.empty()) {
+    auto t = service::TargetSpec::parse_tolerance(args.tolerance);
+    if (!t) return fail(io, t.error());
+    options.target = *t;
+  } else if (!args.distortion.empty()) {
+    auto d = service::TargetSpec::parse_distortion(args.distortion);
+    if (!d) return fail(io, d.error());
+    options.target = *d;
+  }
+  if (Status st = options.validate(); !st) return fail(io, st.error());
+
+  auto archive = open_archive(args.db);
+  if (!archive) return fail(io, archive.error());
+
+  service::ProgressCallback progress;
+  if (io.err_is_terminal && !args.json) {
+    progress = [&io](const service::IngestProgress& p) {
+      char line[160];
+      std::snprintf(line, sizeof line, "\r  %zu/%zu files, %lld frames, %.0f frames/s   ", p.done,
+                    p.total, static_cast<long long>(p.frames),
+                    p.seconds > 0 ? p.frames / p.seconds : 0.0);
+      io.err << line << std::flush;
+    };
+  }
+  const service::IngestSummary s = service::ingest(**archive, args.paths, options, progress);
+  if (progress) io.err << '\n';
+  for (const auto& f : s.files) {
+    if (f.outcome == service::IngestOutcome::kFailed) io.err << "mocarc: " << f.reason << '\n';
+  }
+  if (args.json) {
+    nlohmann::json files = nlohmann::json::array();
+    for (const auto& f : s.files) {
+      nlohmann::json j = {{"name", f.name},
+                          {"path", f.path},
+                          {"outcome", outcome_name(f.outcome)},
+                          {"frames", f.frames},
+                          {"stored_bytes", f.stored_bytes}};
+      if (f.outcome == service::IngestOutcome::kFailed) j["reason"] = f.reason;
+      if (f.outcome == service::IngestOutcome::kArchived ||
+          f.outcome == service::IngestOutcome::kReplaced) {
+        j["max_err"] = f.max_err;
+        j["d"] = f.distortion;
+      }
+      files.push_back(std::move(j));
+    }
+    io.out << nlohmann::json{{"archived", s.archived},
+                             {"unchanged", s.unchanged},
+                             {"failed", s.failed},
+                             {"frames", s.frames},
+                             {"seconds", s.seconds},
+                             {"raw_f32_bytes", s.raw_f32_bytes},
+                             {"stored_bytes", s.stored_bytes},
+                             {"files", files}}
+                  .dump(2)
+           << '\n';
+  } else {
+    char line[256];
+    std::snprintf(
+        line, sizeof line,
+        "ingest: %d archived (%lld frames), %d unchanged, %d failed in %.2f s (%.0f frames/s)",
+        s.archived, static_cast<long long>(s.frames), s.unchanged, s.failed, s.seconds,
+        s.seconds > 0 ? s.frames / s.seconds : 0.0);
+    io.out << line;
+    if (s.stored_bytes > 0) {
+      std::snprintf(line, sizeof line, "; ratio 1:%.1f",
+                    static_cast<double>(s.raw_f32_bytes) / s.stored_bytes);
+      io.out << line;
+    }
+    io.out << '\n';
+  }
+  return s.failed > 0 ? kExitPartial : kExitOk;
+}
+
+}  // namespace
+
+CommandBody setup_ingest(CLI::App& app) {
+  auto args = std::make_shared<IngestArgs>();
+  CLI::App* sub =
+      app.add_subcommand("ingest", "archive BVH files and ASF/AMC pairs (files or folders)");
+  add_db_option(*sub, args->db);
+  sub->add_option("--collection", args->collection, "collection the clips join")
+      ->capture_default_str();
+  sub->add_option("--units", args->units, "length unit of the files: cm, mm, m, in or cmu")
+      ->check(CLI::IsMember({"cm", "mm", "m", "in", "cmu"}));
+  auto* tol =
+      sub->add_option("--tolerance", args->tolerance,
+                      "max global joint-position error on every frame, in source units or with "
+                      "a unit (1cm) when --units is given (default: 0.01 source units)");
+  sub->add_option("--target-distortion", args->distortion, "max distortion d per clip (percent)")
+      ->excludes(tol);
+  sub->add_option("--codec", args->codec, "codec")
+      ->check(CLI::IsMember({"reference", "pga"}))
+      ->capture_default_str();
+  sub->add_option("--shared-models", args->shared_models,
+                  "share pose models across clips (pga codec)")
+      ->check(CLI::IsMember({"on", "off"}));
+  sub->add_option("--jobs", args->jobs, "parallel encoders (default: the machine's cores)")
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--asf", args->asf, "the .asf skeleton for every .amc file");
+  sub->add_flag("--replace", args->replace, "replace clips whose source changed");
+  sub->add_flag("--json", args->json, "print the summary as JSON");
+  sub->add_option("PATH", args->paths, "files or folders")->required();
+  return [args](Io& io) { return run_ingest(*args, io); };
+}
+
+}  // namespace mocarc::cli

@@ -1,0 +1,97 @@
+#include "service/clip_codec.h"
+
+#include <charconv>
+#include <cstdio>
+
+namespace mocarc::service {
+
+namespace {
+
+std::vector<codec::BlockRef> refs_of(const std::vector<codec::EncodedBlock>& blocks) {
+  std::vector<codec::BlockRef> refs;
+  refs.reserve(blocks.size());
+  for (const auto& b : blocks) refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+  return refs;
+}
+
+}  // namespace
+
+Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
+                                          const motion::Skeleton& skeleton,
+                                          const motion::Clip& clip,
+                                          const codec::ErrorTarget& target) {
+  auto encoded = codec.encode(skeleton, clip, target);
+  if (!encoded) return encoded.error();
+  const auto refs = refs_of(encoded->blocks);
+  auto decoded =
+      codec.decode(skeleton, encoded->header, refs, clip.frame_count, 0, clip.frame_count);
+  if (!decoded) {
+    return make_error(ErrorCode::kToleranceMissed,
+                      "the encoder's output does not decode: " + decoded.error().message);
+  }
+  const motion::ErrorStats stats = motion::measure_error(skeleton, clip, *decoded);
+  char text[160];
+  if (target.kind == codec::ErrorTargetKind::kTolerance && !(stats.max_err <= target.value)) {
+    std::snprintf(text, sizeof text,
+                  "encoder missed the tolerance: max_err %.6g > %.6g at frame %zu", stats.max_err,
+                  target.value, stats.worst_frame);
+    return make_error(ErrorCode::kToleranceMissed, text);
+  }
+  if (target.kind == codec::ErrorTargetKind::kDistortion && !(stats.d <= target.value)) {
+    std::snprintf(text, sizeof text, "encoder missed the target distortion: d %.6g > %.6g", stats.d,
+                  target.value);
+    return make_error(ErrorCode::kToleranceMissed, text);
+  }
+  encoded->achieved = stats;
+  return encoded;
+}
+
+Result<motion::Clip> decode_range(const store::ClipPayload& payload, std::int64_t first,
+                                  std::int64_t count) {
+  const auto codec = codec::make_codec(payload.record.codec);
+  if (!codec) {
+    return make_error(ErrorCode::kCorrupt, "clip " + std::to_string(payload.record.id) +
+                                               " uses codec '" + payload.record.codec +
+                                               "', which this build does not know");
+  }
+  std::vector<codec::BlockRef> refs;
+  refs.reserve(payload.blocks.size());
+  for (const auto& b : payload.blocks) {
+    refs.push_back({b.stream, static_cast<std::uint32_t>(b.first_frame),
+                    static_cast<std::uint32_t>(b.frame_count), b.payload});
+  }
+  auto clip = codec->decode(payload.skeleton, payload.header, refs,
+                            static_cast<std::size_t>(payload.record.frames), first, count);
+  if (!clip) {
+    return make_error(clip.error().code, "clip " + std::to_string(payload.record.id) + " (" +
+                                             payload.record.name + "): " + clip.error().message);
+  }
+  return clip;
+}
+
+Result<FrameRange> parse_frame_range(std::string_view text, std::int64_t frames) {
+  const auto colon = text.find(':');
+  auto bad = [&](const std::string& why) {
+    return make_error(ErrorCode::kUsage, "--frames '" + std::string(text) + "': " + why);
+  };
+  if (colon == std::string_view::npos) return bad("expected A:B (either side may be empty)");
+  auto side = [&](std::string_view s, std::int64_t fallback, std::int64_t& out) {
+    if (s.empty()) {
+      out = fallback;
+      return true;
+    }
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+    return ec == std::errc() && end == s.data() + s.size() && out >= 0;
+  };
+  std::int64_t a = 0, b = 0;
+  if (!side(text.substr(0, colon), 0, a) || !side(text.substr(colon + 1), frames, b)) {
+    return bad("A and B must be non-negative integers");
+  }
+  if (a > b) return bad("the range is reversed");
+  if (b > frames) {
+    return bad("the clip has " + std::to_string(frames) + " frames");
+  }
+  return FrameRange{a, b - a};
+}
+
+}  // namespace mocarc::service

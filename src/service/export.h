@@ -1,0 +1,25 @@
+// Writing a decoded range in the formats `extract` offers: BVH (the source's skeleton and channel
+// layout), CSV (a `frame` column, then one column per channel named JOINT.Xrotation and so on) and
+// JSON (skeleton, frame time, first frame index, and per frame the channel values and the global
+// positions of every joint and End Site).
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <string_view>
+
+#include "core/error.h"
+#include "motion/clip.h"
+#include "motion/skeleton.h"
+
+namespace mocarc::service {
+
+enum class ExportFormat { kBvh, kCsv, kJson };
+
+Result<ExportFormat> parse_export_format(std::string_view name);
+
+// `first_frame` is the index in the clip of the range's first frame.
+void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
+                  const motion::Clip& clip, std::int64_t first_frame);
+
+}  // namespace mocarc::service

@@ -1,0 +1,221 @@
+#include "service/ingest.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "codec/codec.h"
+#include "core/hash.h"
+#include "io/asf_amc_reader.h"
+#include "io/bvh_reader.h"
+#include "io/file_text.h"
+#include "service/clip_codec.h"
+#include "service/source_scan.h"
+
+namespace mocarc::service {
+
+Status IngestOptions::validate() const {
+  if (collection.empty()) return make_error(ErrorCode::kUsage, "collection name is empty");
+  if (!units.empty() && !centimetres_per_unit(units)) {
+    return make_error(ErrorCode::kUsage,
+                      "unknown units '" + units + "' (use cm, mm, m, in or cmu)");
+  }
+  if (!codec::make_codec(codec))
+    return make_error(ErrorCode::kUsage, "unknown codec '" + codec + "'");
+  if (jobs < 0 || jobs > 256)
+    return make_error(ErrorCode::kUsage, "--jobs must be between 1 and 256");
+  if (auto t = target.resolve(units.empty() && !target.unit.empty() ? "cm" : units); !t)
+    return t.error();
+  if (!target.unit.empty() && units.empty()) {
+    return make_error(ErrorCode::kUsage,
+                      "tolerance " + target.describe() + " has a unit but --units is not given");
+  }
+  return Status::success();
+}
+
+namespace {
+
+// What a worker hands the writer for one source.
+struct Prepared {
+  IngestFileResult result;
+  std::optional<store::NewClip> clip;
+};
+
+Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>& existing,
+                 const IngestOptions& options, const codec::Codec& codec) {
+  Prepared out;
+  out.result.name = item.name;
+  out.result.path = item.path;
+  auto fail = [&](const std::string& reason) {
+    out.result.outcome = IngestOutcome::kFailed;
+    out.result.reason = reason;
+    return std::move(out);
+  };
+  if (!item.problem.empty()) return fail(item.path + ": " + item.problem);
+
+  auto text = io::read_file_text(item.path);
+  if (!text) return fail(text.error().message);
+  std::string asf_text;
+  if (!item.asf_path.empty()) {
+    auto asf = io::read_file_text(item.asf_path);
+    if (!asf) return fail(asf.error().message);
+    asf_text = std::move(*asf);
+  }
+  // Both files of an ASF/AMC pair make up its content.
+  const std::string source_hash =
+      item.asf_path.empty()
+          ? content_hash_hex(*text)
+          : content_hash_hex(content_hash_hex(asf_text) + content_hash_hex(*text));
+  if (existing) {
+    if (existing->source_hash == source_hash) {
+      out.result.outcome = IngestOutcome::kUnchanged;
+      out.result.frames = existing->frames;
+      return out;
+    }
+    if (!options.replace) {
+      return fail(item.path + ": clip '" + item.name + "' is already archived in collection '" +
+                  options.collection + "' from different content (give --replace to replace it)");
+    }
+  }
+
+  auto motion = item.asf_path.empty() ? io::read_bvh(*text, item.path)
+                                      : io::read_asf_amc(asf_text, item.asf_path, *text, item.path);
+  if (!motion) return fail(motion.error().message);
+  auto target = options.target.resolve(options.units);
+  if (!target) return fail(target.error().message);
+
+  auto encoded = encode_checked(codec, motion->skeleton, motion->clip, *target);
+  if (!encoded) return fail(item.path + ": " + encoded.error().message);
+
+  store::NewClip clip;
+  store::ClipRecord& r = clip.record;
+  r.name = item.name;
+  r.collection = options.collection;
+  r.source_path = item.path;
+  r.source_format = motion->format;
+  r.source_hash = source_hash;
+  r.source_bytes = static_cast<std::int64_t>(text->size() + asf_text.size());
+  r.frames = static_cast<std::int64_t>(motion->clip.frame_count);
+  r.frame_time_s = motion->clip.frame_time_s;
+  r.channels = motion->source_channel_count;
+  r.raw_f32_bytes = 4 * static_cast<std::int64_t>(motion->source_channel_count) * r.frames;
+  r.units = options.units;
+  r.codec = encoded->codec;
+  r.error_target_kind = target->kind_name();
+  r.error_target = target->value;
+  r.max_err = encoded->achieved.max_err;
+  r.mean_err = encoded->achieved.mean_err;
+  r.distortion = encoded->achieved.d;
+  clip.skeleton = std::move(motion->skeleton);
+  clip.header = std::move(encoded->header);
+  for (codec::EncodedBlock& b : encoded->blocks) {
+    clip.blocks.push_back(
+        {std::move(b.stream), b.first_frame, b.frame_count, std::move(b.payload)});
+  }
+  out.result.outcome = existing ? IngestOutcome::kReplaced : IngestOutcome::kArchived;
+  out.result.frames = r.frames;
+  out.result.raw_f32_bytes = r.raw_f32_bytes;
+  out.result.max_err = r.max_err;
+  out.result.distortion = r.distortion;
+  out.clip = std::move(clip);
+  return out;
+}
+
+}  // namespace
+
+IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& paths,
+                     const IngestOptions& options, const ProgressCallback& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  IngestSummary summary;
+  const std::vector<SourceItem> items = scan_sources(paths, options.asf);
+  const std::unique_ptr<codec::Codec> codec = codec::make_codec(options.codec);
+
+  // Existing clips are looked up by the writer's connection before the workers start.
+  std::vector<std::optional<store::ClipRecord>> existing(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    auto found = archive.find_clip(options.collection, items[i].name);
+    if (found) existing[i] = std::move(*found);
+  }
+
+  const int jobs = std::max(
+      1, options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency()));
+  // Workers run at most `window` items ahead of the writer, which bounds memory.
+  const std::size_t window = static_cast<std::size_t>(jobs) * 2;
+  std::vector<std::optional<Prepared>> slots(items.size());
+  std::mutex mutex;
+  std::condition_variable produced, consumed;
+  std::size_t next_item = 0, next_commit = 0;
+
+  auto worker = [&] {
+    for (;;) {
+      std::size_t i;
+      {
+        std::unique_lock lock(mutex);
+        consumed.wait(
+            lock, [&] { return next_item >= items.size() || next_item < next_commit + window; });
+        if (next_item >= items.size()) return;
+        i = next_item++;
+      }
+      Prepared p = prepare(items[i], existing[i], options, *codec);
+      {
+        std::lock_guard lock(mutex);
+        slots[i] = std::move(p);
+      }
+      produced.notify_all();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::min<int>(jobs, static_cast<int>(items.size())); ++t)
+    threads.emplace_back(worker);
+
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    Prepared p;
+    {
+      std::unique_lock lock(mutex);
+      produced.wait(lock, [&] { return slots[i].has_value(); });
+      p = std::move(*slots[i]);
+      slots[i].reset();
+      next_commit = i + 1;
+    }
+    consumed.notify_all();
+    if (p.clip) {
+      auto id = archive.insert_clip(*p.clip, options.replace);
+      if (!id) {
+        p.result.outcome = IngestOutcome::kFailed;
+        p.result.reason = p.result.path + ": " + id.error().message;
+      } else {
+        auto stored = archive.find_clip(options.collection, p.result.name);
+        if (stored && *stored) p.result.stored_bytes = (*stored)->stored_bytes;
+      }
+    }
+    switch (p.result.outcome) {
+      case IngestOutcome::kArchived:
+      case IngestOutcome::kReplaced:
+        ++summary.archived;
+        summary.frames += p.result.frames;
+        summary.raw_f32_bytes += p.result.raw_f32_bytes;
+        summary.stored_bytes += p.result.stored_bytes;
+        break;
+      case IngestOutcome::kUnchanged:
+        ++summary.unchanged;
+        break;
+      case IngestOutcome::kFailed:
+        ++summary.failed;
+        break;
+    }
+    summary.files.push_back(std::move(p.result));
+    if (progress) {
+      progress({i + 1, items.size(), summary.frames,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+    }
+  }
+  for (std::thread& t : threads) t.join();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace mocarc::service

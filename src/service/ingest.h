@@ -1,0 +1,62 @@
+// Ingest: sources in, clips archived. Workers read, parse and encode in parallel; the calling
+// thread is the one writer and commits each clip in its own transaction, after checking the
+// decoded clip against the source. A failing file is reported and the rest go on.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "service/units.h"
+#include "store/archive.h"
+
+namespace mocarc::service {
+
+struct IngestOptions {
+  std::string collection = "default";
+  std::string units;  // "" when not declared
+  TargetSpec target = default_target();
+  std::string codec = "reference";
+  bool replace = false;
+  int jobs = 0;  // 0: the machine's cores
+  std::optional<std::string> asf;
+
+  Status validate() const;
+};
+
+enum class IngestOutcome { kArchived, kReplaced, kUnchanged, kFailed };
+
+struct IngestFileResult {
+  std::string name;
+  std::string path;
+  IngestOutcome outcome = IngestOutcome::kFailed;
+  std::string reason;  // for kFailed: the error message
+  std::int64_t frames = 0;
+  std::int64_t raw_f32_bytes = 0;
+  std::int64_t stored_bytes = 0;
+  double max_err = 0.0;
+  double distortion = 0.0;
+};
+
+struct IngestSummary {
+  std::vector<IngestFileResult> files;
+  int archived = 0, unchanged = 0, failed = 0;
+  std::int64_t frames = 0;  // frames encoded in this run
+  std::int64_t raw_f32_bytes = 0, stored_bytes = 0;
+  double seconds = 0.0;
+};
+
+struct IngestProgress {
+  std::size_t done = 0, total = 0;
+  std::int64_t frames = 0;
+  double seconds = 0.0;
+};
+
+using ProgressCallback = std::function<void(const IngestProgress&)>;
+
+IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& paths,
+                     const IngestOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace mocarc::service

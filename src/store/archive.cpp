@@ -1,0 +1,963 @@
+#include "store/archive.h"
+
+#include <sqlite3.h>
+
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <utility>
+
+#include "core/blob.h"
+#include "core/hash.h"
+#include "store/migrations.h"
+#include "store/statement.h"
+
+namespace mocarc::store {
+
+namespace {
+
+// How a clip's metadata share is estimated (it is part of stored_bytes): the byte length of the
+// clip row's text columns plus 8 bytes per numeric column, and the same for each of its block
+// rows without the payload (counted on its own). SQLite's record headers, page slack and index
+// entries are not counted; db_file_bytes in the report shows the real file size.
+constexpr std::int64_t kNumericColumnBytes = 8;
+// id, collection_id, skeleton_id, source_bytes, frames, frame_time_s, channels, raw_f32_bytes,
+// error_target, max_err, mean_err, distortion, header_format_version, header_checksum,
+// metadata_bytes, stored_bytes.
+constexpr std::int64_t kClipNumericColumns = 16;
+// id, clip_id, segment_id, first_frame, frame_count, format_version, checksum.
+constexpr std::int64_t kBlockNumericColumns = 7;
+// strftime('%Y-%m-%dT%H:%M:%SZ') is always this long.
+constexpr std::int64_t kTimestampBytes = 20;
+
+constexpr int kBusyTimeoutMs = 5000;
+
+std::string hex64(std::uint64_t v) {
+  char text[19];
+  std::snprintf(text, sizeof text, "0x%016llx", static_cast<unsigned long long>(v));
+  return text;
+}
+
+std::string hex32(std::uint32_t v) {
+  char text[11];
+  std::snprintf(text, sizeof text, "0x%08x", v);
+  return text;
+}
+
+std::string clip_label(const std::string& collection, const std::string& name) {
+  return collection + "/" + name;
+}
+
+// The framing of a stored blob of any kind: magic, size and framing checksum are checked by
+// open_blob with the kind and version the blob itself declares (core/blob.h layout: magic,
+// u16 version, u16 kind, u32 size, u64 checksum, little-endian).
+struct Framing {
+  std::uint16_t kind = 0;
+  std::uint16_t format_version = 0;
+};
+
+Result<Framing> check_framing(ByteView blob, const std::string& what) {
+  if (blob.size() < kBlobHeaderBytes) {
+    return make_error(ErrorCode::kCorrupt, what + ": " + std::to_string(blob.size()) +
+                                               " bytes is too short for a framed blob (header of " +
+                                               std::to_string(kBlobHeaderBytes) + " bytes)");
+  }
+  const auto u16_at = [&](std::size_t at) {
+    return static_cast<std::uint16_t>(blob[at] | (blob[at + 1] << 8));
+  };
+  Framing framing{u16_at(6), u16_at(4)};
+  auto opened = open_blob(blob, static_cast<BlobKind>(framing.kind),
+                          std::numeric_limits<std::uint16_t>::max(), what);
+  if (!opened) return opened.error();
+  return framing;
+}
+
+std::int64_t clip_row_metadata_bytes(const ClipRecord& r) {
+  const std::int64_t text = static_cast<std::int64_t>(
+      r.name.size() + r.source_path.size() + r.source_format.size() + r.source_hash.size() +
+      r.units.size() + r.codec.size() + r.error_target_kind.size());
+  return text + kTimestampBytes + kClipNumericColumns * kNumericColumnBytes;
+}
+
+std::int64_t block_row_metadata_bytes(const NewBlock& b) {
+  return static_cast<std::int64_t>(b.stream.size()) + kBlockNumericColumns * kNumericColumnBytes;
+}
+
+// Rank `rank` (0-based, by clip id) of `sharers` clips using one shared row of `total` bytes
+// gets floor(total (rank+1) / n) - floor(total rank / n): the shares add up to `total` exactly.
+std::int64_t share_of(std::int64_t total, std::int64_t rank, std::int64_t sharers) {
+  if (sharers <= 0) return 0;
+  return total * (rank + 1) / sharers - total * rank / sharers;
+}
+
+// The clip columns read into a ClipRecord, then the skeleton's definition size, the clip's rank
+// among the clips sharing that skeleton and their number.
+constexpr std::string_view kRecordColumns =
+    "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
+    "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
+    "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
+    "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition)";
+
+// For one clip: its rank among the skeleton's sharers by two index lookups.
+std::string single_clip_query(std::string_view where) {
+  return std::string("SELECT ") + std::string(kRecordColumns) +
+         ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id AND o.id < c.id)"
+         ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id)"
+         " FROM clips c JOIN collections col ON col.id = c.collection_id"
+         " JOIN skeletons s ON s.id = c.skeleton_id WHERE " +
+         std::string(where);
+}
+
+// For many clips: ranks over all clips in one pass (window functions over the whole table, so
+// that filtering by collection does not change the shares).
+std::string many_clips_query(std::string_view where) {
+  return std::string("SELECT ") + std::string(kRecordColumns) +
+         ", r.sharer_rank, r.sharers FROM clips c"
+         " JOIN (SELECT id, ROW_NUMBER() OVER (PARTITION BY skeleton_id ORDER BY id) - 1"
+         " AS sharer_rank, COUNT(*) OVER (PARTITION BY skeleton_id) AS sharers FROM clips) r"
+         " ON r.id = c.id"
+         " JOIN collections col ON col.id = c.collection_id"
+         " JOIN skeletons s ON s.id = c.skeleton_id" +
+         (where.empty() ? std::string() : " WHERE " + std::string(where)) +
+         " ORDER BY col.name, c.name";
+}
+
+ClipRecord read_record(const Statement& q) {
+  ClipRecord r;
+  r.id = q.column_int64(0);
+  r.name = q.column_text(1);
+  r.collection = q.column_text(2);
+  r.skeleton_id = q.column_int64(3);
+  r.joints = static_cast<int>(q.column_int64(4));
+  r.source_path = q.column_text(5);
+  r.source_format = q.column_text(6);
+  r.source_hash = q.column_text(7);
+  r.source_bytes = q.column_int64(8);
+  r.frames = q.column_int64(9);
+  r.frame_time_s = q.column_double(10);
+  r.channels = static_cast<int>(q.column_int64(11));
+  r.raw_f32_bytes = q.column_int64(12);
+  r.units = q.column_text(13);
+  r.codec = q.column_text(14);
+  r.error_target_kind = q.column_text(15);
+  r.error_target = q.column_double(16);
+  r.max_err = q.column_double(17);
+  r.mean_err = q.column_double(18);
+  r.distortion = q.column_double(19);
+  r.stored_bytes =
+      q.column_int64(20) + share_of(q.column_int64(22), q.column_int64(23), q.column_int64(24));
+  r.ingested_at = q.column_text(21);
+  return r;
+}
+
+Result<std::vector<ClipRecord>> read_records(Statement& q) {
+  std::vector<ClipRecord> records;
+  while (true) {
+    auto row = q.step();
+    if (!row) return row.error();
+    if (!*row) break;
+    records.push_back(read_record(q));
+  }
+  return records;
+}
+
+Result<std::optional<ClipRecord>> read_optional_record(Statement& q) {
+  auto row = q.step();
+  if (!row) return row.error();
+  if (!*row) return std::optional<ClipRecord>();
+  return std::optional<ClipRecord>(read_record(q));
+}
+
+Result<std::int64_t> query_int(const Connection& c, std::string_view sql, std::string doing) {
+  auto q = Statement::prepare(c, sql, std::move(doing));
+  if (!q) return q.error();
+  MOCARC_RETURN_IF_ERROR(q->step_row());
+  return q->column_int64(0);
+}
+
+Result<std::string> query_text(const Connection& c, std::string_view sql, std::string doing) {
+  auto q = Statement::prepare(c, sql, std::move(doing));
+  if (!q) return q.error();
+  MOCARC_RETURN_IF_ERROR(q->step_row());
+  return q->column_text(0);
+}
+
+Error corrupt(std::string message) { return make_error(ErrorCode::kCorrupt, std::move(message)); }
+
+// The newest schema version, after checking that migrations are numbered 1, 2, 3 ...
+int newest_schema_version() {
+  const auto& all = migrations();
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    // Broken numbering is a build defect (schema/ file names), not a runtime condition.
+    if (all[i].version != static_cast<int>(i) + 1) return -1;
+  }
+  return static_cast<int>(all.size());
+}
+
+// Checks that the file is a mocarc archive (or empty), sets the connection's pragmas and applies
+// pending migrations. Returns the schema version.
+Result<int> prepare_archive(const Connection& c, bool in_memory) {
+  sqlite3_busy_timeout(c.db, kBusyTimeoutMs);
+  sqlite3_extended_result_codes(c.db, 1);
+  const std::string path(c.path);
+
+  // The first read of the file: a file that is not SQLite fails here with SQLITE_NOTADB.
+  auto application_id = query_int(c, "PRAGMA application_id", "reading the application id");
+  if (!application_id) {
+    if (application_id.error().code == ErrorCode::kCorrupt) {
+      return corrupt(path + ": not a mocarc archive: the file is not an SQLite database (" +
+                     application_id.error().message + ")");
+    }
+    return application_id.error();
+  }
+  const auto app_id = static_cast<std::int32_t>(*application_id);
+  if (app_id != 0 && app_id != kApplicationId) {
+    return corrupt(path + ": not a mocarc archive: its SQLite application_id is " +
+                   hex32(static_cast<std::uint32_t>(app_id)) + ", a mocarc archive has " +
+                   hex32(static_cast<std::uint32_t>(kApplicationId)) + " (\"MCAR\")");
+  }
+  auto user_version = query_int(c, "PRAGMA user_version", "reading the schema version");
+  if (!user_version) return user_version.error();
+  if (app_id == 0) {
+    // application_id is set in the transaction that creates the schema, so a database without
+    // it that holds anything belongs to another program: do not add tables to it.
+    auto objects = query_int(c, "SELECT COUNT(*) FROM sqlite_master", "reading the schema");
+    if (!objects) return objects.error();
+    if (*objects != 0 || *user_version != 0) {
+      return corrupt(path + ": not a mocarc archive: an SQLite database of another program (" +
+                     std::to_string(*objects) + " schema objects, no mocarc application_id)");
+    }
+  }
+  const int newest = newest_schema_version();
+  if (newest < 1) {
+    return make_error(ErrorCode::kIo, path + ": this build's schema migrations are misnumbered");
+  }
+  if (*user_version > newest) {
+    return corrupt(path + ": archive schema version " + std::to_string(*user_version) +
+                   " is newer than this build of mocarc reads (up to " + std::to_string(newest) +
+                   "); use a newer mocarc");
+  }
+  if (*user_version < 0) {
+    return corrupt(path + ": archive schema version " + std::to_string(*user_version) +
+                   " is not valid");
+  }
+
+  if (!in_memory) {
+    // WAL lets readers run while a writer commits; NORMAL sync is durable at checkpoints and
+    // never corrupts the file in WAL mode.
+    auto mode = query_text(c, "PRAGMA journal_mode = WAL", "switching to WAL journal mode");
+    if (!mode) return mode.error();
+    if (*mode != "wal") {
+      return make_error(ErrorCode::kIo, path + ": sqlite: journal mode is '" + *mode +
+                                            "', not 'wal' (while switching to WAL journal mode)");
+    }
+  }
+  MOCARC_RETURN_IF_ERROR(exec(c, "PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL",
+                              "setting connection options"));
+  auto foreign_keys = query_int(c, "PRAGMA foreign_keys", "checking foreign key support");
+  if (!foreign_keys) return foreign_keys.error();
+  if (*foreign_keys != 1) {
+    return make_error(ErrorCode::kIo, path + ": sqlite: this SQLite does not enforce foreign keys");
+  }
+
+  int version = static_cast<int>(*user_version);
+  for (const Migration& m : migrations()) {
+    if (m.version <= version) continue;
+    const std::string doing = "applying schema migration " + std::string(m.file);
+    auto tx = Transaction::begin(c, doing);
+    if (!tx) return tx.error();
+    // Another process may have migrated between our read and our write lock.
+    auto current = query_int(c, "PRAGMA user_version", doing);
+    if (!current) return current.error();
+    if (*current >= m.version) {
+      version = static_cast<int>(*current);
+      MOCARC_RETURN_IF_ERROR(tx->commit());
+      continue;
+    }
+    if (*current == 0) {
+      MOCARC_RETURN_IF_ERROR(
+          exec(c, "PRAGMA application_id = " + std::to_string(kApplicationId), doing));
+    }
+    MOCARC_RETURN_IF_ERROR(exec(c, m.sql, doing));
+    MOCARC_RETURN_IF_ERROR(exec(c, "PRAGMA user_version = " + std::to_string(m.version), doing));
+    MOCARC_RETURN_IF_ERROR(tx->commit());
+    version = m.version;
+  }
+  return version;
+}
+
+// Deletes the given skeletons, models and collection where nothing refers to them any more.
+Status delete_orphans(const Connection& c, std::set<std::int64_t> skeleton_ids,
+                      const std::set<std::int64_t>& model_ids,
+                      std::optional<std::int64_t> collection_id) {
+  if (!model_ids.empty()) {
+    auto model_skeleton = Statement::prepare(c, "SELECT skeleton_id FROM models WHERE id = ?1",
+                                             "finding the skeletons of unused models");
+    if (!model_skeleton) return model_skeleton.error();
+    auto drop_model = Statement::prepare(c,
+                                         "DELETE FROM models WHERE id = ?1 AND NOT EXISTS "
+                                         "(SELECT 1 FROM segments WHERE model_id = ?1)",
+                                         "deleting unused models");
+    if (!drop_model) return drop_model.error();
+    for (std::int64_t id : model_ids) {
+      model_skeleton->reset();
+      model_skeleton->bind(1, id);
+      auto row = model_skeleton->step();
+      if (!row) return row.error();
+      if (*row) skeleton_ids.insert(model_skeleton->column_int64(0));
+      drop_model->reset();
+      drop_model->bind(1, id);
+      MOCARC_RETURN_IF_ERROR(drop_model->run());
+    }
+  }
+  if (!skeleton_ids.empty()) {
+    auto drop_skeleton =
+        Statement::prepare(c,
+                           "DELETE FROM skeletons WHERE id = ?1"
+                           " AND NOT EXISTS (SELECT 1 FROM clips WHERE skeleton_id = ?1)"
+                           " AND NOT EXISTS (SELECT 1 FROM models WHERE skeleton_id = ?1)",
+                           "deleting unused skeletons");
+    if (!drop_skeleton) return drop_skeleton.error();
+    for (std::int64_t id : skeleton_ids) {
+      drop_skeleton->reset();
+      drop_skeleton->bind(1, id);
+      MOCARC_RETURN_IF_ERROR(drop_skeleton->run());
+    }
+  }
+  if (collection_id) {
+    auto drop_collection =
+        Statement::prepare(c,
+                           "DELETE FROM collections WHERE id = ?1"
+                           " AND NOT EXISTS (SELECT 1 FROM clips WHERE collection_id = ?1)",
+                           "deleting an empty collection");
+    if (!drop_collection) return drop_collection.error();
+    drop_collection->bind(1, *collection_id);
+    MOCARC_RETURN_IF_ERROR(drop_collection->run());
+  }
+  return Status::success();
+}
+
+// The models used by a clip's segments.
+Result<std::set<std::int64_t>> models_of_clip(const Connection& c, std::int64_t clip_id) {
+  auto q = Statement::prepare(
+      c, "SELECT DISTINCT model_id FROM segments WHERE clip_id = ?1 AND model_id IS NOT NULL",
+      "finding the models of clip " + std::to_string(clip_id));
+  if (!q) return q.error();
+  q->bind(1, clip_id);
+  std::set<std::int64_t> ids;
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    ids.insert(q->column_int64(0));
+  }
+  return ids;
+}
+
+bool all_digits(const std::string& s) {
+  if (s.empty() || s.size() > 18) return false;
+  for (char ch : s) {
+    if (ch < '0' || ch > '9') return false;
+  }
+  return true;
+}
+
+// Checks a stored blob against its checksum column and its framing; problems go to `problems`.
+void check_stored_blob(ByteView blob, std::int64_t stored_checksum,
+                       std::optional<std::int64_t> stored_version, const std::string& where,
+                       std::vector<VerifyProblem>& problems) {
+  const std::uint64_t actual = checksum64(blob);
+  if (actual != from_sql_bits(stored_checksum)) {
+    problems.push_back({where, "stored checksum " + hex64(from_sql_bits(stored_checksum)) +
+                                   " does not match the blob's " + hex64(actual)});
+  }
+  auto framing = check_framing(blob, "framing");
+  if (!framing) {
+    problems.push_back({where, framing.error().message});
+  } else if (stored_version && *stored_version != framing->format_version) {
+    problems.push_back({where, "format_version column says " + std::to_string(*stored_version) +
+                                   ", the blob says " + std::to_string(framing->format_version)});
+  }
+}
+
+// A failed scan of a damaged file is a problem to report; any other failure is an error.
+Status scan_failed(const Error& error, std::vector<VerifyProblem>& problems) {
+  if (error.code != ErrorCode::kCorrupt) return error;
+  problems.push_back({"database", error.message});
+  return Status::success();
+}
+
+}  // namespace
+
+Archive::Archive(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+
+Archive::~Archive() { sqlite3_close_v2(db_); }
+
+Result<std::unique_ptr<Archive>> Archive::open(const std::string& path) {
+  const bool in_memory = path == ":memory:" || path.empty();
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(
+      path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
+  // The Archive owns the handle from here on, so that every failure below closes it.
+  std::unique_ptr<Archive> archive(new Archive(db, path));
+  const Connection c{archive->db_, archive->path_};
+  if (rc != SQLITE_OK) return sqlite_error(c, rc, "opening the archive");
+  auto version = prepare_archive(c, in_memory);
+  if (!version) return version.error();
+  archive->schema_version_ = *version;
+  return archive;
+}
+
+int Archive::schema_version() const { return schema_version_; }
+
+Result<std::optional<ClipRecord>> Archive::find_clip(const std::string& collection,
+                                                     const std::string& name) {
+  const Connection c{db_, path_};
+  auto q = Statement::prepare(c, single_clip_query("col.name = ?1 AND c.name = ?2"),
+                              "finding clip " + clip_label(collection, name));
+  if (!q) return q.error();
+  q->bind(1, collection).bind(2, name);
+  return read_optional_record(*q);
+}
+
+Result<ClipRecord> Archive::resolve_clip(const std::string& id_or_name) {
+  const Connection c{db_, path_};
+  // Digits are an id first; a clip may still be named "17", so an unknown id falls back to names.
+  if (all_digits(id_or_name)) {
+    std::int64_t id = 0;
+    std::from_chars(id_or_name.data(), id_or_name.data() + id_or_name.size(), id);
+    auto q = Statement::prepare(c, single_clip_query("c.id = ?1"), "finding clip " + id_or_name);
+    if (!q) return q.error();
+    q->bind(1, id);
+    auto found = read_optional_record(*q);
+    if (!found) return found.error();
+    if (found->has_value()) return std::move(**found);
+  }
+  auto q = Statement::prepare(c, single_clip_query("c.name = ?1 ORDER BY col.name"),
+                              "finding clip " + id_or_name);
+  if (!q) return q.error();
+  q->bind(1, id_or_name);
+  auto records = read_records(*q);
+  if (!records) return records.error();
+  if (records->empty()) {
+    return make_error(ErrorCode::kNotFound, "no clip named or numbered '" + id_or_name + "'");
+  }
+  if (records->size() > 1) {
+    std::string where;
+    for (const ClipRecord& r : *records) {
+      where += (where.empty() ? "" : ", ") + r.collection + " (id " + std::to_string(r.id) + ")";
+    }
+    return make_error(ErrorCode::kUsage, "clip name '" + id_or_name +
+                                             "' is in several collections: " + where +
+                                             "; give the id instead");
+  }
+  return std::move(records->front());
+}
+
+Result<std::vector<ClipRecord>> Archive::list_clips(const std::optional<std::string>& collection) {
+  const Connection c{db_, path_};
+  if (collection) {
+    auto exists = Statement::prepare(c, "SELECT 1 FROM collections WHERE name = ?1",
+                                     "finding collection " + *collection);
+    if (!exists) return exists.error();
+    exists->bind(1, *collection);
+    auto row = exists->step();
+    if (!row) return row.error();
+    if (!*row) return make_error(ErrorCode::kNotFound, "no collection named '" + *collection + "'");
+  }
+  auto q =
+      Statement::prepare(c, many_clips_query(collection ? "col.name = ?1" : ""), "listing clips");
+  if (!q) return q.error();
+  if (collection) q->bind(1, *collection);
+  return read_records(*q);
+}
+
+Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
+  const Connection c{db_, path_};
+  const ClipRecord& r = clip.record;
+  const std::string label = clip_label(r.collection, r.name);
+  if (r.collection.empty() || r.name.empty()) {
+    return make_error(ErrorCode::kUsage,
+                      "clip '" + label + "': a clip needs a collection and a name to be stored");
+  }
+  for (const NewBlock& b : clip.blocks) {
+    if (b.stream.empty() || b.first_frame < 0 || b.frame_count < 0) {
+      return make_error(ErrorCode::kUsage, label + ": block of stream '" + b.stream +
+                                               "' at frame " + std::to_string(b.first_frame) +
+                                               " has no stream name or a negative frame range");
+    }
+  }
+  MOCARC_RETURN_IF_ERROR(clip.skeleton.validate());
+  const Bytes definition = clip.skeleton.serialize();
+  const std::string skeleton_hash = content_hash_hex(definition);
+  auto skeleton_framing = check_framing(definition, label + ": skeleton definition");
+  if (!skeleton_framing) return skeleton_framing.error();
+
+  std::int64_t metadata_bytes = clip_row_metadata_bytes(r);
+  std::int64_t stored_bytes = static_cast<std::int64_t>(clip.header.size());
+  for (const NewBlock& b : clip.blocks) {
+    metadata_bytes += block_row_metadata_bytes(b);
+    stored_bytes += static_cast<std::int64_t>(b.payload.size());
+  }
+  stored_bytes += metadata_bytes;
+
+  const std::string doing = "inserting clip " + label;
+  // Everything below is one transaction: the guard rolls back on any early return, so a failure
+  // (or a killed process) never leaves part of a clip.
+  auto tx = Transaction::begin(c, doing);
+  if (!tx) return tx.error();
+
+  // Collection.
+  std::int64_t collection_id = 0;
+  {
+    auto insert = Statement::prepare(
+        c, "INSERT INTO collections(name) VALUES (?1) ON CONFLICT(name) DO NOTHING", doing);
+    if (!insert) return insert.error();
+    insert->bind(1, r.collection);
+    MOCARC_RETURN_IF_ERROR(insert->run());
+    auto find = Statement::prepare(c, "SELECT id FROM collections WHERE name = ?1", doing);
+    if (!find) return find.error();
+    find->bind(1, r.collection);
+    MOCARC_RETURN_IF_ERROR(find->step_row());
+    collection_id = find->column_int64(0);
+  }
+
+  // An existing clip of that name: a conflict, or removed (blocks and segments by cascade).
+  std::set<std::int64_t> old_skeletons;
+  std::set<std::int64_t> old_models;
+  {
+    auto existing = Statement::prepare(
+        c, "SELECT id, skeleton_id FROM clips WHERE collection_id = ?1 AND name = ?2", doing);
+    if (!existing) return existing.error();
+    existing->bind(1, collection_id).bind(2, r.name);
+    auto row = existing->step();
+    if (!row) return row.error();
+    if (*row) {
+      const std::int64_t old_id = existing->column_int64(0);
+      if (!replace) {
+        return make_error(ErrorCode::kConflict, "clip '" + label + "' is already archived (id " +
+                                                    std::to_string(old_id) +
+                                                    "); replace it to store it again");
+      }
+      old_skeletons.insert(existing->column_int64(1));
+      auto models = models_of_clip(c, old_id);
+      if (!models) return models.error();
+      old_models = std::move(*models);
+      auto drop = Statement::prepare(c, "DELETE FROM clips WHERE id = ?1", doing);
+      if (!drop) return drop.error();
+      drop->bind(1, old_id);
+      MOCARC_RETURN_IF_ERROR(drop->run());
+    }
+  }
+
+  // Skeleton, shared by content.
+  std::int64_t skeleton_id = 0;
+  {
+    auto find = Statement::prepare(c, "SELECT id FROM skeletons WHERE content_hash = ?1", doing);
+    if (!find) return find.error();
+    find->bind(1, skeleton_hash);
+    auto row = find->step();
+    if (!row) return row.error();
+    if (*row) {
+      skeleton_id = find->column_int64(0);
+    } else {
+      auto insert = Statement::prepare(
+          c,
+          "INSERT INTO skeletons(content_hash, joint_count, channel_count, format_version,"
+          " checksum, definition) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+          doing);
+      if (!insert) return insert.error();
+      insert->bind(1, skeleton_hash)
+          .bind(2, static_cast<std::int64_t>(clip.skeleton.joint_count()))
+          .bind(3, static_cast<std::int64_t>(clip.skeleton.channel_count()))
+          .bind(4, static_cast<std::int64_t>(skeleton_framing->format_version))
+          .bind(5, to_sql_bits(checksum64(definition)))
+          .bind_blob(6, definition);
+      MOCARC_RETURN_IF_ERROR(insert->run());
+      skeleton_id = sqlite3_last_insert_rowid(db_);
+    }
+  }
+
+  // Blobs are checked as they are inserted: a bad one rolls back everything before it.
+  auto header_framing = check_framing(clip.header, label + ": header");
+  if (!header_framing) return header_framing.error();
+  std::int64_t clip_id = 0;
+  {
+    auto insert = Statement::prepare(
+        c,
+        "INSERT INTO clips(collection_id, name, skeleton_id, source_path, source_format,"
+        " source_hash, source_bytes, frames, frame_time_s, channels, raw_f32_bytes, units,"
+        " codec, error_target_kind, error_target, max_err, mean_err, distortion, header,"
+        " header_format_version, header_checksum, metadata_bytes, stored_bytes, ingested_at)"
+        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
+        " ?18, ?19, ?20, ?21, ?22, ?23, strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+        doing);
+    if (!insert) return insert.error();
+    insert->bind(1, collection_id)
+        .bind(2, r.name)
+        .bind(3, skeleton_id)
+        .bind(4, r.source_path)
+        .bind(5, r.source_format)
+        .bind(6, r.source_hash)
+        .bind(7, r.source_bytes)
+        .bind(8, r.frames)
+        .bind(9, r.frame_time_s)
+        .bind(10, static_cast<std::int64_t>(r.channels))
+        .bind(11, r.raw_f32_bytes)
+        .bind(12, r.units)
+        .bind(13, r.codec)
+        .bind(14, r.error_target_kind)
+        .bind(15, r.error_target)
+        .bind(16, r.max_err)
+        .bind(17, r.mean_err)
+        .bind(18, r.distortion)
+        .bind_blob(19, clip.header)
+        .bind(20, static_cast<std::int64_t>(header_framing->format_version))
+        .bind(21, to_sql_bits(checksum64(clip.header)))
+        .bind(22, metadata_bytes)
+        .bind(23, stored_bytes);
+    MOCARC_RETURN_IF_ERROR(insert->run());
+    clip_id = sqlite3_last_insert_rowid(db_);
+  }
+
+  {
+    auto insert = Statement::prepare(
+        c,
+        "INSERT INTO blocks(clip_id, segment_id, stream, first_frame, frame_count,"
+        " format_version, checksum, payload) VALUES (?1, NULL, ?2, ?3, ?4, ?5, ?6, ?7)",
+        doing);
+    if (!insert) return insert.error();
+    for (std::size_t i = 0; i < clip.blocks.size(); ++i) {
+      const NewBlock& b = clip.blocks[i];
+      auto framing = check_framing(b.payload, label + ": block " + std::to_string(i) +
+                                                  " (stream '" + b.stream + "', frame " +
+                                                  std::to_string(b.first_frame) + ")");
+      if (!framing) return framing.error();
+      insert->reset();
+      insert->bind(1, clip_id)
+          .bind(2, b.stream)
+          .bind(3, b.first_frame)
+          .bind(4, b.frame_count)
+          .bind(5, static_cast<std::int64_t>(framing->format_version))
+          .bind(6, to_sql_bits(checksum64(b.payload)))
+          .bind_blob(7, b.payload);
+      MOCARC_RETURN_IF_ERROR(insert->run());
+    }
+  }
+
+  // What the replaced clip alone used (the new clip may share its skeleton: then it stays).
+  MOCARC_RETURN_IF_ERROR(delete_orphans(c, old_skeletons, old_models, std::nullopt));
+  MOCARC_RETURN_IF_ERROR(tx->commit());
+  return clip_id;
+}
+
+Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
+                                       std::int64_t count) {
+  const Connection c{db_, path_};
+  if (first < 0 || count < 0) {
+    return make_error(ErrorCode::kUsage, "clip " + std::to_string(clip_id) + ": frame range " +
+                                             std::to_string(first) + " + " + std::to_string(count) +
+                                             " is negative");
+  }
+  const std::string doing = "loading clip " + std::to_string(clip_id);
+  ClipPayload payload;
+  std::string where;
+  {
+    auto q = Statement::prepare(c, single_clip_query("c.id = ?1"), doing);
+    if (!q) return q.error();
+    q->bind(1, clip_id);
+    auto found = read_optional_record(*q);
+    if (!found) return found.error();
+    if (!found->has_value()) {
+      return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+    }
+    payload.record = std::move(**found);
+    where = "clip " + std::to_string(clip_id) + " (" +
+            clip_label(payload.record.collection, payload.record.name) + ")";
+  }
+  {
+    auto q = Statement::prepare(
+        c,
+        "SELECT s.definition, s.checksum, c.header, c.header_checksum FROM clips c"
+        " JOIN skeletons s ON s.id = c.skeleton_id WHERE c.id = ?1",
+        doing);
+    if (!q) return q.error();
+    q->bind(1, clip_id);
+    MOCARC_RETURN_IF_ERROR(q->step_row());
+    const ByteView definition = q->column_blob(0);
+    if (checksum64(definition) != from_sql_bits(q->column_int64(1))) {
+      return corrupt(where + ": skeleton " + std::to_string(payload.record.skeleton_id) +
+                     ": stored checksum mismatch");
+    }
+    auto skeleton = motion::Skeleton::deserialize(definition);
+    if (!skeleton) {
+      return make_error(skeleton.error().code, where + ": " + skeleton.error().message);
+    }
+    payload.skeleton = std::move(*skeleton);
+    const ByteView header = q->column_blob(2);
+    if (checksum64(header) != from_sql_bits(q->column_int64(3))) {
+      return corrupt(where + ": header: stored checksum mismatch");
+    }
+    payload.header.assign(header.begin(), header.end());
+  }
+  if (count == 0) return payload;
+  // [first, end) with end saturated, so that "to the end" may be passed as a huge count.
+  const std::int64_t end = count > std::numeric_limits<std::int64_t>::max() - first
+                               ? std::numeric_limits<std::int64_t>::max()
+                               : first + count;
+  auto q = Statement::prepare(
+      c,
+      "SELECT id, stream, first_frame, frame_count, checksum, payload FROM blocks"
+      " WHERE clip_id = ?1 AND first_frame < ?2 AND first_frame + frame_count > ?3"
+      " ORDER BY stream, first_frame",
+      doing);
+  if (!q) return q.error();
+  q->bind(1, clip_id).bind(2, end).bind(3, first);
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    StoredBlock block;
+    block.stream = q->column_text(1);
+    block.first_frame = q->column_int64(2);
+    block.frame_count = q->column_int64(3);
+    const ByteView blob = q->column_blob(5);
+    if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
+      return corrupt(where + " block " + std::to_string(q->column_int64(0)) + " (stream '" +
+                     block.stream + "', frame " + std::to_string(block.first_frame) +
+                     "): stored checksum mismatch");
+    }
+    block.payload.assign(blob.begin(), blob.end());
+    payload.blocks.push_back(std::move(block));
+  }
+  return payload;
+}
+
+Status Archive::remove_clip(std::int64_t clip_id) {
+  const Connection c{db_, path_};
+  const std::string doing = "removing clip " + std::to_string(clip_id);
+  auto tx = Transaction::begin(c, doing);
+  if (!tx) return tx.error();
+  auto find =
+      Statement::prepare(c, "SELECT skeleton_id, collection_id FROM clips WHERE id = ?1", doing);
+  if (!find) return find.error();
+  find->bind(1, clip_id);
+  auto row = find->step();
+  if (!row) return row.error();
+  if (!*row) return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+  const std::int64_t skeleton_id = find->column_int64(0);
+  const std::int64_t collection_id = find->column_int64(1);
+  auto models = models_of_clip(c, clip_id);
+  if (!models) return models.error();
+  auto drop = Statement::prepare(c, "DELETE FROM clips WHERE id = ?1", doing);
+  if (!drop) return drop.error();
+  drop->bind(1, clip_id);
+  MOCARC_RETURN_IF_ERROR(drop->run());
+  MOCARC_RETURN_IF_ERROR(delete_orphans(c, {skeleton_id}, *models, collection_id));
+  return tx->commit();
+}
+
+Result<StorageReport> Archive::report() {
+  const Connection c{db_, path_};
+  StorageReport report;
+  // One read transaction, so that the figures come from one snapshot even while a writer commits.
+  MOCARC_RETURN_IF_ERROR(exec(c, "BEGIN", "reading the storage report"));
+  struct EndRead {
+    sqlite3* db;
+    ~EndRead() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
+  } end_read{db_};
+
+  auto q = Statement::prepare(c, many_clips_query(""), "reading the storage report");
+  if (!q) return q.error();
+  auto records = read_records(*q);
+  if (!records) return records.error();
+  for (const ClipRecord& r : *records) {
+    report.clips += 1;
+    report.frames += r.frames;
+    report.duration_s += static_cast<double>(r.frames) * r.frame_time_s;
+    report.raw_f32_bytes += r.raw_f32_bytes;
+    report.stored_bytes += r.stored_bytes;
+    report.source_bytes += r.source_bytes;
+    // Records come ordered by collection.
+    if (report.collections.empty() || report.collections.back().collection != r.collection) {
+      report.collections.push_back(CollectionUsage{r.collection});
+    }
+    CollectionUsage& usage = report.collections.back();
+    usage.clips += 1;
+    usage.frames += r.frames;
+    usage.raw_f32_bytes += r.raw_f32_bytes;
+    usage.stored_bytes += r.stored_bytes;
+    usage.source_bytes += r.source_bytes;
+  }
+  {
+    auto s = Statement::prepare(
+        c, "SELECT COUNT(*), COALESCE(SUM(length(definition)), 0) FROM skeletons",
+        "reading the storage report");
+    if (!s) return s.error();
+    MOCARC_RETURN_IF_ERROR(s->step_row());
+    report.skeletons = s->column_int64(0);
+    report.skeleton_bytes = s->column_int64(1);
+  }
+  {
+    auto s = Statement::prepare(
+        c, "SELECT COALESCE(SUM(length(header)), 0), COALESCE(SUM(metadata_bytes), 0) FROM clips",
+        "reading the storage report");
+    if (!s) return s.error();
+    MOCARC_RETURN_IF_ERROR(s->step_row());
+    report.header_bytes = s->column_int64(0);
+    report.metadata_bytes = s->column_int64(1);
+  }
+  {
+    auto s = Statement::prepare(
+        c,
+        "SELECT stream, COUNT(*), SUM(length(payload)) FROM blocks GROUP BY stream"
+        " ORDER BY stream",
+        "reading the storage report");
+    if (!s) return s.error();
+    while (true) {
+      auto row = s->step();
+      if (!row) return row.error();
+      if (!*row) break;
+      report.streams.push_back(
+          StreamUsage{s->column_text(0), s->column_int64(1), s->column_int64(2)});
+    }
+  }
+  if (path_ != ":memory:" && !path_.empty()) {
+    std::error_code ec;
+    const auto main_bytes = std::filesystem::file_size(path_, ec);
+    if (!ec) report.db_file_bytes += static_cast<std::int64_t>(main_bytes);
+    const auto wal_bytes = std::filesystem::file_size(path_ + "-wal", ec);
+    if (!ec) report.db_file_bytes += static_cast<std::int64_t>(wal_bytes);
+  }
+  return report;
+}
+
+Result<std::vector<VerifyProblem>> Archive::verify_storage() {
+  const Connection c{db_, path_};
+  std::vector<VerifyProblem> problems;
+  {
+    auto q = Statement::prepare(c, "PRAGMA integrity_check", "checking database integrity");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      const std::string line = q->column_text(0);
+      if (line != "ok") problems.push_back({"database", "integrity check: " + line});
+    }
+  }
+  {
+    auto q = Statement::prepare(c, "PRAGMA foreign_key_check", "checking foreign keys");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      problems.push_back({"database", "row " + std::to_string(q->column_int64(1)) + " of table " +
+                                          q->column_text(0) + " refers to a missing row of " +
+                                          q->column_text(2)});
+    }
+  }
+  {
+    auto q = Statement::prepare(c,
+                                "SELECT id, content_hash, joint_count, format_version, checksum,"
+                                " definition FROM skeletons ORDER BY id",
+                                "verifying skeletons");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      const std::string where = "skeleton " + std::to_string(q->column_int64(0));
+      const ByteView definition = q->column_blob(5);
+      check_stored_blob(definition, q->column_int64(4), q->column_int64(3), where, problems);
+      if (content_hash_hex(definition) != q->column_text(1)) {
+        problems.push_back({where, "content hash does not match the definition"});
+      }
+      auto skeleton = motion::Skeleton::deserialize(definition);
+      if (!skeleton) {
+        problems.push_back({where, skeleton.error().message});
+      } else if (skeleton->joint_count() != q->column_int64(2)) {
+        problems.push_back({where, "joint_count column says " + std::to_string(q->column_int64(2)) +
+                                       ", the definition has " +
+                                       std::to_string(skeleton->joint_count())});
+      }
+    }
+  }
+  {
+    auto q = Statement::prepare(
+        c,
+        "SELECT c.id, col.name, c.name, c.header_format_version, c.header_checksum, c.header"
+        " FROM clips c LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
+        "verifying clip headers");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      const std::string where = "clip " + std::to_string(q->column_int64(0)) + " (" +
+                                clip_label(q->column_text(1), q->column_text(2)) + ") header";
+      check_stored_blob(q->column_blob(5), q->column_int64(4), q->column_int64(3), where, problems);
+    }
+  }
+  {
+    auto q = Statement::prepare(
+        c,
+        "SELECT b.id, b.clip_id, col.name, c.name, b.stream, b.first_frame, b.format_version,"
+        " b.checksum, b.payload FROM blocks b LEFT JOIN clips c ON c.id = b.clip_id"
+        " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY b.clip_id, b.id",
+        "verifying blocks");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      const std::string where = "clip " + std::to_string(q->column_int64(1)) + " (" +
+                                clip_label(q->column_text(2), q->column_text(3)) + ") block " +
+                                std::to_string(q->column_int64(0));
+      const std::size_t before = problems.size();
+      check_stored_blob(q->column_blob(8), q->column_int64(7), q->column_int64(6), where, problems);
+      for (std::size_t i = before; i < problems.size(); ++i) {
+        problems[i].what = "stream '" + q->column_text(4) + "', frame " +
+                           std::to_string(q->column_int64(5)) + ": " + problems[i].what;
+      }
+    }
+  }
+  {
+    auto q = Statement::prepare(c,
+                                "SELECT id, format_version, checksum, payload FROM models"
+                                " ORDER BY id",
+                                "verifying models");
+    if (!q) return q.error();
+    while (true) {
+      auto row = q->step();
+      if (!row) {
+        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
+        break;
+      }
+      if (!*row) break;
+      check_stored_blob(q->column_blob(3), q->column_int64(2), q->column_int64(1),
+                        "model " + std::to_string(q->column_int64(0)), problems);
+    }
+  }
+  return problems;
+}
+
+}  // namespace mocarc::store
