@@ -44,5 +44,6 @@ CommandBody setup_extract(CLI::App& app);
 CommandBody setup_report(CLI::App& app);
 CommandBody setup_verify(CLI::App& app);
 CommandBody setup_rm(CLI::App& app);
+CommandBody setup_bench(CLI::App& app);
 
 }  // namespace mocarc::cli

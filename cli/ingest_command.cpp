@@ -16,7 +16,7 @@ struct IngestArgs {
   std::string units;
   std::string tolerance;
   std::string distortion;
-  std::string codec = "reference";
+  std::string codec = "pga";
   std::string shared_models = "on";
   std::string asf;
   int jobs = 0;

@@ -16,6 +16,8 @@ enum class BlobKind : std::uint16_t {
   kSkeleton = 1,
   kReferenceHeader = 2,
   kReferenceBlock = 3,
+  kPgaHeader = 4,
+  kPgaBlock = 5,
 };
 
 Bytes frame_blob(BlobKind kind, std::uint16_t format_version, ByteView payload);

@@ -18,7 +18,7 @@ struct IngestOptions {
   std::string collection = "default";
   std::string units;  // "" when not declared
   TargetSpec target = default_target();
-  std::string codec = "reference";
+  std::string codec = "pga";
   bool replace = false;
   int jobs = 0;  // 0: the machine's cores
   std::optional<std::string> asf;

@@ -1,0 +1,1033 @@
+#include "codec/pga_codec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "codec/step_allocation.h"
+#include "codec/symbol_coding.h"
+#include "core/blob.h"
+#include "math/ik.h"
+#include "math/pga.h"
+#include "math/pyramid.h"
+#include "math/so3.h"
+#include "motion/euler.h"
+#include "motion/kinematics.h"
+
+namespace mocarc::codec {
+
+namespace {
+
+constexpr double kDirectionStep = 1.0 / 4096;  // quantisation of the unit principal directions
+constexpr int kMaxComponents = 24;
+constexpr int kMaxPyramidLevels = 10;
+constexpr std::uint32_t kMaxBlockFrames = 4096;
+
+enum StreamId : std::uint8_t {
+  kRoot = 0,
+  kCoefficients = 1,
+  kEndJoints = 2,
+  kTranslations = 3,
+  kResiduals = 4
+};
+constexpr const char* kStreamNames[] = {"root", "coefficients", "end_joints", "translations",
+                                        "residuals"};
+
+Error corrupt(const std::string& message) {
+  return make_error(ErrorCode::kCorrupt, "pga: " + message);
+}
+
+// What the skeleton fixes: derived alike by encoder and decoder.
+struct SkeletonLayout {
+  std::vector<int> governed;       // non-root joints with rotation channels
+  std::vector<int> subset_joints;  // joints with 1 or 2 rotation channels
+  std::vector<int> parents;
+  std::vector<math::IkTarget> targets;  // the extremities: every leaf (its End Site if any)
+  int root_slot = -1;                   // translated slot of joint 0, or -1
+  std::vector<int> other_slots;         // translated slots of the other joints
+  std::vector<int> slot_joint;          // joint of each translated slot
+};
+
+SkeletonLayout layout_of(const motion::Skeleton& s) {
+  SkeletonLayout l;
+  std::vector<int> children(s.joint_count(), 0);
+  for (int j = 0; j < s.joint_count(); ++j) {
+    l.parents.push_back(s.joints[j].parent);
+    if (s.joints[j].parent >= 0) ++children[s.joints[j].parent];
+  }
+  int slot = 0;
+  for (int j = 0; j < s.joint_count(); ++j) {
+    const motion::RotationOrder order = s.rotation_order(j);
+    if (j > 0 && order.count > 0) l.governed.push_back(j);
+    if (order.count == 1 || order.count == 2) l.subset_joints.push_back(j);
+    if (children[j] == 0 && j > 0) {
+      l.targets.push_back({j, s.joints[j].end_site.value_or(Eigen::Vector3d::Zero())});
+    }
+    if (s.has_translation(j)) {
+      if (j == 0) {
+        l.root_slot = slot;
+      } else {
+        l.other_slots.push_back(slot);
+      }
+      l.slot_joint.push_back(j);
+      ++slot;
+    }
+  }
+  return l;
+}
+
+// Everything the header holds.
+struct Params {
+  std::uint32_t frame_count = 0;
+  std::uint32_t block_frames = 256;
+  double frame_time_s = 0.0;
+  PgaVariant variant = PgaVariant::kCoefficients;
+  math::PgaModel model;  // dequantised, k columns
+  // Stored model symbols (for writing the header).
+  std::vector<float> mean_rotvec;               // 3n
+  std::vector<std::int32_t> direction_symbols;  // 3n x k, column-major
+  std::vector<float> variances;                 // k
+  double root_position_step = 1.0;
+  double root_rotation_step = 1.0;
+  double coefficient_step = 1.0;               // kCoefficients
+  double target_step = 1.0;                    // kIk
+  double translation_step = 1.0;               // moving non-root translations
+  std::vector<std::uint8_t> slot_moving;       // per other slot: 1 = stream, 0 = constant
+  std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
+  bool residuals = false;
+  std::vector<double> residual_steps;  // per governed joint
+
+  int k() const { return model.component_count(); }
+};
+
+int pyramid_levels(std::size_t n) {
+  int levels = 0;
+  while (levels < kMaxPyramidLevels && (std::size_t{2} << levels) < n) ++levels;
+  return levels;
+}
+
+math::PyramidQuantisation unit_quantisation(std::size_t n, double step) {
+  math::PyramidQuantisation q;
+  q.levels = pyramid_levels(n);
+  q.coarse_step = step;
+  q.detail_steps.assign(q.levels, step);
+  return q;
+}
+
+// Symbols of a quantised pyramid, coarse first, then levels finest first.
+void append_symbols(const math::QuantisedPyramid& p, std::vector<std::int32_t>& out) {
+  out.insert(out.end(), p.coarse_symbols.begin(), p.coarse_symbols.end());
+  for (const auto& level : p.detail_symbols) out.insert(out.end(), level.begin(), level.end());
+}
+
+std::size_t symbol_count(std::size_t n, int dimension) {
+  const int levels = pyramid_levels(n);
+  std::size_t count = math::pyramid_coarse_count(n, levels);
+  for (int l = 1; l <= levels; ++l) count += math::pyramid_detail_count(n, l);
+  return count * dimension;
+}
+
+// Rebuilds a pyramid of `dimension` components over n samples from symbols at `pos`.
+math::QuantisedPyramid take_pyramid(const std::vector<std::int32_t>& symbols, std::size_t& pos,
+                                    std::size_t n, int dimension, bool rotations, double step) {
+  math::QuantisedPyramid p;
+  p.rotations = rotations;
+  p.dimension = dimension;
+  p.sample_count = n;
+  p.quantisation = unit_quantisation(n, step);
+  const int levels = p.quantisation.levels;
+  const std::size_t coarse = math::pyramid_coarse_count(n, levels) * dimension;
+  p.coarse_symbols.assign(symbols.begin() + pos, symbols.begin() + pos + coarse);
+  pos += coarse;
+  for (int l = 1; l <= levels; ++l) {
+    const std::size_t c = math::pyramid_detail_count(n, l) * dimension;
+    p.detail_symbols.emplace_back(symbols.begin() + pos, symbols.begin() + pos + c);
+    pos += c;
+  }
+  return p;
+}
+
+// The decoded content of one block, before assembly into frames.
+struct BlockSignals {
+  Eigen::MatrixXd root_position;                  // 3 x n
+  std::vector<Eigen::Quaterniond> root_rotation;  // n
+  Eigen::MatrixXd coefficients;                   // k x n (kCoefficients)
+  Eigen::MatrixXd targets;                        // 3m x n (kIk)
+  Eigen::MatrixXd translations;                   // 3 x moving x n, normalised back to units
+  Eigen::MatrixXd residuals;                      // 3 governed x n, radians
+};
+
+// Frames [0, n) of a block from its signals; writes into `clip` at `first`. Shared by the
+// decoder and by the encoder's closed loop, so both see the same numbers.
+struct Assembler {
+  const motion::Skeleton& skeleton;
+  const SkeletonLayout& layout;
+  const Params& params;
+  std::optional<math::IkProblem> ik;
+
+  Assembler(const motion::Skeleton& s, const SkeletonLayout& l, const Params& p)
+      : skeleton(s), layout(l), params(p) {
+    if (p.variant == PgaVariant::kIk && !layout.governed.empty() && p.k() > 0) {
+      math::IkSettings settings;
+      settings.max_iterations = 6;
+      settings.prior_weight = 1e-6;
+      settings.form = math::PgaForm::kProduct;
+      auto problem =
+          math::IkProblem::create(layout.parents, p.model, p.k(), layout.targets, settings);
+      if (problem) ik.emplace(std::move(*problem));
+    }
+  }
+
+  // Base pose (no residuals) of block frames.
+  void base(const BlockSignals& s, std::size_t n, motion::Clip& clip, std::size_t first) const {
+    const int joints = skeleton.joint_count();
+    std::vector<Eigen::Vector3d> local_t(joints);
+    for (int j = 0; j < joints; ++j) local_t[j] = skeleton.joints[j].offset;
+    std::vector<Eigen::Quaterniond> local_r(joints, Eigen::Quaterniond::Identity());
+    std::optional<math::IkWorkspace> workspace;
+    Eigen::VectorXd t = Eigen::VectorXd::Zero(params.k());
+    if (ik) workspace.emplace(ik->make_workspace());
+    std::vector<Eigen::Vector3d> target_points(layout.targets.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t f = first + i;
+      Eigen::Quaterniond* rot = clip.frame_rotations(f);
+      Eigen::Vector3d* tr = clip.frame_translations(f);
+      for (int j = 0; j < joints; ++j) rot[j] = Eigen::Quaterniond::Identity();
+      rot[0] = s.root_rotation[i];
+      std::size_t moving = 0;
+      for (std::size_t o = 0; o < layout.other_slots.size(); ++o) {
+        const int slot = layout.other_slots[o];
+        tr[slot] = params.slot_moving[o]
+                       ? Eigen::Vector3d(s.translations.block<3, 1>(3 * moving++, i))
+                       : params.slot_constant[o];
+        local_t[layout.slot_joint[slot]] = tr[slot];
+      }
+      if (layout.root_slot >= 0) tr[layout.root_slot] = s.root_position.col(i);
+      if (params.k() == 0) continue;
+      if (params.variant == PgaVariant::kCoefficients) {
+        math::pga_reconstruct_linear(params.model, s.coefficients.col(i), rot);
+      } else if (ik) {
+        for (std::size_t e = 0; e < target_points.size(); ++e)
+          target_points[e] = s.targets.block<3, 1>(3 * e, i);
+        math::IkFrame frame;
+        frame.local_rotations = local_r.data();
+        frame.local_translations = local_t.data();
+        frame.root_rotation = s.root_rotation[i];
+        frame.root_position = s.root_position.col(i);
+        frame.targets = target_points.data();
+        ik->solve(frame, t, *workspace);  // warm start: the previous frame's t
+        math::pga_reconstruct(params.model, t, rot);
+      }
+    }
+  }
+
+  void add_residuals(const BlockSignals& s, std::size_t n, motion::Clip& clip,
+                     std::size_t first) const {
+    if (!params.residuals) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      Eigen::Quaterniond* rot = clip.frame_rotations(first + i);
+      for (std::size_t g = 0; g < layout.governed.size(); ++g) {
+        const int j = layout.governed[g];
+        rot[j] = rot[j] * math::so3_exp(s.residuals.block<3, 1>(3 * g, i));
+      }
+    }
+  }
+
+  // Joints with 1 or 2 rotation channels can only show rotations of that form: project there,
+  // so that what is measured is what a BVH export holds.
+  void project_subsets(std::size_t n, motion::Clip& clip, std::size_t first) const {
+    for (int j : layout.subset_joints) {
+      const motion::RotationOrder order = skeleton.rotation_order(j);
+      for (std::size_t i = 0; i < n; ++i) {
+        Eigen::Quaterniond& q = clip.frame_rotations(first + i)[j];
+        double angles[3];
+        motion::quaternion_to_euler(order, q, angles);
+        q = motion::euler_to_quaternion(order, angles);
+      }
+    }
+  }
+};
+
+std::size_t moving_count(const Params& p) {
+  return static_cast<std::size_t>(std::count(p.slot_moving.begin(), p.slot_moving.end(), 1));
+}
+
+// --- header -------------------------------------------------------------------------------------
+
+Bytes write_header(const Params& p, const SkeletonLayout& l) {
+  ByteWriter w;
+  w.varint(p.frame_count);
+  w.f64(p.frame_time_s);
+  w.varint(p.block_frames);
+  w.u8(static_cast<std::uint8_t>(p.variant));
+  w.varint(l.governed.size());
+  w.varint(p.k());
+  for (float v : p.mean_rotvec) w.f32(v);
+  write_symbols(p.direction_symbols, 19, w);
+  for (float v : p.variances) w.f32(v);
+  w.f64(p.root_position_step);
+  w.f64(p.root_rotation_step);
+  w.f64(p.coefficient_step);
+  w.f64(p.target_step);
+  w.f64(p.translation_step);
+  w.varint(p.slot_moving.size());
+  for (std::size_t o = 0; o < p.slot_moving.size(); ++o) {
+    w.u8(p.slot_moving[o]);
+    if (!p.slot_moving[o]) {
+      for (int a = 0; a < 3; ++a) w.f64(p.slot_constant[o][a]);
+    }
+  }
+  w.u8(p.residuals ? 1 : 0);
+  if (p.residuals) {
+    for (double s : p.residual_steps) w.f64(s);
+  }
+  return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
+}
+
+bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
+
+// The dequantised model from its stored symbols: the one both sides use.
+void dequantise_model(Params& p, const std::vector<int>& governed) {
+  const int n = static_cast<int>(governed.size());
+  const int k = static_cast<int>(p.variances.size());
+  p.model = math::PgaModel{};
+  p.model.joints = governed;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d v(p.mean_rotvec[3 * i], p.mean_rotvec[3 * i + 1],
+                            p.mean_rotvec[3 * i + 2]);
+    p.model.mean.push_back(math::so3_exp(v));
+  }
+  p.model.directions.resize(3 * n, k);
+  for (int c = 0; c < k; ++c) {
+    for (int r = 0; r < 3 * n; ++r)
+      p.model.directions(r, c) = p.direction_symbols[c * 3 * n + r] * kDirectionStep;
+  }
+  p.model.variances.resize(k);
+  double total = 0.0;
+  for (int c = 0; c < k; ++c)
+    total += p.model.variances[c] = std::max<double>(p.variances[c], 1e-12);
+  p.model.total_variance = total;
+}
+
+Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t total_frames) {
+  auto opened = open_blob(header, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
+  if (!opened) return opened.error();
+  ByteReader r(opened->payload, "pga header");
+  Params p;
+  std::uint64_t frames = 0, block = 0, governed = 0, k = 0, slots = 0;
+  std::uint8_t variant = 0, residuals = 0;
+  if (!r.varint(frames) || !r.f64(p.frame_time_s) || !r.varint(block) || !r.u8(variant) ||
+      !r.varint(governed) || !r.varint(k)) {
+    return r.error();
+  }
+  if (frames != total_frames)
+    return corrupt("header holds " + std::to_string(frames) + " frames, the clip " +
+                   std::to_string(total_frames));
+  if (block == 0 || block > kMaxBlockFrames)
+    return corrupt("block size " + std::to_string(block) + " out of range");
+  if (variant > 1) return corrupt("unknown variant " + std::to_string(variant));
+  if (governed != l.governed.size())
+    return corrupt("header governs " + std::to_string(governed) + " joints, the skeleton has " +
+                   std::to_string(l.governed.size()));
+  if (k > kMaxComponents || k > 3 * governed)
+    return corrupt("impossible component count " + std::to_string(k));
+  p.frame_count = static_cast<std::uint32_t>(frames);
+  p.block_frames = static_cast<std::uint32_t>(block);
+  p.variant = static_cast<PgaVariant>(variant);
+  p.mean_rotvec.resize(3 * governed);
+  for (float& v : p.mean_rotvec) {
+    if (!r.f32(v)) return r.error();
+    if (!std::isfinite(v)) return corrupt("non-finite model mean");
+  }
+  if (Status st = read_symbols(r, 3 * governed * k, p.direction_symbols, "pga header directions");
+      !st)
+    return st.error();
+  p.variances.resize(k);
+  for (float& v : p.variances) {
+    if (!r.f32(v)) return r.error();
+    if (!(v >= 0.0f) || !std::isfinite(v)) return corrupt("bad model variance");
+  }
+  if (!r.f64(p.root_position_step) || !r.f64(p.root_rotation_step) || !r.f64(p.coefficient_step) ||
+      !r.f64(p.target_step) || !r.f64(p.translation_step) || !r.varint(slots)) {
+    return r.error();
+  }
+  for (double s : {p.root_position_step, p.root_rotation_step, p.coefficient_step, p.target_step,
+                   p.translation_step}) {
+    if (!positive_finite(s)) return corrupt("bad quantisation step");
+  }
+  if (slots != l.other_slots.size()) return corrupt("translation slots do not match the skeleton");
+  p.slot_moving.resize(slots);
+  p.slot_constant.assign(slots, Eigen::Vector3d::Zero());
+  for (std::size_t o = 0; o < slots; ++o) {
+    if (!r.u8(p.slot_moving[o]) || p.slot_moving[o] > 1)
+      return p.slot_moving[o] > 1 ? corrupt("bad slot flag") : r.error();
+    if (!p.slot_moving[o]) {
+      for (int a = 0; a < 3; ++a) {
+        if (!r.f64(p.slot_constant[o][a])) return r.error();
+      }
+      if (!p.slot_constant[o].allFinite()) return corrupt("non-finite constant translation");
+    }
+  }
+  if (!r.u8(residuals) || residuals > 1)
+    return residuals > 1 ? corrupt("bad residual flag") : r.error();
+  p.residuals = residuals == 1;
+  if (p.residuals) {
+    p.residual_steps.resize(governed);
+    for (double& s : p.residual_steps) {
+      if (!r.f64(s)) return r.error();
+      if (!positive_finite(s)) return corrupt("bad residual step");
+    }
+  }
+  if (!r.at_end()) return corrupt("trailing bytes in the header");
+  dequantise_model(p, l.governed);
+  return p;
+}
+
+// --- blocks -------------------------------------------------------------------------------------
+
+struct StreamLayout {
+  StreamId id;
+  int dimension;  // of the R^d pyramid (the root stream also holds an SO(3) pyramid)
+};
+
+std::vector<StreamLayout> streams_of(const Params& p, const SkeletonLayout& l) {
+  std::vector<StreamLayout> s = {{kRoot, 3}};
+  if (p.k() > 0) {
+    if (p.variant == PgaVariant::kCoefficients) {
+      s.push_back({kCoefficients, p.k()});
+    } else {
+      s.push_back({kEndJoints, 3 * static_cast<int>(l.targets.size())});
+    }
+  }
+  const std::size_t moving = moving_count(p);
+  if (moving > 0) s.push_back({kTranslations, 3 * static_cast<int>(moving)});
+  if (p.residuals && !l.governed.empty())
+    s.push_back({kResiduals, 3 * static_cast<int>(l.governed.size())});
+  return s;
+}
+
+std::size_t stream_symbol_count(const StreamLayout& s, std::size_t n) {
+  return symbol_count(n, s.dimension) + (s.id == kRoot ? symbol_count(n, 3) : 0);
+}
+
+Bytes write_block(StreamId id, std::uint32_t first, std::uint32_t count,
+                  const std::vector<std::int32_t>& symbols, int zstd_level) {
+  ByteWriter w;
+  w.u8(id);
+  w.varint(first);
+  w.varint(count);
+  write_symbols(symbols, zstd_level, w);
+  return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
+}
+
+// Divides each row of `samples` by its step: the pyramid then quantises with step 1.
+Eigen::MatrixXd normalised(const Eigen::MatrixXd& samples, const std::vector<double>& row_steps) {
+  Eigen::MatrixXd out = samples;
+  for (Eigen::Index r = 0; r < out.rows(); ++r) out.row(r) /= row_steps[r];
+  return out;
+}
+
+void denormalise(Eigen::MatrixXd& m, const std::vector<double>& row_steps) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r) m.row(r) *= row_steps[r];
+}
+
+std::vector<double> residual_row_steps(const Params& p) {
+  std::vector<double> steps;
+  for (double s : p.residual_steps) steps.insert(steps.end(), 3, s);
+  return steps;
+}
+
+// Decodes a vector pyramid of `rows` components at unit step and scales rows back.
+Status decode_rows(const math::QuantisedPyramid& q, const std::vector<double>& row_steps,
+                   Eigen::MatrixXd& out) {
+  out.resize(q.dimension, static_cast<Eigen::Index>(q.sample_count));
+  MOCARC_RETURN_IF_ERROR(math::decode(q, out));
+  denormalise(out, row_steps);
+  return Status::success();
+}
+
+// --- encoder ------------------------------------------------------------------------------------
+
+struct Source {
+  const motion::Skeleton& skeleton;
+  const motion::Clip& clip;
+  SkeletonLayout layout;
+  std::vector<Eigen::Vector3d> root_position;
+  std::vector<Eigen::Quaterniond> root_rotation;
+  Eigen::MatrixXd coefficients;  // K x F, first-order projections on the full quantised model
+  Eigen::MatrixXd targets;       // 3m x F
+  Eigen::MatrixXd translations;  // 3 moving x F (all other slots; constant ones unused)
+  std::vector<Eigen::Vector3d> positions;  // F x points, original global positions
+  std::vector<Eigen::Vector3d> mean_position;
+  double spread = 0.0;  // ||A - E(A)||_F^2
+  int points = 0;
+};
+
+struct Trial {
+  std::vector<EncodedBlock> blocks;
+  motion::Clip decoded;
+  motion::ErrorStats stats;
+  std::size_t bytes = 0;
+};
+
+class Encoder {
+ public:
+  Encoder(const motion::Skeleton& skeleton, const motion::Clip& clip, const PgaOptions& options)
+      : source_{skeleton, clip, layout_of(skeleton), {}, {}, {}, {}, {}, {}, {}, 0.0, 0},
+        options_(options) {}
+
+  Result<EncodedClip> run(const ErrorTarget& target);
+
+ private:
+  Status prepare();
+  Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
+                    double multiplier) const;
+  Trial trial(const Params& p, int zstd_level, bool want_blocks) const;
+  motion::ErrorStats measure(const motion::Clip& decoded) const;
+  // RMS distance of the points from their mean positions: the scale of d.
+  double rms_spread() const {
+    return std::sqrt(source_.spread /
+                     std::max<double>(1.0, double(base_.frame_count) * source_.points));
+  }
+  bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const {
+    return t.kind == ErrorTargetKind::kTolerance ? s.max_err <= t.value : s.d <= t.value;
+  }
+  // The largest multiplier (on a doubling/bisection grid) whose trial meets the target.
+  std::optional<std::pair<double, Trial>> search(PgaVariant variant, int k, bool residuals,
+                                                 const ErrorTarget& target) const;
+
+  Source source_;
+  PgaOptions options_;
+  Params base_;  // model (all components), slots, block size
+  std::vector<double> reach_;
+  ChannelSteps tolerance_steps_;
+};
+
+Status Encoder::prepare() {
+  const motion::Clip& clip = source_.clip;
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const SkeletonLayout& l = source_.layout;
+  const std::size_t F = clip.frame_count;
+  base_.frame_count = static_cast<std::uint32_t>(F);
+  base_.frame_time_s = clip.frame_time_s;
+  // Blocks of about block_seconds, a power of two frames.
+  const double frames_per_block = options_.block_seconds / std::max(clip.frame_time_s, 1e-6);
+  std::uint32_t block = 16;
+  while (block < kMaxBlockFrames && block * 1.5 < frames_per_block) block *= 2;
+  base_.block_frames = block;
+
+  const motion::ForwardKinematics fk(skeleton);
+  source_.points = fk.point_count();
+  source_.positions = fk.all_positions(clip);
+  source_.mean_position.assign(source_.points, Eigen::Vector3d::Zero());
+  for (std::size_t f = 0; f < F; ++f) {
+    for (int p = 0; p < source_.points; ++p)
+      source_.mean_position[p] += source_.positions[f * source_.points + p];
+  }
+  for (auto& m : source_.mean_position) m /= std::max<double>(1.0, static_cast<double>(F));
+  for (std::size_t f = 0; f < F; ++f) {
+    for (int p = 0; p < source_.points; ++p) {
+      source_.spread +=
+          (source_.positions[f * source_.points + p] - source_.mean_position[p]).squaredNorm();
+    }
+  }
+
+  source_.root_position.resize(F);
+  source_.root_rotation.resize(F);
+  for (std::size_t f = 0; f < F; ++f) {
+    source_.root_position[f] = source_.positions[f * source_.points];
+    source_.root_rotation[f] = clip.frame_rotations(f)[0];
+  }
+  // Non-root translations: constant ones go to the header.
+  const std::size_t slots = clip.translated_joints.size();
+  base_.slot_moving.assign(l.other_slots.size(), 0);
+  base_.slot_constant.assign(l.other_slots.size(), Eigen::Vector3d::Zero());
+  std::vector<int> moving_slots;
+  for (std::size_t o = 0; o < l.other_slots.size(); ++o) {
+    const int slot = l.other_slots[o];
+    const Eigen::Vector3d first =
+        F > 0 ? clip.translations[slot] : skeleton.joints[l.slot_joint[slot]].offset;
+    bool constant = true;
+    for (std::size_t f = 1; f < F && constant; ++f)
+      constant = clip.translations[f * slots + slot] == first;
+    base_.slot_moving[o] = constant ? 0 : 1;
+    base_.slot_constant[o] = first;
+    if (!constant) moving_slots.push_back(slot);
+  }
+  source_.translations.resize(3 * moving_slots.size(), F);
+  for (std::size_t f = 0; f < F; ++f) {
+    for (std::size_t m = 0; m < moving_slots.size(); ++m) {
+      source_.translations.block<3, 1>(3 * m, f) = clip.translations[f * slots + moving_slots[m]];
+    }
+  }
+  // End-joint targets.
+  source_.targets.resize(3 * l.targets.size(), F);
+  {
+    std::vector<int> end_site_index(skeleton.joint_count(), -1);
+    int next = skeleton.joint_count();
+    for (int j = 0; j < skeleton.joint_count(); ++j) {
+      if (skeleton.joints[j].end_site) end_site_index[j] = next++;
+    }
+    for (std::size_t e = 0; e < l.targets.size(); ++e) {
+      const int j = l.targets[e].joint;
+      const int point = end_site_index[j] >= 0 ? end_site_index[j] : j;
+      for (std::size_t f = 0; f < F; ++f)
+        source_.targets.block<3, 1>(3 * e, f) = source_.positions[f * source_.points + point];
+    }
+  }
+
+  // The model, quantised as stored; the coefficients project onto the quantised model.
+  const int n = static_cast<int>(l.governed.size());
+  if (n > 0 && F > 0) {
+    math::PgaSettings settings;
+    settings.max_components = std::min<int>({kMaxComponents, 3 * n, static_cast<int>(F)});
+    auto model =
+        math::build_pga(clip.rotations.data(), F, skeleton.joint_count(), l.governed, settings);
+    if (!model) return model.error();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d v = math::so3_log(model->mean[i]);
+      for (int a = 0; a < 3; ++a) base_.mean_rotvec.push_back(static_cast<float>(v[a]));
+    }
+    const int K = model->component_count();
+    for (int c = 0; c < K; ++c) {
+      for (int r = 0; r < 3 * n; ++r) {
+        base_.direction_symbols.push_back(
+            static_cast<std::int32_t>(std::nearbyint(model->directions(r, c) / kDirectionStep)));
+      }
+      base_.variances.push_back(static_cast<float>(model->variances[c]));
+    }
+    dequantise_model(base_, l.governed);
+    source_.coefficients.resize(K, F);
+    Eigen::VectorXd t(K);
+    for (std::size_t f = 0; f < F; ++f) {
+      math::pga_project(base_.model, clip.frame_rotations(f), t);
+      source_.coefficients.col(f) = t;
+    }
+  } else {
+    base_.mean_rotvec.assign(3 * l.governed.size(), 0.0f);  // no frames: an identity mean, k = 0
+    dequantise_model(base_, l.governed);
+  }
+  reach_ = rotation_reach(skeleton, clip);
+  return Status::success();
+}
+
+// Truncates the model to k components and sets the steps for `multiplier`.
+Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
+                           double multiplier) const {
+  Params p = base_;
+  p.variant = variant;
+  const int n = static_cast<int>(source_.layout.governed.size());
+  p.variances.resize(k);
+  p.direction_symbols.resize(static_cast<std::size_t>(3 * n) * k);
+  dequantise_model(p, source_.layout.governed);
+  const double root_reach = std::max(reach_.empty() ? 1.0 : reach_[0], 1e-9);
+  if (target.kind == ErrorTargetKind::kDistortion && !residuals) {
+    // d is an RMS error relative to the motion's RMS spread: steps start at that error.
+    const double e = std::max(target.value / 100.0 * rms_spread(), 1e-9) * multiplier;
+    p.root_position_step = e;
+    p.root_rotation_step = e / root_reach;
+    p.coefficient_step = e / root_reach;
+    p.target_step = e;
+    p.translation_step = e;
+    p.residuals = false;
+    p.residual_steps.clear();
+  } else {
+    // With residuals (always under a tolerance), the steps of the reference codec's bound
+    // (step_allocation.h, computed for the tolerance or for an equivalent of d), in tangent form:
+    // a rotation vector quantised with step s
+    // per component errs by at most sqrt(3) s / 2, as an Euler triple with step s / sqrt(3).
+    const motion::Skeleton& s = source_.skeleton;
+    const double to_rad = std::numbers::pi / 180.0;
+    auto joint_rotation_step = [&](int j, bool& scalable) {
+      double step = std::numeric_limits<double>::infinity();
+      scalable = false;
+      const int first = [&] {
+        int c = 0;
+        for (int i = 0; i < j; ++i) c += static_cast<int>(s.joints[i].channels.size());
+        return c;
+      }();
+      for (std::size_t c = 0; c < s.joints[j].channels.size(); ++c) {
+        if (motion::is_rotation(s.joints[j].channels[c])) {
+          step = std::min(step, tolerance_steps_.step[first + c]);
+          scalable = scalable || tolerance_steps_.scalable[first + c];
+        }
+      }
+      return std::isfinite(step) ? step * to_rad * std::sqrt(3.0) : kFreeRotationStepDeg * to_rad;
+    };
+    double min_position = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < tolerance_steps_.step.size(); ++c) {
+      int joint = 0, seen = 0;
+      while (seen + static_cast<int>(s.joints[joint].channels.size()) <= static_cast<int>(c))
+        seen += static_cast<int>(s.joints[joint++].channels.size());
+      if (!motion::is_rotation(s.joints[joint].channels[c - seen]))
+        min_position = std::min(min_position, tolerance_steps_.step[c]);
+    }
+    if (!std::isfinite(min_position)) min_position = target.value;
+    bool scalable = true;
+    p.root_position_step = min_position * multiplier;
+    p.root_rotation_step = (s.rotation_order(0).count > 0 ? joint_rotation_step(0, scalable)
+                                                          : target.value / root_reach) *
+                           multiplier;
+    p.translation_step = min_position * multiplier;
+    p.residuals = n > 0;
+    p.residual_steps.clear();
+    double smallest = std::numeric_limits<double>::infinity();
+    for (int j : source_.layout.governed) {
+      const double step = joint_rotation_step(j, scalable);
+      p.residual_steps.push_back(scalable ? step * multiplier : step);
+      smallest = std::min(smallest, p.residual_steps.back());
+    }
+    // The base only predicts; residuals carry the precision. A coarse base costs little.
+    p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
+    p.target_step = 4.0 * p.root_position_step;
+  }
+  return p;
+}
+
+Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
+  Trial out;
+  const SkeletonLayout& l = source_.layout;
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const std::size_t F = p.frame_count;
+  motion::Clip& decoded = out.decoded;
+  decoded.frame_time_s = p.frame_time_s;
+  decoded.joint_count = skeleton.joint_count();
+  decoded.translated_joints = source_.clip.translated_joints;
+  decoded.resize(F);
+  const Assembler assembler(skeleton, l, p);
+  const std::vector<StreamLayout> streams = streams_of(p, l);
+  const int k = p.k();
+  const std::vector<double> coefficient_steps(k, p.coefficient_step);
+  const std::vector<double> target_steps(3 * l.targets.size(), p.target_step);
+  const std::vector<double> translation_steps(source_.translations.rows(), p.translation_step);
+  const std::vector<double> position_steps(3, p.root_position_step);
+  const std::vector<double> residual_steps = residual_row_steps(p);
+
+  for (std::size_t first = 0; first < F; first += p.block_frames) {
+    const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
+    const auto cols = [&](const Eigen::MatrixXd& m) { return m.middleCols(first, n); };
+    BlockSignals s;
+    std::vector<std::vector<std::int32_t>> symbols(5);
+    auto code_rows = [&](StreamId id, const Eigen::MatrixXd& samples,
+                         const std::vector<double>& steps, Eigen::MatrixXd& recon) {
+      math::QuantisedPyramid q;
+      Eigen::MatrixXd r;
+      (void)math::encode_closed_loop(normalised(samples, steps), unit_quantisation(n, 1.0), &q, &r);
+      denormalise(r, steps);
+      recon = std::move(r);
+      append_symbols(q, symbols[id]);
+    };
+    // Root: position then orientation.
+    Eigen::MatrixXd root(3, n);
+    for (std::size_t i = 0; i < n; ++i) root.col(i) = source_.root_position[first + i];
+    code_rows(kRoot, root, position_steps, s.root_position);
+    {
+      math::QuantisedPyramid q;
+      (void)math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
+                                     unit_quantisation(n, p.root_rotation_step), &q,
+                                     &s.root_rotation);
+      append_symbols(q, symbols[kRoot]);
+    }
+    if (k > 0 && p.variant == PgaVariant::kCoefficients) {
+      code_rows(kCoefficients, cols(source_.coefficients).topRows(k), coefficient_steps,
+                s.coefficients);
+    }
+    if (k > 0 && p.variant == PgaVariant::kIk)
+      code_rows(kEndJoints, cols(source_.targets), target_steps, s.targets);
+    if (source_.translations.rows() > 0)
+      code_rows(kTranslations, cols(source_.translations), translation_steps, s.translations);
+    assembler.base(s, n, decoded, first);
+    if (p.residuals && !l.governed.empty()) {
+      Eigen::MatrixXd residual(3 * l.governed.size(), n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Quaterniond* base = decoded.frame_rotations(first + i);
+        const Eigen::Quaterniond* original = source_.clip.frame_rotations(first + i);
+        for (std::size_t g = 0; g < l.governed.size(); ++g) {
+          const int j = l.governed[g];
+          residual.block<3, 1>(3 * g, i) = math::so3_log_at(base[j], original[j]);
+        }
+      }
+      code_rows(kResiduals, residual, residual_steps, s.residuals);
+      assembler.add_residuals(s, n, decoded, first);
+    }
+    assembler.project_subsets(n, decoded, first);
+    for (const StreamLayout& stream : streams) {
+      if (!want_blocks && zstd_level <= 0) continue;
+      Bytes blob = write_block(stream.id, static_cast<std::uint32_t>(first),
+                               static_cast<std::uint32_t>(n), symbols[stream.id], zstd_level);
+      out.bytes += blob.size();
+      if (want_blocks) {
+        out.blocks.push_back({kStreamNames[stream.id], static_cast<std::uint32_t>(first),
+                              static_cast<std::uint32_t>(n), std::move(blob)});
+      }
+    }
+  }
+  out.stats = measure(decoded);
+  return out;
+}
+
+motion::ErrorStats Encoder::measure(const motion::Clip& decoded) const {
+  motion::ErrorStats stats;
+  const std::size_t F = decoded.frame_count;
+  if (F == 0) return stats;
+  const motion::ForwardKinematics fk(source_.skeleton);
+  std::vector<Eigen::Vector3d> b(source_.points);
+  double diff_sq = 0.0, sum = 0.0;
+  for (std::size_t f = 0; f < F; ++f) {
+    fk.positions(decoded, f, b.data());
+    const Eigen::Vector3d* a = source_.positions.data() + f * source_.points;
+    for (int p = 0; p < source_.points; ++p) {
+      const double e2 = (a[p] - b[p]).squaredNorm();
+      const double e = std::sqrt(e2);
+      diff_sq += e2;
+      sum += e;
+      if (e > stats.max_err) {
+        stats.max_err = e;
+        stats.worst_frame = f;
+      }
+    }
+  }
+  stats.mean_err = sum / (static_cast<double>(F) * source_.points);
+  stats.d = source_.spread > 0 ? 100.0 * std::sqrt(diff_sq / source_.spread)
+                               : (diff_sq > 0 ? std::numeric_limits<double>::infinity() : 0.0);
+  return stats;
+}
+
+std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int k, bool residuals,
+                                                        const ErrorTarget& target) const {
+  auto run = [&](double m) {
+    return trial(params_for(variant, k, residuals, target, m), 0, false);
+  };
+  double lo = 0.0, hi = 0.0;
+  std::optional<Trial> best;
+  Trial t = run(1.0);
+  if (passes(t.stats, target)) {
+    lo = 1.0;
+    best = std::move(t);
+    for (hi = 2.0; hi < 4096.0; hi *= 2.0) {
+      Trial u = run(hi);
+      if (!passes(u.stats, target)) break;
+      lo = hi;
+      best = std::move(u);
+    }
+  } else {
+    hi = 1.0;
+    for (lo = 0.5; lo > 1e-6; lo *= 0.5) {
+      Trial u = run(lo);
+      if (passes(u.stats, target)) {
+        best = std::move(u);
+        break;
+      }
+      hi = lo;
+    }
+    if (!best) return std::nullopt;
+  }
+  for (int i = 0; i < 4 && hi < 4096.0; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    Trial u = run(mid);
+    if (passes(u.stats, target)) {
+      lo = mid;
+      best = std::move(u);
+    } else {
+      hi = mid;
+    }
+  }
+  return std::make_pair(lo, std::move(*best));
+}
+
+Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
+  MOCARC_RETURN_IF_ERROR(target.validate());
+  MOCARC_RETURN_IF_ERROR(prepare());
+  // The bound's steps: for a distortion target, for the tolerance of an error as large as d
+  // allows on average (the rate search scales them).
+  const double tolerance = target.kind == ErrorTargetKind::kTolerance
+                               ? target.value
+                               : std::max(target.value / 100.0 * rms_spread(), 1e-9);
+  tolerance_steps_ = tolerance_steps(source_.skeleton, source_.clip, tolerance);
+  // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
+  // the model alone at each k, and with residuals where the model alone falls short.
+  const int K = base_.model.component_count();
+  struct Candidate {
+    PgaVariant variant;
+    int k;
+    bool residuals;
+  };
+  std::vector<int> ks;
+  const std::vector<int>& wanted = target.kind == ErrorTargetKind::kTolerance
+                                       ? options_.tolerance_components
+                                       : options_.candidate_components;
+  for (int k : wanted) {
+    if (k <= K && std::find(ks.begin(), ks.end(), k) == ks.end()) ks.push_back(k);
+  }
+  if (ks.empty()) ks.push_back(K);
+  std::vector<PgaVariant> variants;
+  if (options_.forced_variant) {
+    variants.push_back(*options_.forced_variant);
+  } else {
+    variants.push_back(PgaVariant::kCoefficients);
+    if (options_.try_ik) variants.push_back(PgaVariant::kIk);
+  }
+  std::vector<Candidate> candidates;
+  for (PgaVariant v : variants) {
+    for (int k : ks) candidates.push_back({v, k, target.kind == ErrorTargetKind::kTolerance});
+    if (target.kind == ErrorTargetKind::kDistortion) {
+      candidates.push_back({v, 0, true});
+      if (K > 0) candidates.push_back({v, std::min(K, 8), true});
+    }
+  }
+  std::optional<Params> chosen;
+  std::size_t best_bytes = std::numeric_limits<std::size_t>::max();
+  for (const Candidate& c : candidates) {
+    if (c.variant == PgaVariant::kIk && c.k == 0) continue;
+    auto found = search(c.variant, c.k, c.residuals, target);
+    if (!found) continue;
+    const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
+    const Trial sized = trial(p, options_.search_zstd_level, false);
+    const std::size_t bytes = sized.bytes + write_header(p, source_.layout).size();
+    if (bytes < best_bytes && passes(sized.stats, target)) {
+      best_bytes = bytes;
+      chosen = p;
+    }
+  }
+  if (!chosen) {
+    return make_error(ErrorCode::kToleranceMissed, "pga: no setting meets " + target.describe());
+  }
+  Trial final_trial = trial(*chosen, options_.zstd_level, true);
+  if (!passes(final_trial.stats, target)) {
+    return make_error(ErrorCode::kToleranceMissed,
+                      "pga: the final encoding misses " + target.describe());
+  }
+  EncodedClip out;
+  out.codec = "pga";
+  out.header = write_header(*chosen, source_.layout);
+  out.blocks = std::move(final_trial.blocks);
+  out.achieved = final_trial.stats;
+  return out;
+}
+
+}  // namespace
+
+Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
+                                     const ErrorTarget& target) const {
+  Encoder encoder(skeleton, clip, options_);
+  return encoder.run(target);
+}
+
+Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView header,
+                                      std::span<const BlockRef> blocks, std::size_t total_frames,
+                                      std::size_t first, std::size_t count) const {
+  if (first > total_frames || count > total_frames - first) {
+    return make_error(ErrorCode::kUsage, "pga: frames " + std::to_string(first) + ".." +
+                                             std::to_string(first + count) +
+                                             " are outside the clip's " +
+                                             std::to_string(total_frames));
+  }
+  const SkeletonLayout l = layout_of(skeleton);
+  auto params = read_header(header, l, total_frames);
+  if (!params) return params.error();
+  const Params& p = *params;
+  const std::vector<StreamLayout> streams = streams_of(p, l);
+  const Assembler assembler(skeleton, l, p);
+
+  // Decode whole blocks into a clip covering them, then cut the range.
+  const std::size_t block_first = count == 0 ? first : first / p.block_frames * p.block_frames;
+  const std::size_t block_end =
+      count == 0 ? first
+                 : std::min<std::size_t>(total_frames, (first + count + p.block_frames - 1) /
+                                                           p.block_frames * p.block_frames);
+  motion::Clip decoded;
+  decoded.frame_time_s = p.frame_time_s;
+  decoded.joint_count = skeleton.joint_count();
+  decoded.translated_joints = skeleton.translated_joints();
+  decoded.resize(block_end - block_first);
+
+  const int k = p.k();
+  const std::vector<double> coefficient_steps(k, p.coefficient_step);
+  const std::vector<double> target_steps(3 * l.targets.size(), p.target_step);
+  const std::vector<double> translation_steps(3 * moving_count(p), p.translation_step);
+  const std::vector<double> position_steps(3, p.root_position_step);
+  const std::vector<double> residual_steps = residual_row_steps(p);
+
+  for (std::size_t bf = block_first; bf < block_end; bf += p.block_frames) {
+    const std::size_t n = std::min<std::size_t>(p.block_frames, total_frames - bf);
+    BlockSignals s;
+    for (const StreamLayout& stream : streams) {
+      const std::string where =
+          std::string("pga block ") + kStreamNames[stream.id] + " at frame " + std::to_string(bf);
+      const BlockRef* found = nullptr;
+      for (const BlockRef& b : blocks) {
+        if (b.first_frame == bf && b.stream == kStreamNames[stream.id]) {
+          if (found) return corrupt(where + ": stored twice");
+          found = &b;
+        }
+      }
+      if (!found) return corrupt(where + ": missing");
+      auto opened = open_blob(found->payload, BlobKind::kPgaBlock, kPgaFormatVersion, where);
+      if (!opened) return opened.error();
+      ByteReader r(opened->payload, where);
+      std::uint8_t id = 0;
+      std::uint64_t block_start = 0, block_count = 0;
+      if (!r.u8(id) || !r.varint(block_start) || !r.varint(block_count)) return r.error();
+      if (id != stream.id || block_start != bf || block_count != n)
+        return corrupt(where + ": its header does not match its place");
+      std::vector<std::int32_t> symbols;
+      if (Status st = read_symbols(r, stream_symbol_count(stream, n), symbols, where); !st)
+        return st.error();
+      if (!r.at_end()) return corrupt(where + ": trailing bytes");
+      std::size_t pos = 0;
+      Status st;
+      switch (stream.id) {
+        case kRoot: {
+          st = decode_rows(take_pyramid(symbols, pos, n, 3, false, 1.0), position_steps,
+                           s.root_position);
+          if (!st) return st.error();
+          s.root_rotation.resize(n);
+          st = math::decode(take_pyramid(symbols, pos, n, 3, true, p.root_rotation_step),
+                            s.root_rotation);
+          break;
+        }
+        case kCoefficients:
+          st = decode_rows(take_pyramid(symbols, pos, n, stream.dimension, false, 1.0),
+                           coefficient_steps, s.coefficients);
+          break;
+        case kEndJoints:
+          st = decode_rows(take_pyramid(symbols, pos, n, stream.dimension, false, 1.0),
+                           target_steps, s.targets);
+          break;
+        case kTranslations:
+          st = decode_rows(take_pyramid(symbols, pos, n, stream.dimension, false, 1.0),
+                           translation_steps, s.translations);
+          break;
+        case kResiduals:
+          st = decode_rows(take_pyramid(symbols, pos, n, stream.dimension, false, 1.0),
+                           residual_steps, s.residuals);
+          break;
+      }
+      if (!st) return corrupt(where + ": " + st.error().message);
+    }
+    assembler.base(s, n, decoded, bf - block_first);
+    assembler.add_residuals(s, n, decoded, bf - block_first);
+    assembler.project_subsets(n, decoded, bf - block_first);
+  }
+  if (block_first == first && decoded.frame_count == count) return decoded;
+  return decoded.slice(first - block_first, count);
+}
+
+Result<PgaStats> PgaCodec::inspect(ByteView header) {
+  auto opened = open_blob(header, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
+  if (!opened) return opened.error();
+  ByteReader r(opened->payload, "pga header");
+  std::uint64_t frames = 0, block = 0, governed = 0, k = 0;
+  double frame_time = 0;
+  std::uint8_t variant = 0;
+  if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(block) || !r.u8(variant) ||
+      !r.varint(governed) || !r.varint(k)) {
+    return r.error();
+  }
+  if (variant > 1) return corrupt("unknown variant");
+  return PgaStats{static_cast<PgaVariant>(variant), static_cast<int>(k)};
+}
+
+}  // namespace mocarc::codec

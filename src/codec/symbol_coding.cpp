@@ -1,0 +1,50 @@
+#include "codec/symbol_coding.h"
+
+#include <limits>
+#include <string>
+
+#include "codec/entropy.h"
+
+namespace mocarc::codec {
+
+void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+  ByteWriter raw;
+  for (std::int32_t s : symbols) raw.svarint(s);
+  const Bytes packed = raw.size() == 0 ? Bytes{} : zstd_compress(raw.buffer(), zstd_level);
+  out.varint(packed.size());
+  out.bytes(packed);
+}
+
+Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
+                    std::string_view what) {
+  std::uint64_t packed_size = 0;
+  ByteView packed;
+  if (!in.varint(packed_size) || !in.bytes(packed_size, packed)) return in.error();
+  symbols.resize(count);
+  if (count == 0) {
+    if (packed_size != 0)
+      return make_error(ErrorCode::kCorrupt, std::string(what) + ": symbols where none belong");
+    return Status::success();
+  }
+  // A 32-bit zigzag varint takes at most 5 bytes.
+  auto raw = zstd_decompress(packed, count * 5, what);
+  if (!raw) return raw.error();
+  ByteReader r(*raw, std::string(what));
+  for (std::size_t i = 0; i < count; ++i) {
+    std::int64_t v = 0;
+    if (!r.svarint(v)) return r.error();
+    if (v < std::numeric_limits<std::int32_t>::min() ||
+        v > std::numeric_limits<std::int32_t>::max()) {
+      r.fail("symbol out of range");
+      return r.error();
+    }
+    symbols[i] = static_cast<std::int32_t>(v);
+  }
+  if (!r.at_end()) {
+    r.fail("trailing bytes after " + std::to_string(count) + " symbols");
+    return r.error();
+  }
+  return Status::success();
+}
+
+}  // namespace mocarc::codec

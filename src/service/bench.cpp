@@ -1,0 +1,102 @@
+#include "service/bench.h"
+
+#include <chrono>
+
+#include "codec/codec.h"
+#include "codec/pga_codec.h"
+#include "io/asf_amc_reader.h"
+#include "io/bvh_reader.h"
+#include "service/clip_codec.h"
+#include "service/source_scan.h"
+
+namespace mocarc::service {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+}  // namespace
+
+BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions& options) {
+  BenchSummary summary;
+  summary.total.name = "total";
+  const auto codec = codec::make_codec(options.codec);
+  double encode_s = 0.0, decode_s = 0.0;
+  for (const SourceItem& item : scan_sources(paths, std::nullopt)) {
+    BenchClip c;
+    c.name = item.name;
+    auto motion = item.asf_path.empty() ? io::read_bvh_file(item.path)
+                                        : io::read_asf_amc_files(item.asf_path, item.path);
+    auto target = options.target.resolve(options.units);
+    if (!item.problem.empty() || !motion || !target || !codec) {
+      c.error = !item.problem.empty() ? item.problem
+                : !motion             ? motion.error().message
+                : !target             ? target.error().message
+                                      : "unknown codec";
+      summary.clips.push_back(std::move(c));
+      continue;
+    }
+    const motion::Clip& clip = motion->clip;
+    const auto start = Clock::now();
+    auto encoded = codec->encode(motion->skeleton, clip, *target);
+    const double e_s = seconds_since(start);
+    if (!encoded) {
+      c.error = encoded.error().message;
+      summary.clips.push_back(std::move(c));
+      continue;
+    }
+    std::vector<codec::BlockRef> refs;
+    c.stored_bytes = static_cast<std::int64_t>(encoded->header.size());
+    for (const auto& b : encoded->blocks) {
+      refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+      c.stored_bytes += static_cast<std::int64_t>(b.payload.size());
+    }
+    const auto dstart = Clock::now();
+    auto decoded = codec->decode(motion->skeleton, encoded->header, refs, clip.frame_count, 0,
+                                 clip.frame_count);
+    const double d_s = seconds_since(dstart);
+    if (!decoded) {
+      c.error = decoded.error().message;
+      summary.clips.push_back(std::move(c));
+      continue;
+    }
+    const motion::ErrorStats stats = motion::measure_error(motion->skeleton, clip, *decoded);
+    if (auto pga = codec::PgaCodec::inspect(encoded->header)) {
+      c.variant = std::string(pga->variant == codec::PgaVariant::kIk ? "ik" : "coefficients") +
+                  " k=" + std::to_string(pga->components);
+    }
+    c.frames = static_cast<std::int64_t>(clip.frame_count);
+    c.fps = clip.frame_time_s > 0 ? 1.0 / clip.frame_time_s : 0.0;
+    c.raw_f32_bytes = 4 * static_cast<std::int64_t>(motion->source_channel_count) * c.frames;
+    c.ratio = c.stored_bytes > 0 ? static_cast<double>(c.raw_f32_bytes) / c.stored_bytes : 0.0;
+    c.d = stats.d;
+    c.max_err = stats.max_err;
+    c.mean_err = stats.mean_err;
+    const double frames = std::max<double>(1.0, static_cast<double>(c.frames));
+    c.encode_us_per_frame = 1e6 * e_s / frames;
+    c.decode_us_per_frame = 1e6 * d_s / frames;
+    encode_s += e_s;
+    decode_s += d_s;
+    BenchClip& t = summary.total;
+    t.frames += c.frames;
+    t.raw_f32_bytes += c.raw_f32_bytes;
+    t.stored_bytes += c.stored_bytes;
+    t.d = std::max(t.d, c.d);
+    t.max_err = std::max(t.max_err, c.max_err);
+    t.mean_err += c.mean_err * c.frames;
+    summary.clips.push_back(std::move(c));
+  }
+  BenchClip& t = summary.total;
+  if (t.frames > 0) {
+    t.mean_err /= static_cast<double>(t.frames);
+    t.encode_us_per_frame = 1e6 * encode_s / t.frames;
+    t.decode_us_per_frame = 1e6 * decode_s / t.frames;
+  }
+  t.ratio = t.stored_bytes > 0 ? static_cast<double>(t.raw_f32_bytes) / t.stored_bytes : 0.0;
+  return summary;
+}
+
+}  // namespace mocarc::service
