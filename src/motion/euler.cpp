@@ -48,8 +48,12 @@ void decompose_three(int i, int j, int k, const Eigen::Quaterniond& q, double ou
 }  // namespace
 
 Eigen::Quaterniond euler_to_quaternion(const RotationOrder& order, const double* angles_rad) {
+  // Zero angles are common (CMU rows hold many): they are identity factors, so skip their
+  // sin/cos and product, which dominate BVH reading.
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  for (int s = 0; s < order.count; ++s) q = q * axis_rotation(order.axes[s], angles_rad[s]);
+  for (int s = 0; s < order.count; ++s) {
+    if (angles_rad[s] != 0.0) q = q * axis_rotation(order.axes[s], angles_rad[s]);
+  }
   return q;
 }
 

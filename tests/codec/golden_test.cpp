@@ -1,0 +1,105 @@
+// Golden blobs: bytes written by format version 1 of each codec must decode to the same frames
+// forever. Regenerate (only when a new format version is added, never for an old one) with
+//   MOCARC_WRITE_GOLDEN=1 build/codec_tests --gtest_filter='Golden*'
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "codec/codec.h"
+#include "core/bytes.h"
+#include "io/bvh_reader.h"
+#include "support/test_support.h"
+
+namespace mocarc::codec {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path golden(const std::string& name) { return test::data_dir() / "golden" / name; }
+
+Bytes pack(const EncodedClip& e) {
+  ByteWriter w;
+  w.varint(e.header.size());
+  w.bytes(e.header);
+  w.varint(e.blocks.size());
+  for (const auto& b : e.blocks) {
+    w.string(b.stream);
+    w.varint(b.first_frame);
+    w.varint(b.frame_count);
+    w.varint(b.payload.size());
+    w.bytes(b.payload);
+  }
+  return w.take();
+}
+
+struct Unpacked {
+  Bytes header;
+  std::vector<EncodedBlock> blocks;
+};
+
+Unpacked unpack(const std::string& text) {
+  const ByteView bytes(reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+  ByteReader r(bytes, "golden");
+  Unpacked u;
+  std::uint64_t n = 0, count = 0;
+  ByteView view;
+  EXPECT_TRUE(r.varint(n) && r.bytes(n, view));
+  u.header.assign(view.begin(), view.end());
+  EXPECT_TRUE(r.varint(count));
+  for (std::uint64_t i = 0; i < count; ++i) {
+    EncodedBlock b;
+    std::uint64_t first = 0, frames = 0;
+    EXPECT_TRUE(r.string(b.stream, 64) && r.varint(first) && r.varint(frames) && r.varint(n) && r.bytes(n, view));
+    b.first_frame = static_cast<std::uint32_t>(first);
+    b.frame_count = static_cast<std::uint32_t>(frames);
+    b.payload.assign(view.begin(), view.end());
+    u.blocks.push_back(std::move(b));
+  }
+  EXPECT_TRUE(r.at_end());
+  return u;
+}
+
+std::string frames_text(const motion::Clip& c) {
+  std::string out;
+  char line[128];
+  for (const auto& q : c.rotations) {
+    std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g\n", q.w(), q.x(), q.y(), q.z());
+    out += line;
+  }
+  for (const auto& t : c.translations) {
+    std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", t.x(), t.y(), t.z());
+    out += line;
+  }
+  return out;
+}
+
+class Golden : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Golden, DecodesToTheRecordedFrames) {
+  const std::string codec_name = GetParam();
+  const auto codec = make_codec(codec_name);
+  auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
+  ASSERT_TRUE(source.ok());
+  const fs::path blob_file = golden(codec_name + "_v1.bin");
+  const fs::path frames_file = golden(codec_name + "_v1_frames.txt");
+  if (std::getenv("MOCARC_WRITE_GOLDEN")) {
+    auto e = codec->encode(source->skeleton, source->clip, {ErrorTargetKind::kTolerance, 0.5});
+    ASSERT_TRUE(e.ok());
+    const Bytes packed = pack(*e);
+    test::write_text(blob_file, std::string(packed.begin(), packed.end()));
+  }
+  ASSERT_TRUE(fs::exists(blob_file)) << blob_file;
+  const Unpacked u = unpack(test::read_text(blob_file));
+  std::vector<BlockRef> refs;
+  for (const auto& b : u.blocks) refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+  auto decoded = codec->decode(source->skeleton, u.header, refs, source->clip.frame_count, 0, source->clip.frame_count);
+  ASSERT_TRUE(decoded.ok()) << decoded.error().message;
+  if (std::getenv("MOCARC_WRITE_GOLDEN")) test::write_text(frames_file, frames_text(*decoded));
+  EXPECT_EQ(frames_text(*decoded), test::read_text(frames_file));
+}
+
+INSTANTIATE_TEST_SUITE_P(Codecs, Golden, ::testing::Values("reference", "pga"));
+
+}  // namespace
+}  // namespace mocarc::codec
