@@ -12,7 +12,7 @@ namespace mocarc::cli {
 namespace {
 
 struct BenchArgs {
-  std::string tolerance, distortion, units, codec = "pga";
+  std::string tolerance, distortion, units, codec = "pga", pga_variant = "auto";
   bool json = false;
   std::vector<std::string> paths;
 };
@@ -41,6 +41,7 @@ int run_bench(const BenchArgs& args, Io& io) {
   service::BenchOptions options;
   options.codec = args.codec;
   options.units = args.units;
+  options.pga_variant = args.pga_variant;
   if (!args.tolerance.empty()) {
     auto t = service::TargetSpec::parse_tolerance(args.tolerance);
     if (!t) return fail(io, t.error());
@@ -102,6 +103,10 @@ CommandBody setup_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--units", args->units, "length unit of the files")
       ->check(CLI::IsMember({"cm", "mm", "m", "in", "cmu"}));
+  sub->add_option("--pga-variant", args->pga_variant,
+                  "pga: auto, coefficients, or ik (the paper's IK decoding)")
+      ->check(CLI::IsMember({"auto", "coefficients", "ik"}))
+      ->capture_default_str();
   sub->add_flag("--json", args->json, "print JSON");
   sub->add_option("PATH", args->paths, "files or folders")->required();
   return [args](Io& io) { return run_bench(*args, io); };

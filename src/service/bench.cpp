@@ -23,7 +23,13 @@ double seconds_since(Clock::time_point t) {
 BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions& options) {
   BenchSummary summary;
   summary.total.name = "total";
-  const auto codec = codec::make_codec(options.codec);
+  std::unique_ptr<codec::Codec> codec = codec::make_codec(options.codec);
+  if (options.codec == "pga" && options.pga_variant != "auto") {
+    codec::PgaOptions pga;
+    pga.forced_variant =
+        options.pga_variant == "ik" ? codec::PgaVariant::kIk : codec::PgaVariant::kCoefficients;
+    codec = std::make_unique<codec::PgaCodec>(pga);
+  }
   double encode_s = 0.0, decode_s = 0.0;
   for (const SourceItem& item : scan_sources(paths, std::nullopt)) {
     BenchClip c;

@@ -13,6 +13,9 @@ struct BenchOptions {
   TargetSpec target = default_target();
   std::string units;
   std::string codec = "pga";
+  // For the pga codec: "auto" (the encoder chooses), "coefficients" or "ik" (the paper's
+  // decoding by inverse kinematics).
+  std::string pga_variant = "auto";
 };
 
 struct BenchClip {
