@@ -42,15 +42,9 @@ int run_bench(const BenchArgs& args, Io& io) {
   options.codec = args.codec;
   options.units = args.units;
   options.pga_variant = args.pga_variant;
-  if (!args.tolerance.empty()) {
-    auto t = service::TargetSpec::parse_tolerance(args.tolerance);
-    if (!t) return fail(io, t.error());
-    options.target = *t;
-  } else if (!args.distortion.empty()) {
-    auto d = service::TargetSpec::parse_distortion(args.distortion);
-    if (!d) return fail(io, d.error());
-    options.target = *d;
-  }
+  auto target = service::TargetSpec::parse_options(args.tolerance, args.distortion);
+  if (!target) return fail(io, target.error());
+  options.target = *target;
   const service::BenchSummary s = service::run_bench(args.paths, options);
   int failed = 0;
   for (const auto& c : s.clips) {

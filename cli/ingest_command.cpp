@@ -47,15 +47,9 @@ int run_ingest(const IngestArgs& args, Io& io) {
   options.replace = args.replace;
   options.jobs = args.jobs;
   if (!args.asf.empty()) options.asf = args.asf;
-  if (!args.tolerance.empty()) {
-    auto t = service::TargetSpec::parse_tolerance(args.tolerance);
-    if (!t) return fail(io, t.error());
-    options.target = *t;
-  } else if (!args.distortion.empty()) {
-    auto d = service::TargetSpec::parse_distortion(args.distortion);
-    if (!d) return fail(io, d.error());
-    options.target = *d;
-  }
+  auto target = service::TargetSpec::parse_options(args.tolerance, args.distortion);
+  if (!target) return fail(io, target.error());
+  options.target = *target;
   if (Status st = options.validate(); !st) return fail(io, st.error());
 
   auto archive = open_archive(args.db);

@@ -482,10 +482,7 @@ struct Source {
   Eigen::MatrixXd coefficients;  // K x F, first-order projections on the full quantised model
   Eigen::MatrixXd targets;       // 3m x F
   Eigen::MatrixXd translations;  // 3 moving x F (all other slots; constant ones unused)
-  std::vector<Eigen::Vector3d> positions;  // F x points, original global positions
-  std::vector<Eigen::Vector3d> mean_position;
-  double spread = 0.0;  // ||A - E(A)||_F^2
-  int points = 0;
+  std::optional<motion::ErrorMeter> meter;  // the original's global positions
 };
 
 struct Trial {
@@ -498,7 +495,7 @@ struct Trial {
 class Encoder {
  public:
   Encoder(const motion::Skeleton& skeleton, const motion::Clip& clip, const PgaOptions& options)
-      : source_{skeleton, clip, layout_of(skeleton), {}, {}, {}, {}, {}, {}, {}, 0.0, 0},
+      : source_{skeleton, clip, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt},
         options_(options) {}
 
   Result<EncodedClip> run(const ErrorTarget& target);
@@ -510,10 +507,7 @@ class Encoder {
   Trial trial(const Params& p, int zstd_level, bool want_blocks) const;
   motion::ErrorStats measure(const motion::Clip& decoded) const;
   // RMS distance of the points from their mean positions: the scale of d.
-  double rms_spread() const {
-    return std::sqrt(source_.spread /
-                     std::max<double>(1.0, double(base_.frame_count) * source_.points));
-  }
+  double rms_spread() const { return source_.meter->rms_spread(); }
   bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const {
     return t.kind == ErrorTargetKind::kTolerance ? s.max_err <= t.value : s.d <= t.value;
   }
@@ -541,26 +535,13 @@ Status Encoder::prepare() {
   while (block < kMaxBlockFrames && block * 1.5 < frames_per_block) block *= 2;
   base_.block_frames = block;
 
-  const motion::ForwardKinematics fk(skeleton);
-  source_.points = fk.point_count();
-  source_.positions = fk.all_positions(clip);
-  source_.mean_position.assign(source_.points, Eigen::Vector3d::Zero());
-  for (std::size_t f = 0; f < F; ++f) {
-    for (int p = 0; p < source_.points; ++p)
-      source_.mean_position[p] += source_.positions[f * source_.points + p];
-  }
-  for (auto& m : source_.mean_position) m /= std::max<double>(1.0, static_cast<double>(F));
-  for (std::size_t f = 0; f < F; ++f) {
-    for (int p = 0; p < source_.points; ++p) {
-      source_.spread +=
-          (source_.positions[f * source_.points + p] - source_.mean_position[p]).squaredNorm();
-    }
-  }
+  source_.meter.emplace(skeleton, clip);
+  const motion::ErrorMeter& meter = *source_.meter;
 
   source_.root_position.resize(F);
   source_.root_rotation.resize(F);
   for (std::size_t f = 0; f < F; ++f) {
-    source_.root_position[f] = source_.positions[f * source_.points];
+    source_.root_position[f] = meter.position(f, 0);
     source_.root_rotation[f] = clip.frame_rotations(f)[0];
   }
   // Non-root translations: constant ones go to the header.
@@ -597,7 +578,7 @@ Status Encoder::prepare() {
       const int j = l.targets[e].joint;
       const int point = end_site_index[j] >= 0 ? end_site_index[j] : j;
       for (std::size_t f = 0; f < F; ++f)
-        source_.targets.block<3, 1>(3 * e, f) = source_.positions[f * source_.points + point];
+        source_.targets.block<3, 1>(3 * e, f) = meter.position(f, point);
     }
   }
 
@@ -792,30 +773,7 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
 }
 
 motion::ErrorStats Encoder::measure(const motion::Clip& decoded) const {
-  motion::ErrorStats stats;
-  const std::size_t F = decoded.frame_count;
-  if (F == 0) return stats;
-  const motion::ForwardKinematics fk(source_.skeleton);
-  std::vector<Eigen::Vector3d> b(source_.points);
-  double diff_sq = 0.0, sum = 0.0;
-  for (std::size_t f = 0; f < F; ++f) {
-    fk.positions(decoded, f, b.data());
-    const Eigen::Vector3d* a = source_.positions.data() + f * source_.points;
-    for (int p = 0; p < source_.points; ++p) {
-      const double e2 = (a[p] - b[p]).squaredNorm();
-      const double e = std::sqrt(e2);
-      diff_sq += e2;
-      sum += e;
-      if (e > stats.max_err) {
-        stats.max_err = e;
-        stats.worst_frame = f;
-      }
-    }
-  }
-  stats.mean_err = sum / (static_cast<double>(F) * source_.points);
-  stats.d = source_.spread > 0 ? 100.0 * std::sqrt(diff_sq / source_.spread)
-                               : (diff_sq > 0 ? std::numeric_limits<double>::infinity() : 0.0);
-  return stats;
+  return source_.meter->measure(decoded);
 }
 
 std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int k, bool residuals,

@@ -52,6 +52,16 @@ Result<TargetSpec> TargetSpec::parse_distortion(std::string_view text) {
   return TargetSpec{codec::ErrorTargetKind::kDistortion, *value, ""};
 }
 
+Result<TargetSpec> TargetSpec::parse_options(std::string_view tolerance,
+                                             std::string_view distortion) {
+  if (!tolerance.empty() && !distortion.empty()) {
+    return make_error(ErrorCode::kUsage, "give --tolerance or --target-distortion, not both");
+  }
+  if (!tolerance.empty()) return parse_tolerance(tolerance);
+  if (!distortion.empty()) return parse_distortion(distortion);
+  return default_target();
+}
+
 Result<codec::ErrorTarget> TargetSpec::resolve(std::string_view source_units) const {
   codec::ErrorTarget target{kind, value};
   if (kind == codec::ErrorTargetKind::kTolerance && !unit.empty()) {

@@ -24,6 +24,8 @@ struct TargetSpec {
   // "0.5", "1cm", "2.5mm": a number with an optional unit suffix.
   static Result<TargetSpec> parse_tolerance(std::string_view text);
   static Result<TargetSpec> parse_distortion(std::string_view text);
+  // From the --tolerance and --target-distortion texts, either empty: the default when both are.
+  static Result<TargetSpec> parse_options(std::string_view tolerance, std::string_view distortion);
 
   // The target in the source's units, for a clip whose files are in `source_units` ("" when not
   // declared; then a tolerance with a unit is a usage error).

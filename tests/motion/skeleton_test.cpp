@@ -36,7 +36,9 @@ TEST(Skeleton, DeserializeRejectsEveryCorruption) {
     bad[i] ^= 0x5a;
     auto r = Skeleton::deserialize(bad);
     EXPECT_FALSE(r.ok()) << "byte " << i;
-    if (!r.ok()) EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
+    if (!r.ok()) {
+      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
+    }
   }
   for (std::size_t n = 0; n < bytes.size(); ++n) {
     EXPECT_FALSE(Skeleton::deserialize(ByteView(bytes.data(), n)).ok()) << "length " << n;

@@ -32,7 +32,9 @@ TEST(FrameRange, RejectsWithMessages) {
   for (const char* bad : {"", "5", "a:b", "-1:3", "1:2:3", " 1:2", "1.5:3"}) {
     auto r = parse_frame_range(bad, 100);
     EXPECT_FALSE(r.ok()) << bad;
-    if (!r.ok()) EXPECT_EQ(r.error().code, ErrorCode::kUsage);
+    if (!r.ok()) {
+      EXPECT_EQ(r.error().code, ErrorCode::kUsage);
+    }
   }
 }
 

@@ -42,13 +42,33 @@ TEST(Units, RejectsBadTargets) {
   for (const char* bad : {"", "-1", "0", "abc", "1parsec", "nan", "inf"}) {
     auto t = TargetSpec::parse_tolerance(bad);
     EXPECT_FALSE(t.ok()) << bad;
-    if (!t.ok()) EXPECT_EQ(t.error().code, ErrorCode::kUsage);
+    if (!t.ok()) {
+      EXPECT_EQ(t.error().code, ErrorCode::kUsage);
+    }
   }
   EXPECT_FALSE(TargetSpec::parse_distortion("101").ok());
   EXPECT_FALSE(TargetSpec::parse_distortion("5cm").ok());
   auto d = TargetSpec::parse_distortion("5");
   ASSERT_TRUE(d.ok());
   EXPECT_EQ(d->kind, codec::ErrorTargetKind::kDistortion);
+}
+
+}  // namespace
+}  // namespace mocarc::service
+
+namespace mocarc::service {
+namespace {
+
+TEST(Units, ParseOptionsPicksTheGivenTargetOrTheDefault) {
+  auto none = TargetSpec::parse_options("", "");
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->kind, default_target().kind);
+  EXPECT_EQ(none->value, default_target().value);
+  auto d = TargetSpec::parse_options("", "4");
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(d->kind, codec::ErrorTargetKind::kDistortion);
+  EXPECT_FALSE(TargetSpec::parse_options("1", "4").ok());
+  EXPECT_FALSE(TargetSpec::parse_options("x", "").ok());
 }
 
 }  // namespace
