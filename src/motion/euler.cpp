@@ -48,13 +48,26 @@ void decompose_three(int i, int j, int k, const Eigen::Quaterniond& q, double ou
 }  // namespace
 
 Eigen::Quaterniond euler_to_quaternion(const RotationOrder& order, const double* angles_rad) {
-  // Zero angles are common (CMU rows hold many): they are identity factors, so skip their
-  // sin/cos and product, which dominate BVH reading.
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  for (int s = 0; s < order.count; ++s) {
-    if (angles_rad[s] != 0.0) q = q * axis_rotation(order.axes[s], angles_rad[s]);
+  // This runs for every joint of every frame a reader reads, so it multiplies by each axis
+  // factor (c, s e_k) in closed form: (w, v) (c, s e_k) = (w c - s v_k, c v + s (w e_k + v x e_k)).
+  // Zero angles (CMU rows hold many) are identity factors and are skipped.
+  double w = 1.0, v[3] = {0.0, 0.0, 0.0};
+  for (int i = 0; i < order.count; ++i) {
+    if (angles_rad[i] == 0.0) continue;
+    const double h = 0.5 * angles_rad[i];
+    const double c = std::cos(h), s = std::sin(h);
+    const int k = order.axes[i], k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+    // v x e_k has v[k2] at k1 and -v[k1] at k2.
+    const double nw = w * c - s * v[k];
+    const double nk = v[k] * c + s * w;
+    const double n1 = v[k1] * c + s * v[k2];
+    const double n2 = v[k2] * c - s * v[k1];
+    w = nw;
+    v[k] = nk;
+    v[k1] = n1;
+    v[k2] = n2;
   }
-  return q;
+  return Eigen::Quaterniond(w, v[0], v[1], v[2]);
 }
 
 void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q_in,
