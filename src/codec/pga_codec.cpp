@@ -519,6 +519,10 @@ class Encoder {
   PgaOptions options_;
   Params base_;  // model (all components), slots, block size
   std::vector<double> reach_;
+  // Per joint: the mean over frames of sum |p - joint|^2 over the points its rotation moves, and
+  // the number of those points (the weights of d's squared error, for step allocation).
+  std::vector<double> moment_;
+  std::vector<int> moved_points_;
   ChannelSteps tolerance_steps_;
 };
 
@@ -614,6 +618,28 @@ Status Encoder::prepare() {
     dequantise_model(base_, l.governed);
   }
   reach_ = rotation_reach(skeleton, clip);
+  // Which points each joint's rotation moves: every point whose chain passes below the joint.
+  const int joints = skeleton.joint_count();
+  std::vector<int> point_joint(meter.point_count());
+  for (int j = 0; j < joints; ++j) point_joint[j] = j;
+  for (int j = 0, next = joints; j < joints; ++j) {
+    if (skeleton.joints[j].end_site) point_joint[next++] = j;
+  }
+  moment_.assign(joints, 0.0);
+  moved_points_.assign(joints, 0);
+  const std::size_t stride = std::max<std::size_t>(1, F / 64);  // a sample of frames suffices
+  std::size_t sampled = 0;
+  for (std::size_t f = 0; f < F; f += stride, ++sampled) {
+    for (int p = 0; p < meter.point_count(); ++p) {
+      // An End Site moves with its own joint's rotation; a joint only with its ancestors'.
+      for (int a = p < joints ? skeleton.joints[p].parent : point_joint[p]; a >= 0;
+           a = skeleton.joints[a].parent) {
+        moment_[a] += (meter.position(f, p) - meter.position(f, a)).squaredNorm();
+        if (f == 0) ++moved_points_[a];
+      }
+    }
+  }
+  for (double& m : moment_) m /= std::max<std::size_t>(1, sampled);
   return Status::success();
 }
 
@@ -627,7 +653,27 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
   p.direction_symbols.resize(static_cast<std::size_t>(3 * n) * k);
   dequantise_model(p, source_.layout.governed);
   const double root_reach = std::max(reach_.empty() ? 1.0 : reach_[0], 1e-9);
-  if (target.kind == ErrorTargetKind::kDistortion && !residuals) {
+  if (target.kind == ErrorTargetKind::kDistortion && residuals) {
+    // d is a mean squared error: uniform quantisation noise of step s at joint a adds about
+    // s^2 moment(a) to it, so steps s_a ~ 1 / sqrt(moment(a)) spend bits where d feels them
+    // (reverse water-filling); root position noise reaches every point.
+    const double e = std::max(target.value / 100.0 * rms_spread(), 1e-9) * multiplier;
+    const double points = std::max(1, source_.meter->point_count());
+    auto rotation_step = [&](int j) {
+      return moment_[j] > 0 ? e * std::sqrt(points / moment_[j])
+                            : kFreeRotationStepDeg * std::numbers::pi / 180.0;
+    };
+    p.root_position_step = e;
+    p.root_rotation_step = rotation_step(0);
+    p.translation_step = e;
+    p.target_step = e;
+    p.residuals = n > 0;
+    p.residual_steps.clear();
+    for (int j : source_.layout.governed) p.residual_steps.push_back(rotation_step(j));
+    double smallest = std::numeric_limits<double>::infinity();
+    for (double step : p.residual_steps) smallest = std::min(smallest, step);
+    p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
+  } else if (target.kind == ErrorTargetKind::kDistortion) {
     // d is an RMS error relative to the motion's RMS spread: steps start at that error.
     const double e = std::max(target.value / 100.0 * rms_spread(), 1e-9) * multiplier;
     p.root_position_step = e;
@@ -805,7 +851,7 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
     }
     if (!best) return std::nullopt;
   }
-  for (int i = 0; i < 4 && hi < 4096.0; ++i) {
+  for (int i = 0; i < 6 && hi < 4096.0; ++i) {
     const double mid = std::sqrt(lo * hi);
     Trial u = run(mid);
     if (passes(u.stats, target)) {
