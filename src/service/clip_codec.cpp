@@ -20,7 +20,11 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
                                           const motion::Skeleton& skeleton,
                                           const motion::Clip& clip,
                                           const codec::ErrorTarget& target) {
-  auto encoded = codec.encode(skeleton, clip, target);
+  // The codec aims 0.1% inside a tolerance: a BVH export rounds angles to 6 decimals of a degree,
+  // and that must not carry an extracted file past the bound the archive promises.
+  codec::ErrorTarget aim = target;
+  if (aim.kind == codec::ErrorTargetKind::kTolerance) aim.value *= 1.0 - 1e-3;
+  auto encoded = codec.encode(skeleton, clip, aim);
   if (!encoded) return encoded.error();
   const auto refs = refs_of(encoded->blocks);
   auto decoded =
