@@ -34,7 +34,14 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   }
   Io io{out, err, ::isatty(STDERR_FILENO) == 1 && &err == &std::cerr};
   for (std::size_t i = 0; i < bodies.size(); ++i) {
-    if (app.got_subcommand(commands[i].first)) return bodies[i].second(io);
+    if (!app.got_subcommand(commands[i].first)) continue;
+    try {
+      return bodies[i].second(io);
+    } catch (
+        const std::exception& e) {  // out of memory, or a library's exception: still a clean exit
+      err << "mocarc: " << commands[i].first << ": " << e.what() << '\n';
+      return kExitPartial;
+    }
   }
   return kExitUsage;
 }

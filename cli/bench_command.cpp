@@ -56,7 +56,9 @@ int run_bench(const BenchArgs& args, Io& io) {
   if (args.json) {
     nlohmann::json clips = nlohmann::json::array();
     for (const auto& c : s.clips) clips.push_back(to_json(c));
-    io.out << nlohmann::json{{"clips", clips}, {"total", to_json(s.total)}}.dump(2) << '\n';
+    io.out << nlohmann::json{{"clips", clips}, {"total", to_json(s.total)}}.dump(
+                  2, ' ', false, nlohmann::json::error_handler_t::replace)
+           << '\n';
   } else {
     char line[320];
     std::snprintf(line, sizeof line, "%-44s %8s %10s %9s %7s %9s %9s %8s %8s  %s\n", "clip",

@@ -94,7 +94,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
                              {"raw_f32_bytes", s.raw_f32_bytes},
                              {"stored_bytes", s.stored_bytes},
                              {"files", files}}
-                  .dump(2)
+                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
            << '\n';
   } else {
     char line[256];

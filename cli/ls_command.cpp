@@ -47,7 +47,7 @@ int run_ls(const LsArgs& args, Io& io) {
                      {"d", c.distortion},
                      {"source_path", c.source_path}});
     }
-    io.out << out.dump(2) << '\n';
+    io.out << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     return kExitOk;
   }
   char line[512];

@@ -53,7 +53,7 @@ int run_report(const ReportArgs& args, Io& io) {
                              {"bytes_per_second", bytes_per_second},
                              {"by_stream", streams},
                              {"by_collection", collections}}
-                  .dump(2)
+                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
            << '\n';
     return kExitOk;
   }

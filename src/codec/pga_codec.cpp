@@ -228,7 +228,12 @@ struct Assembler {
         local_t[layout.slot_joint[slot]] = tr[slot];
       }
       if (layout.root_slot >= 0) tr[layout.root_slot] = s.root_position.col(i);
-      if (params.k() == 0) continue;
+      if (params.k() == 0) {
+        // No geodesics: the base is the mean pose, and residuals are taken about it.
+        for (int i = 0; i < params.model.joint_count(); ++i)
+          rot[params.model.joints[i]] = params.model.mean[i];
+        continue;
+      }
       if (params.variant == PgaVariant::kCoefficients) {
         math::pga_reconstruct_linear(params.model, s.coefficients.col(i), rot);
       } else if (ik) {
@@ -760,11 +765,17 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
     const auto cols = [&](const Eigen::MatrixXd& m) { return m.middleCols(first, n); };
     BlockSignals s;
     std::vector<std::vector<std::int32_t>> symbols(5);
+    // A step so small that a symbol leaves int32 fails the pyramid: the trial then fails.
+    bool failed = false;
     auto code_rows = [&](StreamId id, const Eigen::MatrixXd& samples,
                          const std::vector<double>& steps, Eigen::MatrixXd& recon) {
       math::QuantisedPyramid q;
       Eigen::MatrixXd r;
-      (void)math::encode_closed_loop(normalised(samples, steps), unit_quantisation(n, 1.0), &q, &r);
+      if (!math::encode_closed_loop(normalised(samples, steps), unit_quantisation(n, 1.0), &q,
+                                    &r)) {
+        failed = true;
+        r = Eigen::MatrixXd::Zero(samples.rows(), samples.cols());
+      }
       denormalise(r, steps);
       recon = std::move(r);
       append_symbols(q, id == kResiduals, symbols[id]);
@@ -775,9 +786,11 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
     code_rows(kRoot, root, position_steps, s.root_position);
     {
       math::QuantisedPyramid q;
-      (void)math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
-                                     unit_quantisation(n, p.root_rotation_step), &q,
-                                     &s.root_rotation);
+      if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
+                                    unit_quantisation(n, p.root_rotation_step), &q,
+                                    &s.root_rotation)) {
+        failed = true;
+      }
       append_symbols(q, false, symbols[kRoot]);
     }
     if (k > 0 && p.variant == PgaVariant::kCoefficients) {
@@ -788,6 +801,10 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
       code_rows(kEndJoints, cols(source_.targets), target_steps, s.targets);
     if (source_.translations.rows() > 0)
       code_rows(kTranslations, cols(source_.translations), translation_steps, s.translations);
+    if (failed) {
+      out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
+      return out;
+    }
     assembler.base(s, n, decoded, first);
     if (p.residuals && !l.governed.empty()) {
       Eigen::MatrixXd residual(3 * l.governed.size(), n);
@@ -800,6 +817,10 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
         }
       }
       code_rows(kResiduals, residual, residual_steps, s.residuals);
+      if (failed) {
+        out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
+        return out;
+      }
       assembler.add_residuals(s, n, decoded, first);
     }
     assembler.project_subsets(n, decoded, first);
@@ -964,6 +985,16 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
       count == 0 ? first
                  : std::min<std::size_t>(total_frames, (first + count + p.block_frames - 1) /
                                                            p.block_frames * p.block_frames);
+  // Every block of the range must be there before frames are allocated for it, so a corrupt
+  // frame count cannot demand a huge allocation.
+  const std::size_t needed =
+      (block_end - block_first + p.block_frames - 1) / p.block_frames * streams.size();
+  if (needed > blocks.size()) {
+    return corrupt("the range needs " + std::to_string(needed) + " blocks, " +
+                   std::to_string(blocks.size()) + " are stored");
+  }
+  if (!std::isfinite(p.frame_time_s) || p.frame_time_s <= 0.0)
+    return corrupt("bad frame time in the header");
   motion::Clip decoded;
   decoded.frame_time_s = p.frame_time_s;
   decoded.joint_count = skeleton.joint_count();

@@ -81,7 +81,7 @@ void write_json(std::ostream& out, const motion::Skeleton& skeleton, const motio
                     {"frame_count", clip.frame_count},
                     {"points", "joints in order, then End Sites in joint order"},
                     {"frames", frames}};
-  out << doc.dump() << '\n';
+  out << doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
 }
 
 }  // namespace

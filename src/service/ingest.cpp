@@ -27,7 +27,8 @@ Status IngestOptions::validate() const {
   if (!codec::make_codec(codec))
     return make_error(ErrorCode::kUsage, "unknown codec '" + codec + "'");
   if (jobs < 0 || jobs > 256)
-    return make_error(ErrorCode::kUsage, "--jobs must be between 1 and 256");
+    return make_error(ErrorCode::kUsage,
+                      "--jobs must be between 1 and 256 (0: the machine's cores)");
   if (auto t = target.resolve(units.empty() && !target.unit.empty() ? "cm" : units); !t)
     return t.error();
   if (!target.unit.empty() && units.empty()) {
@@ -160,7 +161,15 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
         if (next_item >= items.size()) return;
         i = next_item++;
       }
-      Prepared p = prepare(items[i], existing[i], options, *codec);
+      Prepared p;
+      try {
+        p = prepare(items[i], existing[i], options, *codec);
+      } catch (const std::exception& e) {  // e.g. bad_alloc on a clip too large for this machine
+        p.result.name = items[i].name;
+        p.result.path = items[i].path;
+        p.result.outcome = IngestOutcome::kFailed;
+        p.result.reason = items[i].path + ": " + e.what();
+      }
       {
         std::lock_guard lock(mutex);
         slots[i] = std::move(p);

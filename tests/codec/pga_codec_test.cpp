@@ -147,7 +147,12 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
   missing.blocks.pop_back();
   auto r = codec.decode(m.skeleton, missing.header, refs_of(missing), frames, 0, frames);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("missing"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("blocks"), std::string::npos) << r.error().message;
+  EncodedClip doubled = *e;
+  doubled.blocks.back() = doubled.blocks.front();
+  r = codec.decode(m.skeleton, doubled.header, refs_of(doubled), frames, 0, frames);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("stored twice"), std::string::npos) << r.error().message;
 }
 
 TEST(PgaCodec, EmptyAndSingleFrameClips) {
@@ -162,6 +167,37 @@ TEST(PgaCodec, EmptyAndSingleFrameClips) {
     EXPECT_EQ(d->frame_count, frames);
     EXPECT_LE(motion::measure_error(m.skeleton, clip, *d).max_err, 0.1);
   }
+}
+
+}  // namespace
+}  // namespace mocarc::codec
+
+namespace mocarc::codec {
+namespace {
+
+// A still clip has no spread, so d only allows an exact result: steps shrink until symbols
+// overflow, which must end in a clear error, not a crash.
+TEST(PgaCodec, DistortionTargetOnAStillClipFailsCleanly) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const motion::Clip still = m.clip.slice(3, 1);
+  auto e = codec.encode(m.skeleton, still, {ErrorTargetKind::kDistortion, 5.0});
+  if (e.ok()) {
+    const auto stats = motion::measure_error(m.skeleton, still, decode_all(codec, m, *e));
+    EXPECT_LE(stats.d, 5.0);
+  } else {
+    EXPECT_EQ(e.error().code, ErrorCode::kToleranceMissed);
+  }
+}
+
+TEST(PgaCodec, HugeFrameCountWithoutItsBlocksIsCorruptNotAnAllocation) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+  ASSERT_TRUE(e.ok());
+  auto r = codec.decode(m.skeleton, e->header, refs_of(*e), std::size_t{1} << 40, 0, std::size_t{1} << 40);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
 }
 
 }  // namespace
