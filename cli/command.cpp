@@ -32,8 +32,10 @@ std::string resolve_db_path(const std::string& db_option) {
   return "mocarc.db";
 }
 
-Result<std::unique_ptr<store::Archive>> open_archive(const std::string& db_option) {
-  return store::Archive::open(resolve_db_path(db_option));
+Result<std::unique_ptr<store::Archive>> open_archive(const std::string& db_option, bool create) {
+  return store::Archive::open(
+      resolve_db_path(db_option),
+      create ? store::Archive::OpenMode::kCreate : store::Archive::OpenMode::kMustExist);
 }
 
 }  // namespace mocarc::cli

@@ -36,7 +36,9 @@ int fail(Io& io, const Error& error);
 // Adds --db to a subcommand; the value falls back to $MOCARC_DB, then mocarc.db.
 void add_db_option(CLI::App& sub, std::string& db);
 std::string resolve_db_path(const std::string& db_option);
-Result<std::unique_ptr<store::Archive>> open_archive(const std::string& db_option);
+// Commands other than ingest open an existing archive only.
+Result<std::unique_ptr<store::Archive>> open_archive(const std::string& db_option,
+                                                     bool create = false);
 
 CommandBody setup_ingest(CLI::App& app);
 CommandBody setup_ls(CLI::App& app);

@@ -52,7 +52,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
   options.target = *target;
   if (Status st = options.validate(); !st) return fail(io, st.error());
 
-  auto archive = open_archive(args.db);
+  auto archive = open_archive(args.db, /*create=*/true);
   if (!archive) return fail(io, archive.error());
 
   service::ProgressCallback progress;

@@ -395,8 +395,11 @@ Archive::Archive(sqlite3* db, std::string path) : db_(db), path_(std::move(path)
 
 Archive::~Archive() { sqlite3_close_v2(db_); }
 
-Result<std::unique_ptr<Archive>> Archive::open(const std::string& path) {
+Result<std::unique_ptr<Archive>> Archive::open(const std::string& path, OpenMode mode) {
   const bool in_memory = path == ":memory:" || path.empty();
+  if (mode == OpenMode::kMustExist && !in_memory && !std::filesystem::exists(path)) {
+    return make_error(ErrorCode::kNotFound, path + ": no such archive (mocarc ingest creates one)");
+  }
   sqlite3* db = nullptr;
   const int rc = sqlite3_open_v2(
       path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);

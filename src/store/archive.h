@@ -111,7 +111,11 @@ class Archive {
  public:
   // Opens or creates the file (":memory:" for an in-memory archive) and migrates it to the
   // newest schema. A file that is not a mocarc archive, or is newer than this build, is refused.
-  static Result<std::unique_ptr<Archive>> open(const std::string& path);
+  // With kMustExist, a file that is not there is a kNotFound error instead of a new archive
+  // (for commands that only read or remove).
+  enum class OpenMode { kCreate, kMustExist };
+  static Result<std::unique_ptr<Archive>> open(const std::string& path,
+                                               OpenMode mode = OpenMode::kCreate);
   ~Archive();
   Archive(const Archive&) = delete;
   Archive& operator=(const Archive&) = delete;
@@ -119,7 +123,8 @@ class Archive {
   int schema_version() const;
 
   // The clip of that name in that collection, if any.
-  Result<std::optional<ClipRecord>> find_clip(const std::string& collection, const std::string& name);
+  Result<std::optional<ClipRecord>> find_clip(const std::string& collection,
+                                              const std::string& name);
   // A clip by id (digits) or by name; a name present in several collections is an error that
   // lists them; "collection/name" is not special (names contain '/').
   Result<ClipRecord> resolve_clip(const std::string& id_or_name);

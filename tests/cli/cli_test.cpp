@@ -204,6 +204,20 @@ TEST_F(CliTest, VerifyFindsACorruptBlock) {
   EXPECT_NE(verify.err.find("block"), std::string::npos) << verify.err;
 }
 
+TEST_F(CliTest, ReadingCommandsDoNotCreateAnArchive) {
+  const std::string missing = (dir / "typo.db").string();
+  for (std::vector<std::string> args : {std::vector<std::string>{"ls", "--db", missing},
+                                        {"report", "--db", missing},
+                                        {"verify", "--db", missing},
+                                        {"extract", "--db", missing, "x"},
+                                        {"rm", "--db", missing, "x"}}) {
+    const CliRun r = mocarc(args);
+    EXPECT_EQ(r.status, 3) << args[0];
+    EXPECT_NE(r.err.find("no such archive"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(missing));
+}
+
 TEST_F(CliTest, ForeignFileIsRefused) {
   test::write_text(dir / "not.db",
                    "this is not a database, just text that goes on for a while......");
