@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <set>
 #include <utility>
@@ -387,6 +388,21 @@ Status scan_failed(const Error& error, std::vector<VerifyProblem>& problems) {
   if (error.code != ErrorCode::kCorrupt) return error;
   problems.push_back({"database", error.message});
   return Status::success();
+}
+
+// Runs `sql` and calls `on_row` for each row; a scan that stops on a damaged file is a problem
+// to report (scan_failed), any other failure an error.
+Status scan_rows(const Connection& c, std::string_view sql, std::string_view what,
+                 std::vector<VerifyProblem>& problems,
+                 const std::function<void(Statement&)>& on_row) {
+  auto q = Statement::prepare(c, sql, std::string(what));
+  if (!q) return q.error();
+  while (true) {
+    auto row = q->step();
+    if (!row) return scan_failed(row.error(), problems);
+    if (!*row) return Status::success();
+    on_row(*q);
+  }
 }
 
 }  // namespace
@@ -840,126 +856,71 @@ Result<StorageReport> Archive::report() {
 Result<std::vector<VerifyProblem>> Archive::verify_storage() {
   const Connection c{db_, path_};
   std::vector<VerifyProblem> problems;
-  {
-    auto q = Statement::prepare(c, "PRAGMA integrity_check", "checking database integrity");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      const std::string line = q->column_text(0);
-      if (line != "ok") problems.push_back({"database", "integrity check: " + line});
-    }
-  }
-  {
-    auto q = Statement::prepare(c, "PRAGMA foreign_key_check", "checking foreign keys");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      problems.push_back({"database", "row " + std::to_string(q->column_int64(1)) + " of table " +
-                                          q->column_text(0) + " refers to a missing row of " +
-                                          q->column_text(2)});
-    }
-  }
-  {
-    auto q = Statement::prepare(c,
-                                "SELECT id, content_hash, joint_count, format_version, checksum,"
-                                " definition FROM skeletons ORDER BY id",
-                                "verifying skeletons");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      const std::string where = "skeleton " + std::to_string(q->column_int64(0));
-      const ByteView definition = q->column_blob(5);
-      check_stored_blob(definition, q->column_int64(4), q->column_int64(3), where, problems);
-      if (content_hash_hex(definition) != q->column_text(1)) {
-        problems.push_back({where, "content hash does not match the definition"});
-      }
-      auto skeleton = motion::Skeleton::deserialize(definition);
-      if (!skeleton) {
-        problems.push_back({where, skeleton.error().message});
-      } else if (skeleton->joint_count() != q->column_int64(2)) {
-        problems.push_back({where, "joint_count column says " + std::to_string(q->column_int64(2)) +
-                                       ", the definition has " +
-                                       std::to_string(skeleton->joint_count())});
-      }
-    }
-  }
-  {
-    auto q = Statement::prepare(
-        c,
-        "SELECT c.id, col.name, c.name, c.header_format_version, c.header_checksum, c.header"
-        " FROM clips c LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
-        "verifying clip headers");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      const std::string where = "clip " + std::to_string(q->column_int64(0)) + " (" +
-                                clip_label(q->column_text(1), q->column_text(2)) + ") header";
-      check_stored_blob(q->column_blob(5), q->column_int64(4), q->column_int64(3), where, problems);
-    }
-  }
-  {
-    auto q = Statement::prepare(
-        c,
-        "SELECT b.id, b.clip_id, col.name, c.name, b.stream, b.first_frame, b.format_version,"
-        " b.checksum, b.payload FROM blocks b LEFT JOIN clips c ON c.id = b.clip_id"
-        " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY b.clip_id, b.id",
-        "verifying blocks");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      const std::string where = "clip " + std::to_string(q->column_int64(1)) + " (" +
-                                clip_label(q->column_text(2), q->column_text(3)) + ") block " +
-                                std::to_string(q->column_int64(0));
-      const std::size_t before = problems.size();
-      check_stored_blob(q->column_blob(8), q->column_int64(7), q->column_int64(6), where, problems);
-      for (std::size_t i = before; i < problems.size(); ++i) {
-        problems[i].what = "stream '" + q->column_text(4) + "', frame " +
-                           std::to_string(q->column_int64(5)) + ": " + problems[i].what;
-      }
-    }
-  }
-  {
-    auto q = Statement::prepare(c,
-                                "SELECT id, format_version, checksum, payload FROM models"
-                                " ORDER BY id",
-                                "verifying models");
-    if (!q) return q.error();
-    while (true) {
-      auto row = q->step();
-      if (!row) {
-        MOCARC_RETURN_IF_ERROR(scan_failed(row.error(), problems));
-        break;
-      }
-      if (!*row) break;
-      check_stored_blob(q->column_blob(3), q->column_int64(2), q->column_int64(1),
-                        "model " + std::to_string(q->column_int64(0)), problems);
-    }
-  }
+  MOCARC_RETURN_IF_ERROR(scan_rows(c, "PRAGMA integrity_check", "checking database integrity",
+                                   problems, [&](Statement& q) {
+                                     const std::string line = q.column_text(0);
+                                     if (line != "ok")
+                                       problems.push_back({"database", "integrity check: " + line});
+                                   }));
+  MOCARC_RETURN_IF_ERROR(scan_rows(
+      c, "PRAGMA foreign_key_check", "checking foreign keys", problems, [&](Statement& q) {
+        problems.push_back({"database", "row " + std::to_string(q.column_int64(1)) + " of table " +
+                                            q.column_text(0) + " refers to a missing row of " +
+                                            q.column_text(2)});
+      }));
+  MOCARC_RETURN_IF_ERROR(scan_rows(
+      c,
+      "SELECT id, content_hash, joint_count, format_version, checksum,"
+      " definition FROM skeletons ORDER BY id",
+      "verifying skeletons", problems, [&](Statement& q) {
+        const std::string where = "skeleton " + std::to_string(q.column_int64(0));
+        const ByteView definition = q.column_blob(5);
+        check_stored_blob(definition, q.column_int64(4), q.column_int64(3), where, problems);
+        if (content_hash_hex(definition) != q.column_text(1)) {
+          problems.push_back({where, "content hash does not match the definition"});
+        }
+        auto skeleton = motion::Skeleton::deserialize(definition);
+        if (!skeleton) {
+          problems.push_back({where, skeleton.error().message});
+        } else if (skeleton->joint_count() != q.column_int64(2)) {
+          problems.push_back(
+              {where, "joint_count column says " + std::to_string(q.column_int64(2)) +
+                          ", the definition has " + std::to_string(skeleton->joint_count())});
+        }
+      }));
+  MOCARC_RETURN_IF_ERROR(scan_rows(
+      c,
+      "SELECT c.id, col.name, c.name, c.header_format_version, c.header_checksum, c.header"
+      " FROM clips c LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
+      "verifying clip headers", problems, [&](Statement& q) {
+        const std::string where = "clip " + std::to_string(q.column_int64(0)) + " (" +
+                                  clip_label(q.column_text(1), q.column_text(2)) + ") header";
+        check_stored_blob(q.column_blob(5), q.column_int64(4), q.column_int64(3), where, problems);
+      }));
+  MOCARC_RETURN_IF_ERROR(scan_rows(
+      c,
+      "SELECT b.id, b.clip_id, col.name, c.name, b.stream, b.first_frame, b.format_version,"
+      " b.checksum, b.payload FROM blocks b LEFT JOIN clips c ON c.id = b.clip_id"
+      " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY b.clip_id, b.id",
+      "verifying blocks", problems, [&](Statement& q) {
+        const std::string where = "clip " + std::to_string(q.column_int64(1)) + " (" +
+                                  clip_label(q.column_text(2), q.column_text(3)) + ") block " +
+                                  std::to_string(q.column_int64(0));
+        const std::size_t before = problems.size();
+        check_stored_blob(q.column_blob(8), q.column_int64(7), q.column_int64(6), where, problems);
+        for (std::size_t i = before; i < problems.size(); ++i) {
+          problems[i].what = "stream '" + q.column_text(4) + "', frame " +
+                             std::to_string(q.column_int64(5)) + ": " + problems[i].what;
+        }
+      }));
+  MOCARC_RETURN_IF_ERROR(scan_rows(c,
+                                   "SELECT id, format_version, checksum, payload FROM models"
+                                   " ORDER BY id",
+                                   "verifying models", problems, [&](Statement& q) {
+                                     check_stored_blob(
+                                         q.column_blob(3), q.column_int64(2), q.column_int64(1),
+                                         "model " + std::to_string(q.column_int64(0)), problems);
+                                   }));
   return problems;
 }
 
