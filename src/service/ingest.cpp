@@ -29,12 +29,8 @@ Status IngestOptions::validate() const {
   if (jobs < 0 || jobs > 256)
     return make_error(ErrorCode::kUsage,
                       "--jobs must be between 1 and 256 (0: the machine's cores)");
-  if (auto t = target.resolve(units.empty() && !target.unit.empty() ? "cm" : units); !t)
-    return t.error();
-  if (!target.unit.empty() && units.empty()) {
-    return make_error(ErrorCode::kUsage,
-                      "tolerance " + target.describe() + " has a unit but --units is not given");
-  }
+  // A tolerance with a unit needs the files' units: resolve() says so when they are missing.
+  if (auto t = target.resolve(units); !t) return t.error();
   return Status::success();
 }
 
