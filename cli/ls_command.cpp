@@ -39,6 +39,7 @@ int run_ls(const LsArgs& args, Io& io) {
                      {"raw_f32_bytes", c.raw_f32_bytes},
                      {"stored_bytes", c.stored_bytes},
                      {"codec", c.codec},
+                     {"codec_variant", c.codec_variant},
                      {"units", c.units},
                      {"error_target_kind", c.error_target_kind},
                      {"error_target", c.error_target},

@@ -40,6 +40,15 @@ int run_report(const ReportArgs& args, Io& io) {
                              {"source_bytes", c.source_bytes},
                              {"ratio", ratio_of(c.raw_f32_bytes, c.stored_bytes)}});
     }
+    nlohmann::json variants = nlohmann::json::array();
+    for (const auto& v : r->variants) {
+      variants.push_back({{"variant", v.variant},
+                          {"clips", v.clips},
+                          {"frames", v.frames},
+                          {"raw_f32_bytes", v.raw_f32_bytes},
+                          {"stored_bytes", v.stored_bytes},
+                          {"ratio", ratio_of(v.raw_f32_bytes, v.stored_bytes)}});
+    }
     io.out << nlohmann::json{{"clips", r->clips},
                              {"frames", r->frames},
                              {"duration_s", r->duration_s},
@@ -52,7 +61,8 @@ int run_report(const ReportArgs& args, Io& io) {
                              {"ratio_vs_source", ratio_of(r->source_bytes, r->stored_bytes)},
                              {"bytes_per_second", bytes_per_second},
                              {"by_stream", streams},
-                             {"by_collection", collections}}
+                             {"by_collection", collections},
+                             {"by_codec_variant", variants}}
                   .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
            << '\n';
     return kExitOk;
@@ -90,6 +100,14 @@ int run_report(const ReportArgs& args, Io& io) {
                   c.collection.c_str(), static_cast<long long>(c.clips),
                   static_cast<long long>(c.frames), static_cast<long long>(c.stored_bytes),
                   ratio_of(c.raw_f32_bytes, c.stored_bytes));
+    io.out << line;
+  }
+  io.out << "\nby codec variant:\n";
+  for (const auto& v : r->variants) {
+    std::snprintf(line, sizeof line, "  %-36s %5lld clips %9lld frames %12lld stored  1:%.1f\n",
+                  v.variant.c_str(), static_cast<long long>(v.clips),
+                  static_cast<long long>(v.frames), static_cast<long long>(v.stored_bytes),
+                  ratio_of(v.raw_f32_bytes, v.stored_bytes));
     io.out << line;
   }
   return kExitOk;

@@ -27,8 +27,9 @@ struct EncodedBlock {
 };
 
 struct EncodedClip {
-  std::string codec;  // the codec's name
-  Bytes header;       // a framed blob: whatever the whole clip shares
+  std::string codec;    // the codec's name
+  std::string variant;  // what the encoder chose, for reports ("coefficients k=3"); may be empty
+  Bytes header;         // a framed blob: whatever the whole clip shares
   std::vector<EncodedBlock> blocks;  // ascending first_frame, covering every frame once per stream
   motion::ErrorStats achieved;       // measured against the source by the encoder's own decode
 };

@@ -949,6 +949,8 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
   }
   EncodedClip out;
   out.codec = "pga";
+  out.variant = std::string(chosen->variant == PgaVariant::kIk ? "ik" : "coefficients") +
+                " k=" + std::to_string(chosen->k()) + (chosen->residuals ? " +residuals" : "");
   out.header = write_header(*chosen, source_.layout);
   out.blocks = std::move(final_trial.blocks);
   out.achieved = final_trial.stats;

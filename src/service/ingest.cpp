@@ -102,6 +102,7 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   r.raw_f32_bytes = 4 * static_cast<std::int64_t>(motion->source_channel_count) * r.frames;
   r.units = options.units;
   r.codec = encoded->codec;
+  r.codec_variant = encoded->variant;
   r.error_target_kind = target->kind_name();
   r.error_target = target->value;
   r.max_err = encoded->achieved.max_err;

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -99,7 +100,7 @@ constexpr std::string_view kRecordColumns =
     "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
     "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
     "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
-    "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition)";
+    "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition), c.codec_variant";
 
 // For one clip: its rank among the skeleton's sharers by two index lookups.
 std::string single_clip_query(std::string_view where) {
@@ -148,8 +149,9 @@ ClipRecord read_record(const Statement& q) {
   r.mean_err = q.column_double(18);
   r.distortion = q.column_double(19);
   r.stored_bytes =
-      q.column_int64(20) + share_of(q.column_int64(22), q.column_int64(23), q.column_int64(24));
+      q.column_int64(20) + share_of(q.column_int64(22), q.column_int64(24), q.column_int64(25));
   r.ingested_at = q.column_text(21);
+  r.codec_variant = q.column_text(23);
   return r;
 }
 
@@ -609,9 +611,10 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         "INSERT INTO clips(collection_id, name, skeleton_id, source_path, source_format,"
         " source_hash, source_bytes, frames, frame_time_s, channels, raw_f32_bytes, units,"
         " codec, error_target_kind, error_target, max_err, mean_err, distortion, header,"
-        " header_format_version, header_checksum, metadata_bytes, stored_bytes, ingested_at)"
+        " header_format_version, header_checksum, metadata_bytes, stored_bytes, codec_variant,"
+        " ingested_at)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
-        " ?18, ?19, ?20, ?21, ?22, ?23, strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+        " ?18, ?19, ?20, ?21, ?22, ?23, ?24, strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
         doing);
     if (!insert) return insert.error();
     insert->bind(1, collection_id)
@@ -636,7 +639,8 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         .bind(20, static_cast<std::int64_t>(header_framing->format_version))
         .bind(21, to_sql_bits(checksum64(clip.header)))
         .bind(22, metadata_bytes)
-        .bind(23, stored_bytes);
+        .bind(23, stored_bytes)
+        .bind(24, r.codec_variant);
     MOCARC_RETURN_IF_ERROR(insert->run());
     clip_id = sqlite3_last_insert_rowid(db_);
   }
@@ -809,7 +813,18 @@ Result<StorageReport> Archive::report() {
     usage.raw_f32_bytes += r.raw_f32_bytes;
     usage.stored_bytes += r.stored_bytes;
     usage.source_bytes += r.source_bytes;
+    const std::string variant = r.codec + (r.codec_variant.empty() ? "" : " " + r.codec_variant);
+    auto v = std::find_if(report.variants.begin(), report.variants.end(),
+                          [&](const VariantUsage& u) { return u.variant == variant; });
+    if (v == report.variants.end())
+      v = report.variants.insert(report.variants.end(), VariantUsage{variant});
+    v->clips += 1;
+    v->frames += r.frames;
+    v->raw_f32_bytes += r.raw_f32_bytes;
+    v->stored_bytes += r.stored_bytes;
   }
+  std::sort(report.variants.begin(), report.variants.end(),
+            [](const VariantUsage& a, const VariantUsage& b) { return a.variant < b.variant; });
   {
     auto s = Statement::prepare(
         c, "SELECT COUNT(*), COALESCE(SUM(length(definition)), 0) FROM skeletons",

@@ -34,6 +34,7 @@ struct ClipRecord {
   std::int64_t raw_f32_bytes = 0;
   std::string units;  // "" when not declared
   std::string codec;
+  std::string codec_variant;  // what the codec chose ("coefficients k=3"), "" if it has no variants
   std::string error_target_kind;  // "tolerance" or "distortion"
   double error_target = 0.0;
   double max_err = 0.0;
@@ -86,6 +87,15 @@ struct CollectionUsage {
   std::int64_t source_bytes = 0;
 };
 
+// Clips by what their codec chose ("pga coefficients k=0 +residuals", "reference").
+struct VariantUsage {
+  std::string variant;
+  std::int64_t clips = 0;
+  std::int64_t frames = 0;
+  std::int64_t raw_f32_bytes = 0;
+  std::int64_t stored_bytes = 0;
+};
+
 struct StorageReport {
   std::int64_t clips = 0;
   std::int64_t frames = 0;
@@ -100,6 +110,7 @@ struct StorageReport {
   std::int64_t metadata_bytes = 0;  // clip rows, estimated from their column sizes
   std::vector<StreamUsage> streams;
   std::vector<CollectionUsage> collections;
+  std::vector<VariantUsage> variants;
 };
 
 struct VerifyProblem {

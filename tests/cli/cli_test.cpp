@@ -73,6 +73,9 @@ TEST_F(CliTest, IngestListExtractReportVerify) {
     EXPECT_GT(c["stored_bytes"].get<std::int64_t>(), 0);
     EXPECT_LT(c["stored_bytes"].get<std::int64_t>(), c["raw_f32_bytes"].get<std::int64_t>());
     EXPECT_LE(c["max_err"].get<double>(), 0.01);
+    EXPECT_EQ(c["codec"], "pga");
+    EXPECT_EQ(c["codec_variant"].get<std::string>().rfind("coefficients k=", 0), 0u)
+        << c["codec_variant"];
   }
   EXPECT_EQ(names, (std::set<std::string>{"cmu/02_01", "dash", "mixamo"}));
 
@@ -107,6 +110,9 @@ TEST_F(CliTest, IngestListExtractReportVerify) {
   for (const auto& c : clips) sum += c["stored_bytes"].get<std::int64_t>();
   EXPECT_EQ(r["stored_bytes"].get<std::int64_t>(), sum);
   EXPECT_GE(r["db_file_bytes"].get<std::int64_t>(), r["stored_bytes"].get<std::int64_t>());
+  std::int64_t variant_clips = 0;
+  for (const auto& v : r["by_codec_variant"]) variant_clips += v["clips"].get<std::int64_t>();
+  EXPECT_EQ(variant_clips, 3);
 
   const CliRun verify = mocarc({"verify", "--db", db});
   EXPECT_EQ(verify.status, 0) << verify.err;

@@ -890,3 +890,35 @@ TEST_F(ArchiveFile, ReadersRunWhileAnotherConnectionWrites) {
 
 }  // namespace
 }  // namespace mocarc::store
+
+namespace mocarc::store {
+namespace {
+
+// An archive written by a build that knew only schema version 1 is migrated on open, its rows
+// kept, and new columns take their defaults.
+TEST(ArchiveOpen, MigratesAVersionOneFile) {
+  test::TempDir dir;
+  const std::string path = (dir / "v1.db").string();
+  {
+    RawDb raw(path);
+    raw.exec(std::string(migrations().front().sql));
+    raw.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+    raw.exec("PRAGMA user_version = 1");
+    raw.exec("INSERT INTO collections(name) VALUES ('old')");
+  }
+  ASSERT_GE(migrations().size(), 2u);
+  {
+    auto archive = Archive::open(path);
+    ASSERT_TRUE(archive.ok()) << archive.error().message;
+    EXPECT_EQ((*archive)->schema_version(), migrations().back().version);
+  }
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM collections WHERE name = 'old'"), 1);
+  EXPECT_EQ(
+      raw.integer("SELECT COUNT(*) FROM pragma_table_info('clips') WHERE name = 'codec_variant'"),
+      1);
+}
+
+}  // namespace
+}  // namespace mocarc::store
