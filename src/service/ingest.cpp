@@ -7,6 +7,7 @@
 #include <deque>
 #include <mutex>
 #include <thread>
+#include <unordered_map>
 
 #include "codec/codec.h"
 #include "core/hash.h"
@@ -129,7 +130,18 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
                      const IngestOptions& options, const ProgressCallback& progress) {
   const auto start = std::chrono::steady_clock::now();
   IngestSummary summary;
-  const std::vector<SourceItem> items = scan_sources(paths, options.asf);
+  std::vector<SourceItem> items = scan_sources(paths, options.asf);
+  // Two sources of one run under one name would overwrite each other: the later ones fail.
+  {
+    std::unordered_map<std::string, std::string> first_path;
+    for (SourceItem& item : items) {
+      auto [it, fresh] = first_path.emplace(item.name, item.path);
+      if (!fresh && item.problem.empty()) {
+        item.problem =
+            "clip name '" + item.name + "' is also that of " + it->second + " in this ingest";
+      }
+    }
+  }
   const std::unique_ptr<codec::Codec> codec = codec::make_codec(options.codec);
 
   // Existing clips are looked up by the writer's connection before the workers start.

@@ -194,6 +194,18 @@ TEST_F(CliTest, ReingestIsANoOpAndChangesNeedReplace) {
   EXPECT_EQ(clips.size(), 3u);
 }
 
+TEST_F(CliTest, TwoSourcesWithOneNameInOneIngest) {
+  fs::create_directories(dir / "other");
+  fs::copy_file(test::data_file("dataset-1_walk_normal_002.bvh"), dir / "other" / "dash.bvh");
+  const CliRun in = mocarc({"ingest", "--db", db, (dir / "src" / "dash.bvh").string(),
+                            (dir / "other" / "dash.bvh").string()});
+  EXPECT_EQ(in.status, 1);
+  EXPECT_NE(in.err.find("clip name 'dash' is also that of"), std::string::npos) << in.err;
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out);
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0]["frames"], 20);  // the first source, not the second (31 frames)
+}
+
 TEST_F(CliTest, VerifyFindsACorruptBlock) {
   ASSERT_EQ(ingest().status, 0);
   sqlite3* raw = nullptr;
