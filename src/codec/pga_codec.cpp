@@ -98,6 +98,7 @@ struct Params {
   std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
   bool residuals = false;
   std::vector<double> residual_steps;  // per governed joint
+  int dropped_levels = 0;              // finest pyramid levels omitted in every stream
 
   int k() const { return model.component_count(); }
 };
@@ -108,11 +109,16 @@ int pyramid_levels(std::size_t n) {
   return levels;
 }
 
-math::PyramidQuantisation unit_quantisation(std::size_t n, double step) {
+// The finest `dropped` levels are omitted (no symbols; the decoder interpolates), as the paper
+// drops the highest levels of detail where the error target allows.
+math::PyramidQuantisation unit_quantisation(std::size_t n, double step, int dropped) {
   math::PyramidQuantisation q;
   q.levels = pyramid_levels(n);
   q.coarse_step = step;
   q.detail_steps.assign(q.levels, step);
+  for (int l = 0; l < std::min(dropped, q.levels); ++l) {
+    q.detail_steps[l] = std::numeric_limits<double>::infinity();
+  }
   return q;
 }
 
@@ -144,30 +150,34 @@ std::vector<std::int32_t> take_component_major(const std::vector<std::int32_t>& 
   return sample_major;
 }
 
-std::size_t symbol_count(std::size_t n, int dimension) {
+std::size_t symbol_count(std::size_t n, int dimension, int dropped) {
   const int levels = pyramid_levels(n);
   std::size_t count = math::pyramid_coarse_count(n, levels);
-  for (int l = 1; l <= levels; ++l) count += math::pyramid_detail_count(n, l);
+  for (int l = dropped + 1; l <= levels; ++l) count += math::pyramid_detail_count(n, l);
   return count * dimension;
 }
 
 // Rebuilds a pyramid of `dimension` components over n samples from symbols at `pos`.
 math::QuantisedPyramid take_pyramid(const std::vector<std::int32_t>& symbols, bool component_major,
                                     std::size_t& pos, std::size_t n, int dimension, bool rotations,
-                                    double step) {
+                                    double step, int dropped) {
   math::QuantisedPyramid p;
   p.rotations = rotations;
   p.dimension = dimension;
   p.sample_count = n;
-  p.quantisation = unit_quantisation(n, step);
+  p.quantisation = unit_quantisation(n, step, dropped);
   const int levels = p.quantisation.levels;
   const int d = component_major ? dimension : 1;
   const std::size_t per = component_major ? 1 : dimension;
   p.coarse_symbols =
       take_component_major(symbols, pos, math::pyramid_coarse_count(n, levels) * per, d);
   for (int l = 1; l <= levels; ++l) {
-    p.detail_symbols.push_back(
-        take_component_major(symbols, pos, math::pyramid_detail_count(n, l) * per, d));
+    if (l <= dropped) {
+      p.detail_symbols.emplace_back();
+    } else {
+      p.detail_symbols.push_back(
+          take_component_major(symbols, pos, math::pyramid_detail_count(n, l) * per, d));
+    }
   }
   return p;
 }
@@ -311,6 +321,7 @@ Bytes write_header(const Params& p, const SkeletonLayout& l) {
   if (p.residuals) {
     for (double s : p.residual_steps) w.f64(s);
   }
+  w.u8(static_cast<std::uint8_t>(p.dropped_levels));
   return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
 }
 
@@ -408,6 +419,11 @@ Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t
       if (!positive_finite(s)) return corrupt("bad residual step");
     }
   }
+  std::uint8_t dropped = 0;
+  if (!r.u8(dropped)) return r.error();
+  if (dropped > kMaxPyramidLevels)
+    return corrupt("dropped levels " + std::to_string(dropped) + " out of range");
+  p.dropped_levels = dropped;
   if (!r.at_end()) return corrupt("trailing bytes in the header");
   dequantise_model(p, l.governed);
   return p;
@@ -436,8 +452,8 @@ std::vector<StreamLayout> streams_of(const Params& p, const SkeletonLayout& l) {
   return s;
 }
 
-std::size_t stream_symbol_count(const StreamLayout& s, std::size_t n) {
-  return symbol_count(n, s.dimension) + (s.id == kRoot ? symbol_count(n, 3) : 0);
+std::size_t stream_symbol_count(const StreamLayout& s, std::size_t n, int dropped) {
+  return symbol_count(n, s.dimension, dropped) + (s.id == kRoot ? symbol_count(n, 3, dropped) : 0);
 }
 
 Bytes write_block(StreamId id, std::uint32_t first, std::uint32_t count,
@@ -529,6 +545,7 @@ class Encoder {
   std::vector<double> moment_;
   std::vector<int> moved_points_;
   ChannelSteps tolerance_steps_;
+  int dropped_ = 0;  // finest pyramid levels omitted by params_for (set by run's search)
 };
 
 Status Encoder::prepare() {
@@ -653,6 +670,7 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
                            double multiplier) const {
   Params p = base_;
   p.variant = variant;
+  p.dropped_levels = dropped_;
   const int n = static_cast<int>(source_.layout.governed.size());
   p.variances.resize(k);
   p.direction_symbols.resize(static_cast<std::size_t>(3 * n) * k);
@@ -771,8 +789,8 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
                          const std::vector<double>& steps, Eigen::MatrixXd& recon) {
       math::QuantisedPyramid q;
       Eigen::MatrixXd r;
-      if (!math::encode_closed_loop(normalised(samples, steps), unit_quantisation(n, 1.0), &q,
-                                    &r)) {
+      if (!math::encode_closed_loop(normalised(samples, steps),
+                                    unit_quantisation(n, 1.0, p.dropped_levels), &q, &r)) {
         failed = true;
         r = Eigen::MatrixXd::Zero(samples.rows(), samples.cols());
       }
@@ -787,8 +805,8 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
     {
       math::QuantisedPyramid q;
       if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
-                                    unit_quantisation(n, p.root_rotation_step), &q,
-                                    &s.root_rotation)) {
+                                    unit_quantisation(n, p.root_rotation_step, p.dropped_levels),
+                                    &q, &s.root_rotation)) {
         failed = true;
       }
       append_symbols(q, false, symbols[kRoot]);
@@ -926,17 +944,32 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
     }
   }
   std::optional<Params> chosen;
+  std::optional<Candidate> chosen_candidate;
   std::size_t best_bytes = std::numeric_limits<std::size_t>::max();
-  for (const Candidate& c : candidates) {
-    if (c.variant == PgaVariant::kIk && c.k == 0) continue;
+  // The smallest encoding of a candidate at the current dropped_ levels; true if it won.
+  auto try_candidate = [&](const Candidate& c) {
     auto found = search(c.variant, c.k, c.residuals, target);
-    if (!found) continue;
+    if (!found) return false;
     const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
     const Trial sized = trial(p, options_.search_zstd_level, false);
     const std::size_t bytes = sized.bytes + write_header(p, source_.layout).size();
-    if (bytes < best_bytes && passes(sized.stats, target)) {
-      best_bytes = bytes;
-      chosen = p;
+    if (bytes >= best_bytes || !passes(sized.stats, target)) return false;
+    best_bytes = bytes;
+    chosen = p;
+    chosen_candidate = c;
+    return true;
+  };
+  dropped_ = 0;
+  for (const Candidate& c : candidates) {
+    if (c.variant == PgaVariant::kIk && c.k == 0) continue;
+    try_candidate(c);
+  }
+  // Under a distortion target, the paper omits the finest levels of detail: try dropping 1, 2,
+  // 3 levels of the best candidate while that keeps shrinking it (a tolerance bounds every
+  // frame, which interpolated samples cannot promise, so it keeps all levels).
+  if (chosen_candidate && target.kind == ErrorTargetKind::kDistortion) {
+    for (dropped_ = 1; dropped_ <= options_.max_dropped_levels; ++dropped_) {
+      if (!try_candidate(*chosen_candidate)) break;
     }
   }
   if (!chosen) {
@@ -949,8 +982,10 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
   }
   EncodedClip out;
   out.codec = "pga";
-  out.variant = std::string(chosen->variant == PgaVariant::kIk ? "ik" : "coefficients") +
-                " k=" + std::to_string(chosen->k()) + (chosen->residuals ? " +residuals" : "");
+  out.variant =
+      std::string(chosen->variant == PgaVariant::kIk ? "ik" : "coefficients") +
+      " k=" + std::to_string(chosen->k()) + (chosen->residuals ? " +residuals" : "") +
+      (chosen->dropped_levels > 0 ? " -" + std::to_string(chosen->dropped_levels) + " levels" : "");
   out.header = write_header(*chosen, source_.layout);
   out.blocks = std::move(final_trial.blocks);
   out.achieved = final_trial.stats;
@@ -1033,41 +1068,44 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
       if (id != stream.id || block_start != bf || block_count != n)
         return corrupt(where + ": its header does not match its place");
       std::vector<std::int32_t> symbols;
-      if (Status st = read_symbols(r, stream_symbol_count(stream, n), symbols, where); !st)
+      if (Status st =
+              read_symbols(r, stream_symbol_count(stream, n, p.dropped_levels), symbols, where);
+          !st)
         return st.error();
       if (!r.at_end()) return corrupt(where + ": trailing bytes");
       std::size_t pos = 0;
       Status st;
       switch (stream.id) {
         case kRoot: {
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, false, 1.0),
+          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, false, 1.0,
+                                        p.dropped_levels),
                            position_steps, s.root_position);
           if (!st) return st.error();
           s.root_rotation.resize(n);
-          st = math::decode(
-              take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, true, p.root_rotation_step),
-              s.root_rotation);
+          st = math::decode(take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, true,
+                                         p.root_rotation_step, p.dropped_levels),
+                            s.root_rotation);
           break;
         }
         case kCoefficients:
-          st = decode_rows(
-              take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension, false, 1.0),
-              coefficient_steps, s.coefficients);
+          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
+                                        false, 1.0, p.dropped_levels),
+                           coefficient_steps, s.coefficients);
           break;
         case kEndJoints:
-          st = decode_rows(
-              take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension, false, 1.0),
-              target_steps, s.targets);
+          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
+                                        false, 1.0, p.dropped_levels),
+                           target_steps, s.targets);
           break;
         case kTranslations:
-          st = decode_rows(
-              take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension, false, 1.0),
-              translation_steps, s.translations);
+          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
+                                        false, 1.0, p.dropped_levels),
+                           translation_steps, s.translations);
           break;
         case kResiduals:
-          st = decode_rows(
-              take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension, false, 1.0),
-              residual_steps, s.residuals);
+          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
+                                        false, 1.0, p.dropped_levels),
+                           residual_steps, s.residuals);
           break;
       }
       if (!st) return corrupt(where + ": " + st.error().message);

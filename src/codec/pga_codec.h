@@ -38,6 +38,8 @@ struct PgaOptions {
   // target and for a tolerance (where residuals carry the precision and the model predicts).
   std::vector<int> candidate_components = {3, 5, 8, 12, 16};
   std::vector<int> tolerance_components = {0, 3, 6};
+  // Under a distortion target, how many of the finest pyramid levels the search may omit.
+  int max_dropped_levels = 3;
   int zstd_level = 19;
   int search_zstd_level = 3;
   double block_seconds = 2.0;
