@@ -546,6 +546,11 @@ class Encoder {
   std::vector<int> moved_points_;
   ChannelSteps tolerance_steps_;
   int dropped_ = 0;  // finest pyramid levels omitted by params_for (set by run's search)
+  // From the bound's steps, once per encode: per joint rotation step (radians, tangent form) and
+  // whether the rate search scales it; the smallest position step.
+  std::vector<double> rotation_step_;
+  std::vector<bool> rotation_scalable_;
+  double min_position_step_ = 0.0;
 };
 
 Status Encoder::prepare() {
@@ -707,49 +712,20 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
     p.residuals = false;
     p.residual_steps.clear();
   } else {
-    // With residuals (always under a tolerance), the steps of the reference codec's bound
-    // (step_allocation.h, computed for the tolerance or for an equivalent of d), in tangent form:
-    // a rotation vector quantised with step s
-    // per component errs by at most sqrt(3) s / 2, as an Euler triple with step s / sqrt(3).
+    // A tolerance: the reference codec's bound (step_allocation.h) in tangent form, computed
+    // once per encode in run().
     const motion::Skeleton& s = source_.skeleton;
-    const double to_rad = std::numbers::pi / 180.0;
-    auto joint_rotation_step = [&](int j, bool& scalable) {
-      double step = std::numeric_limits<double>::infinity();
-      scalable = false;
-      const int first = [&] {
-        int c = 0;
-        for (int i = 0; i < j; ++i) c += static_cast<int>(s.joints[i].channels.size());
-        return c;
-      }();
-      for (std::size_t c = 0; c < s.joints[j].channels.size(); ++c) {
-        if (motion::is_rotation(s.joints[j].channels[c])) {
-          step = std::min(step, tolerance_steps_.step[first + c]);
-          scalable = scalable || tolerance_steps_.scalable[first + c];
-        }
-      }
-      return std::isfinite(step) ? step * to_rad * std::sqrt(3.0) : kFreeRotationStepDeg * to_rad;
-    };
-    double min_position = std::numeric_limits<double>::infinity();
-    for (std::size_t c = 0; c < tolerance_steps_.step.size(); ++c) {
-      int joint = 0, seen = 0;
-      while (seen + static_cast<int>(s.joints[joint].channels.size()) <= static_cast<int>(c))
-        seen += static_cast<int>(s.joints[joint++].channels.size());
-      if (!motion::is_rotation(s.joints[joint].channels[c - seen]))
-        min_position = std::min(min_position, tolerance_steps_.step[c]);
-    }
-    if (!std::isfinite(min_position)) min_position = target.value;
-    bool scalable = true;
-    p.root_position_step = min_position * multiplier;
-    p.root_rotation_step = (s.rotation_order(0).count > 0 ? joint_rotation_step(0, scalable)
-                                                          : target.value / root_reach) *
-                           multiplier;
-    p.translation_step = min_position * multiplier;
+    p.root_position_step = min_position_step_ * multiplier;
+    p.root_rotation_step =
+        (s.rotation_order(0).count > 0 ? rotation_step_[0] : target.value / root_reach) *
+        multiplier;
+    p.translation_step = min_position_step_ * multiplier;
     p.residuals = n > 0;
     p.residual_steps.clear();
     double smallest = std::numeric_limits<double>::infinity();
     for (int j : source_.layout.governed) {
-      const double step = joint_rotation_step(j, scalable);
-      p.residual_steps.push_back(scalable ? step * multiplier : step);
+      p.residual_steps.push_back(rotation_scalable_[j] ? rotation_step_[j] * multiplier
+                                                       : rotation_step_[j]);
       smallest = std::min(smallest, p.residual_steps.back());
     }
     // The base only predicts; residuals carry the precision. A coarse base costs little.
@@ -912,6 +888,29 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
                                ? target.value
                                : std::max(target.value / 100.0 * rms_spread(), 1e-9);
   tolerance_steps_ = tolerance_steps(source_.skeleton, source_.clip, tolerance);
+  // Per joint, the bound's rotation step in tangent form: a rotation vector quantised with
+  // step s per component errs by at most sqrt(3) s / 2, as an Euler triple of step s / sqrt(3).
+  // A joint whose rotation moves no measured point keeps a fixed step (not scaled).
+  const motion::Skeleton& s = source_.skeleton;
+  const double to_rad = std::numbers::pi / 180.0;
+  rotation_step_.assign(s.joint_count(), std::numeric_limits<double>::infinity());
+  rotation_scalable_.assign(s.joint_count(), false);
+  min_position_step_ = std::numeric_limits<double>::infinity();
+  for (int j = 0, c = 0; j < s.joint_count(); ++j) {
+    for (motion::ChannelType type : s.joints[j].channels) {
+      if (motion::is_rotation(type)) {
+        rotation_step_[j] = std::min(rotation_step_[j], tolerance_steps_.step[c]);
+        rotation_scalable_[j] = rotation_scalable_[j] || tolerance_steps_.scalable[c];
+      } else {
+        min_position_step_ = std::min(min_position_step_, tolerance_steps_.step[c]);
+      }
+      ++c;
+    }
+    rotation_step_[j] = std::isfinite(rotation_step_[j])
+                            ? rotation_step_[j] * to_rad * std::sqrt(3.0)
+                            : kFreeRotationStepDeg * to_rad;
+  }
+  if (!std::isfinite(min_position_step_)) min_position_step_ = target.value;
   // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
   // the model alone at each k, and with residuals where the model alone falls short.
   const int K = base_.model.component_count();
