@@ -28,9 +28,11 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+# Debian builds cpp-httplib as a library; its pkg-config flags match how that library was built.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # One library per module; links point one way:
-# cli -> service -> {store, codec, io} -> {motion, math} -> core.
+# cli -> server -> service -> {store, codec, io} -> {motion, math} -> core.
 function(mocarc_module name)
   cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
@@ -64,17 +66,22 @@ target_sources(mocarc_store PRIVATE ${schema_cpp})
 
 mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nlohmann_json
               Threads::Threads)
+mocarc_module(server DEPS mocarc_service PRIVATE_DEPS PkgConfig::HTTPLIB)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER cli_sources EXCLUDE REGEX "main\\.cpp$")
 add_library(mocarc_cli STATIC ${cli_sources})
 target_include_directories(mocarc_cli PUBLIC ${PROJECT_SOURCE_DIR}/cli)
-target_link_libraries(mocarc_cli PUBLIC mocarc_service CLI11::CLI11)
+target_link_libraries(mocarc_cli PUBLIC mocarc_server mocarc_service CLI11::CLI11)
 add_executable(mocarc ${PROJECT_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
+# The HTTP load generator for `mocarc serve` (docs/benchmarks.md).
+add_executable(mocarc_load ${PROJECT_SOURCE_DIR}/bench/load_main.cpp)
+target_link_libraries(mocarc_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                      Threads::Threads)
 
 if(MOCARC_BUILD_TESTS)
   enable_testing()
@@ -89,7 +96,7 @@ if(MOCARC_BUILD_TESTS)
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"
     MOCARC_BINARY="$<TARGET_FILE:mocarc>")
   # One test program per module, one test file per header (tests/MODULE/NAME_test.cpp).
-  foreach(module core math motion io codec store service cli)
+  foreach(module core math motion io codec store service server cli)
     file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${module}/*_test.cpp)
     if(test_sources)
       add_executable(${module}_tests ${test_sources})
@@ -98,4 +105,7 @@ if(MOCARC_BUILD_TESTS)
       gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
+  if(TARGET server_tests)  # the tests talk to the server with httplib's client
+    target_link_libraries(server_tests PRIVATE PkgConfig::HTTPLIB)
+  endif()
 endif()

@@ -47,5 +47,6 @@ CommandBody setup_report(CLI::App& app);
 CommandBody setup_verify(CLI::App& app);
 CommandBody setup_rm(CLI::App& app);
 CommandBody setup_bench(CLI::App& app);
+CommandBody setup_serve(CLI::App& app);
 
 }  // namespace mocarc::cli

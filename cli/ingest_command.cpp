@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "progress_bar.h"
 #include "service/ingest.h"
 
 namespace mocarc::cli {
@@ -46,6 +47,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
   options.codec = args.codec;
   options.replace = args.replace;
   options.jobs = args.jobs;
+  options.shared_models = args.shared_models == "on";
   if (!args.asf.empty()) options.asf = args.asf;
   auto target = service::TargetSpec::parse_options(args.tolerance, args.distortion);
   if (!target) return fail(io, target.error());
@@ -55,21 +57,34 @@ int run_ingest(const IngestArgs& args, Io& io) {
   auto archive = open_archive(args.db, /*create=*/true);
   if (!archive) return fail(io, archive.error());
 
+  // The bar goes to stderr on a terminal only (so also with --json, whose object is on stdout),
+  // redrawn at most ten times a second.
   service::ProgressCallback progress;
-  if (io.err_is_terminal && !args.json) {
-    progress = [&io](const service::IngestProgress& p) {
-      char line[160];
-      std::snprintf(line, sizeof line, "\r  %zu/%zu files, %lld frames, %.0f frames/s   ", p.done,
-                    p.total, static_cast<long long>(p.frames),
-                    p.seconds > 0 ? p.frames / p.seconds : 0.0);
-      io.err << line << std::flush;
+  if (io.err_is_terminal) {
+    progress = [&io, last_drawn = -1.0](const service::IngestProgress& p) mutable {
+      if (p.done < p.total && last_drawn >= 0 && p.seconds - last_drawn < 0.1) return;
+      last_drawn = p.seconds;
+      // \r and erase to the end of the line: the new line may be shorter than the old one.
+      io.err << '\r' << ingest_progress_line(p) << "\x1b[K" << std::flush;
     };
   }
   const service::IngestSummary s = service::ingest(**archive, args.paths, options, progress);
+  if (!s.error.empty()) return fail(io, make_error(ErrorCode::kCorrupt, s.error));
   if (progress) io.err << '\n';
   for (const auto& f : s.files) {
     if (f.outcome == service::IngestOutcome::kFailed) io.err << "mocarc: " << f.reason << '\n';
   }
+  int replaced = 0;
+  nlohmann::json failures = nlohmann::json::array();
+  for (const auto& f : s.files) {
+    if (f.outcome == service::IngestOutcome::kReplaced) ++replaced;
+    if (f.outcome == service::IngestOutcome::kFailed) {
+      failures.push_back({{"name", f.name}, {"path", f.path}, {"reason", f.reason}});
+    }
+  }
+  const double frames_per_second = s.seconds > 0 ? s.frames / s.seconds : 0.0;
+  const double ratio =
+      s.stored_bytes > 0 ? static_cast<double>(s.raw_f32_bytes) / s.stored_bytes : 0.0;
   if (args.json) {
     nlohmann::json files = nlohmann::json::array();
     for (const auto& f : s.files) {
@@ -86,27 +101,33 @@ int run_ingest(const IngestArgs& args, Io& io) {
       }
       files.push_back(std::move(j));
     }
-    io.out << nlohmann::json{{"archived", s.archived},
+    io.out << nlohmann::json{{"clips", s.files.size()},
+                             {"archived", s.archived},
+                             {"replaced", replaced},
                              {"unchanged", s.unchanged},
                              {"failed", s.failed},
                              {"frames", s.frames},
                              {"seconds", s.seconds},
+                             {"frames_per_second", frames_per_second},
                              {"raw_f32_bytes", s.raw_f32_bytes},
                              {"stored_bytes", s.stored_bytes},
+                             {"ratio", ratio},
+                             {"failures", failures},
                              {"files", files}}
                   .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
            << '\n';
   } else {
     char line[256];
-    std::snprintf(
-        line, sizeof line,
-        "ingest: %d archived (%lld frames), %d unchanged, %d failed in %.2f s (%.0f frames/s)",
-        s.archived, static_cast<long long>(s.frames), s.unchanged, s.failed, s.seconds,
-        s.seconds > 0 ? s.frames / s.seconds : 0.0);
+    const std::string replaced_text =
+        replaced > 0 ? std::to_string(replaced) + " replaced, " : std::string();
+    std::snprintf(line, sizeof line,
+                  "ingest: %d archived (%s%lld frames), %d unchanged, %d failed in %.2f s"
+                  " (%.0f frames/s)",
+                  s.archived, replaced_text.c_str(), static_cast<long long>(s.frames), s.unchanged,
+                  s.failed, s.seconds, frames_per_second);
     io.out << line;
     if (s.stored_bytes > 0) {
-      std::snprintf(line, sizeof line, "; ratio 1:%.1f",
-                    static_cast<double>(s.raw_f32_bytes) / s.stored_bytes);
+      std::snprintf(line, sizeof line, "; ratio 1:%.1f", ratio);
       io.out << line;
     }
     io.out << '\n';

@@ -1,8 +1,11 @@
-// mocarc ls [--db FILE] [--collection NAME] [--json]
+// mocarc ls [--db FILE] [--collection NAME] [--name GLOB] [--skeleton ID] [--min-frames N]
+//           [--max-frames N] [--limit N] [--offset N] [--json]
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "service/clip_filter.h"
+#include "service/clip_json.h"
 
 namespace mocarc::cli {
 
@@ -10,7 +13,7 @@ namespace {
 
 struct LsArgs {
   std::string db;
-  std::string collection;
+  service::ClipFilterText filter;  // the same filters, and parser, as the server's /clips
   bool json = false;
 };
 
@@ -19,35 +22,16 @@ double fps_of(const store::ClipRecord& c) {
 }
 
 int run_ls(const LsArgs& args, Io& io) {
+  auto query = service::parse_clip_filter(args.filter, service::FilterSpelling::kFlags);
+  if (!query) return fail(io, query.error());
   auto archive = open_archive(args.db);
   if (!archive) return fail(io, archive.error());
-  std::optional<std::string> collection;
-  if (!args.collection.empty()) collection = args.collection;
-  auto clips = (*archive)->list_clips(collection);
-  if (!clips) return fail(io, clips.error());
+  auto page = (*archive)->query_clips(*query);
+  if (!page) return fail(io, page.error());
+  const std::vector<store::ClipRecord>& clips = page->clips;
   if (args.json) {
     nlohmann::json out = nlohmann::json::array();
-    for (const auto& c : *clips) {
-      out.push_back({{"id", c.id},
-                     {"name", c.name},
-                     {"collection", c.collection},
-                     {"frames", c.frames},
-                     {"fps", fps_of(c)},
-                     {"frame_time_s", c.frame_time_s},
-                     {"joints", c.joints},
-                     {"channels", c.channels},
-                     {"raw_f32_bytes", c.raw_f32_bytes},
-                     {"stored_bytes", c.stored_bytes},
-                     {"codec", c.codec},
-                     {"codec_variant", c.codec_variant},
-                     {"units", c.units},
-                     {"error_target_kind", c.error_target_kind},
-                     {"error_target", c.error_target},
-                     {"max_err", c.max_err},
-                     {"mean_err", c.mean_err},
-                     {"d", c.distortion},
-                     {"source_path", c.source_path}});
-    }
+    for (const auto& c : clips) out.push_back(service::clip_json(c));
     io.out << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     return kExitOk;
   }
@@ -56,7 +40,7 @@ int run_ls(const LsArgs& args, Io& io) {
                 "collection", "name", "frames", "fps", "joints", "raw_f32", "stored", "ratio",
                 "max_err");
   io.out << line;
-  for (const auto& c : *clips) {
+  for (const auto& c : clips) {
     const double ratio =
         c.stored_bytes > 0 ? static_cast<double>(c.raw_f32_bytes) / c.stored_bytes : 0.0;
     std::snprintf(line, sizeof line,
@@ -76,7 +60,14 @@ CommandBody setup_ls(CLI::App& app) {
   auto args = std::make_shared<LsArgs>();
   CLI::App* sub = app.add_subcommand("ls", "list archived clips");
   add_db_option(*sub, args->db);
-  sub->add_option("--collection", args->collection, "only this collection");
+  service::ClipFilterText& f = args->filter;
+  sub->add_option("--collection", f.collection, "only this collection");
+  sub->add_option("--name", f.name, "names matching this glob (* ? [a-z]; * matches / too)");
+  sub->add_option("--skeleton", f.skeleton, "only clips of this skeleton id");
+  sub->add_option("--min-frames", f.min_frames, "at least this many frames");
+  sub->add_option("--max-frames", f.max_frames, "at most this many frames");
+  sub->add_option("--limit", f.limit, "at most this many clips");
+  sub->add_option("--offset", f.offset, "skip this many matching clips first");
   sub->add_flag("--json", args->json, "print a JSON array");
   return [args](Io& io) { return run_ls(*args, io); };
 }

@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libsqlite3-dev libeigen3-dev libzstd-dev libxxhash-dev libcli11-dev libgtest-dev
-  nlohmann-json3-dev
+  nlohmann-json3-dev libcpp-httplib-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -6,9 +6,12 @@
 #include <numbers>
 #include <string>
 
+#include "codec/pose_model.h"
+#include "codec/segmentation.h"
 #include "codec/step_allocation.h"
 #include "codec/symbol_coding.h"
 #include "core/blob.h"
+#include "core/hash.h"
 #include "math/ik.h"
 #include "math/pga.h"
 #include "math/pyramid.h"
@@ -20,10 +23,14 @@ namespace mocarc::codec {
 
 namespace {
 
-constexpr double kDirectionStep = 1.0 / 4096;  // quantisation of the unit principal directions
 constexpr int kMaxComponents = 24;
 constexpr int kMaxPyramidLevels = 10;
 constexpr std::uint32_t kMaxBlockFrames = 4096;
+constexpr std::uint64_t kMaxSegments = 1u << 20;
+constexpr std::uint64_t kMaxHeaderModels = 1u << 16;
+// Version 1: one segment, the model inside the header, one blob per stream and block.
+// Version 2: segments, models in blobs of their own, one blob per block holding every stream.
+constexpr std::uint16_t kFormatV1 = 1;
 
 enum StreamId : std::uint8_t {
   kRoot = 0,
@@ -34,6 +41,7 @@ enum StreamId : std::uint8_t {
 };
 constexpr const char* kStreamNames[] = {"root", "coefficients", "end_joints", "translations",
                                         "residuals"};
+constexpr int kStreamKinds = 5;
 
 Error corrupt(const std::string& message) {
   return make_error(ErrorCode::kCorrupt, "pga: " + message);
@@ -78,23 +86,27 @@ SkeletonLayout layout_of(const motion::Skeleton& s) {
   return l;
 }
 
-// Everything the header holds.
+// How a constant translation slot is stored (format 2).
+enum SlotKind : std::uint8_t { kSlotMoving = 0, kSlotConstant = 1, kSlotOffset = 2 };
+
+// Everything one segment's decoding needs: frames [first_frame, first_frame + frame_count) of
+// the clip, with the first k components of one model.
 struct Params {
+  std::uint32_t first_frame = 0;
   std::uint32_t frame_count = 0;
   std::uint32_t block_frames = 256;
   double frame_time_s = 0.0;
   PgaVariant variant = PgaVariant::kCoefficients;
-  math::PgaModel model;  // dequantised, k columns
-  // Stored model symbols (for writing the header).
-  std::vector<float> mean_rotvec;               // 3n
-  std::vector<std::int32_t> direction_symbols;  // 3n x k, column-major
-  std::vector<float> variances;                 // k
+  int model_index = -1;          // into the header's model list (format 2)
+  QuantisedPoseModel quantised;  // k components, as stored
+  math::PgaModel model;          // dequantised, k columns
   double root_position_step = 1.0;
   double root_rotation_step = 1.0;
   double coefficient_step = 1.0;               // kCoefficients
   double target_step = 1.0;                    // kIk
   double translation_step = 1.0;               // moving non-root translations
   std::vector<std::uint8_t> slot_moving;       // per other slot: 1 = stream, 0 = constant
+  std::vector<std::uint8_t> slot_is_offset;    // per constant slot: the skeleton's offset
   std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
   bool residuals = false;
   std::vector<double> residual_steps;  // per governed joint
@@ -102,6 +114,11 @@ struct Params {
 
   int k() const { return model.component_count(); }
 };
+
+void set_model(Params& p, QuantisedPoseModel q, const std::vector<int>& governed) {
+  p.model = q.dequantise(governed);
+  p.quantised = std::move(q);
+}
 
 int pyramid_levels(std::size_t n) {
   int levels = 0;
@@ -292,68 +309,168 @@ std::size_t moving_count(const Params& p) {
   return static_cast<std::size_t>(std::count(p.slot_moving.begin(), p.slot_moving.end(), 1));
 }
 
+bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
+
 // --- header -------------------------------------------------------------------------------------
 
-Bytes write_header(const Params& p, const SkeletonLayout& l) {
-  ByteWriter w;
+// The whole clip: its segments in frame order, and (format 2) the models they name.
+struct Header {
+  std::uint16_t version = kPgaFormatVersion;
+  std::uint32_t frame_count = 0;
+  double frame_time_s = 0.0;
+  std::vector<std::string> model_hashes;
+  std::vector<Params> segments;
+};
+
+// Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
+double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
+
+void write_hash(const std::string& hex, ByteWriter& w) {
+  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+    w.u8(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+}
+
+std::string hex_of(ByteView bytes) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string out;
+  for (std::uint8_t b : bytes) {
+    out.push_back(kDigits[b >> 4]);
+    out.push_back(kDigits[b & 15]);
+  }
+  return out;
+}
+
+void write_segment(const Params& p, ByteWriter& w) {
   w.varint(p.frame_count);
-  w.f64(p.frame_time_s);
+  w.varint(static_cast<std::uint64_t>(p.model_index + 1));
   w.varint(p.block_frames);
   w.u8(static_cast<std::uint8_t>(p.variant));
-  w.varint(l.governed.size());
   w.varint(p.k());
-  for (float v : p.mean_rotvec) w.f32(v);
-  write_symbols(p.direction_symbols, 19, w);
-  for (float v : p.variances) w.f32(v);
-  w.f64(p.root_position_step);
-  w.f64(p.root_rotation_step);
-  w.f64(p.coefficient_step);
-  w.f64(p.target_step);
-  w.f64(p.translation_step);
+  w.u8(static_cast<std::uint8_t>(p.dropped_levels));
+  for (double s : {p.root_position_step, p.root_rotation_step, p.coefficient_step, p.target_step,
+                   p.translation_step}) {
+    w.f32(static_cast<float>(s));
+  }
   w.varint(p.slot_moving.size());
   for (std::size_t o = 0; o < p.slot_moving.size(); ++o) {
-    w.u8(p.slot_moving[o]);
-    if (!p.slot_moving[o]) {
-      for (int a = 0; a < 3; ++a) w.f64(p.slot_constant[o][a]);
+    if (p.slot_moving[o]) {
+      w.u8(kSlotMoving);
+    } else if (p.slot_is_offset[o]) {
+      w.u8(kSlotOffset);
+    } else {
+      w.u8(kSlotConstant);
+      for (int a = 0; a < 3; ++a) w.f32(static_cast<float>(p.slot_constant[o][a]));
     }
   }
   w.u8(p.residuals ? 1 : 0);
   if (p.residuals) {
-    for (double s : p.residual_steps) w.f64(s);
+    for (double s : p.residual_steps) w.f32(static_cast<float>(s));
   }
-  w.u8(static_cast<std::uint8_t>(p.dropped_levels));
+}
+
+std::size_t segment_bytes(const Params& p) {
+  ByteWriter w;
+  write_segment(p, w);
+  return w.size();
+}
+
+Bytes write_header(const Header& h) {
+  ByteWriter w;
+  w.varint(h.frame_count);
+  w.f64(h.frame_time_s);
+  w.varint(h.model_hashes.size());
+  for (const std::string& hash : h.model_hashes) write_hash(hash, w);
+  w.varint(h.segments.size());
+  for (const Params& p : h.segments) write_segment(p, w);
   return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
 }
 
-bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
-
-// The dequantised model from its stored symbols: the one both sides use.
-void dequantise_model(Params& p, const std::vector<int>& governed) {
-  const int n = static_cast<int>(governed.size());
-  const int k = static_cast<int>(p.variances.size());
-  p.model = math::PgaModel{};
-  p.model.joints = governed;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d v(p.mean_rotvec[3 * i], p.mean_rotvec[3 * i + 1],
-                            p.mean_rotvec[3 * i + 2]);
-    p.model.mean.push_back(math::so3_exp(v));
+Status read_segment(ByteReader& r, const SkeletonLayout& l, const motion::Skeleton& skeleton,
+                    std::size_t model_count, Params& p, std::uint64_t& k) {
+  const std::string where = "segment at frame " + std::to_string(p.first_frame);
+  std::uint64_t frames = 0, model = 0, block = 0, slots = 0;
+  std::uint8_t variant = 0, dropped = 0, residuals = 0;
+  if (!r.varint(frames) || !r.varint(model) || !r.varint(block) || !r.u8(variant) || !r.varint(k) ||
+      !r.u8(dropped)) {
+    return r.error();
   }
-  p.model.directions.resize(3 * n, k);
-  for (int c = 0; c < k; ++c) {
-    for (int r = 0; r < 3 * n; ++r)
-      p.model.directions(r, c) = p.direction_symbols[c * 3 * n + r] * kDirectionStep;
+  if (frames == 0 || frames > std::numeric_limits<std::uint32_t>::max())
+    return corrupt(where + ": frame count " + std::to_string(frames) + " out of range");
+  if (model > model_count)
+    return corrupt(where + ": model " + std::to_string(model) + " of " +
+                   std::to_string(model_count));
+  if (model == 0 && (k > 0 || !l.governed.empty())) return corrupt(where + ": names no model");
+  if (block == 0 || block > kMaxBlockFrames)
+    return corrupt(where + ": block size " + std::to_string(block) + " out of range");
+  if (variant > 1) return corrupt(where + ": unknown variant " + std::to_string(variant));
+  if (k > kMaxComponents || k > 3 * l.governed.size())
+    return corrupt(where + ": impossible component count " + std::to_string(k));
+  if (dropped > kMaxPyramidLevels)
+    return corrupt(where + ": dropped levels " + std::to_string(dropped) + " out of range");
+  p.frame_count = static_cast<std::uint32_t>(frames);
+  p.model_index = static_cast<int>(model) - 1;
+  p.block_frames = static_cast<std::uint32_t>(block);
+  p.variant = static_cast<PgaVariant>(variant);
+  p.dropped_levels = dropped;
+  float steps[5];
+  for (float& s : steps) {
+    if (!r.f32(s)) return r.error();
+    if (!positive_finite(s)) return corrupt(where + ": bad quantisation step");
   }
-  p.model.variances.resize(k);
-  double total = 0.0;
-  for (int c = 0; c < k; ++c)
-    total += p.model.variances[c] = std::max<double>(p.variances[c], 1e-12);
-  p.model.total_variance = total;
+  p.root_position_step = steps[0];
+  p.root_rotation_step = steps[1];
+  p.coefficient_step = steps[2];
+  p.target_step = steps[3];
+  p.translation_step = steps[4];
+  if (!r.varint(slots)) return r.error();
+  if (slots != l.other_slots.size())
+    return corrupt(where + ": translation slots do not match the skeleton");
+  p.slot_moving.assign(slots, 0);
+  p.slot_is_offset.assign(slots, 0);
+  p.slot_constant.assign(slots, Eigen::Vector3d::Zero());
+  for (std::size_t o = 0; o < slots; ++o) {
+    std::uint8_t kind = 0;
+    if (!r.u8(kind)) return r.error();
+    const int joint = l.slot_joint[l.other_slots[o]];
+    switch (kind) {
+      case kSlotMoving:
+        p.slot_moving[o] = 1;
+        break;
+      case kSlotOffset:
+        p.slot_is_offset[o] = 1;
+        p.slot_constant[o] = skeleton.joints[joint].offset;
+        break;
+      case kSlotConstant:
+        for (int a = 0; a < 3; ++a) {
+          float v = 0;
+          if (!r.f32(v)) return r.error();
+          if (!std::isfinite(v)) return corrupt(where + ": non-finite constant translation");
+          p.slot_constant[o][a] = v;
+        }
+        break;
+      default:
+        return corrupt(where + ": bad slot kind " + std::to_string(kind));
+    }
+  }
+  if (!r.u8(residuals) || residuals > 1)
+    return residuals > 1 ? corrupt(where + ": bad residual flag") : r.error();
+  p.residuals = residuals == 1;
+  if (p.residuals) {
+    p.residual_steps.resize(l.governed.size());
+    for (double& s : p.residual_steps) {
+      float v = 0;
+      if (!r.f32(v)) return r.error();
+      if (!positive_finite(v)) return corrupt(where + ": bad residual step");
+      s = v;
+    }
+  }
+  return Status::success();
 }
 
-Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t total_frames) {
-  auto opened = open_blob(header, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
-  if (!opened) return opened.error();
-  ByteReader r(opened->payload, "pga header");
+// Format 1: one segment with its model inline, steps in f64.
+Result<Header> read_header_v1(ByteReader& r, const SkeletonLayout& l) {
+  Header h;
+  h.version = kFormatV1;
   Params p;
   std::uint64_t frames = 0, block = 0, governed = 0, k = 0, slots = 0;
   std::uint8_t variant = 0, residuals = 0;
@@ -361,9 +478,8 @@ Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t
       !r.varint(governed) || !r.varint(k)) {
     return r.error();
   }
-  if (frames != total_frames)
-    return corrupt("header holds " + std::to_string(frames) + " frames, the clip " +
-                   std::to_string(total_frames));
+  if (frames > std::numeric_limits<std::uint32_t>::max())
+    return corrupt("frame count " + std::to_string(frames) + " out of range");
   if (block == 0 || block > kMaxBlockFrames)
     return corrupt("block size " + std::to_string(block) + " out of range");
   if (variant > 1) return corrupt("unknown variant " + std::to_string(variant));
@@ -372,19 +488,22 @@ Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t
                    std::to_string(l.governed.size()));
   if (k > kMaxComponents || k > 3 * governed)
     return corrupt("impossible component count " + std::to_string(k));
-  p.frame_count = static_cast<std::uint32_t>(frames);
+  h.frame_count = static_cast<std::uint32_t>(frames);
+  h.frame_time_s = p.frame_time_s;
+  p.frame_count = h.frame_count;
   p.block_frames = static_cast<std::uint32_t>(block);
   p.variant = static_cast<PgaVariant>(variant);
-  p.mean_rotvec.resize(3 * governed);
-  for (float& v : p.mean_rotvec) {
+  QuantisedPoseModel q;
+  q.mean_rotvec.resize(3 * governed);
+  for (float& v : q.mean_rotvec) {
     if (!r.f32(v)) return r.error();
     if (!std::isfinite(v)) return corrupt("non-finite model mean");
   }
-  if (Status st = read_symbols(r, 3 * governed * k, p.direction_symbols, "pga header directions");
+  if (Status st = read_symbols(r, 3 * governed * k, q.direction_symbols, "pga header directions");
       !st)
     return st.error();
-  p.variances.resize(k);
-  for (float& v : p.variances) {
+  q.variances.resize(k);
+  for (float& v : q.variances) {
     if (!r.f32(v)) return r.error();
     if (!(v >= 0.0f) || !std::isfinite(v)) return corrupt("bad model variance");
   }
@@ -398,6 +517,7 @@ Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t
   }
   if (slots != l.other_slots.size()) return corrupt("translation slots do not match the skeleton");
   p.slot_moving.resize(slots);
+  p.slot_is_offset.assign(slots, 0);
   p.slot_constant.assign(slots, Eigen::Vector3d::Zero());
   for (std::size_t o = 0; o < slots; ++o) {
     if (!r.u8(p.slot_moving[o]) || p.slot_moving[o] > 1)
@@ -425,8 +545,101 @@ Result<Params> read_header(ByteView header, const SkeletonLayout& l, std::size_t
     return corrupt("dropped levels " + std::to_string(dropped) + " out of range");
   p.dropped_levels = dropped;
   if (!r.at_end()) return corrupt("trailing bytes in the header");
-  dequantise_model(p, l.governed);
-  return p;
+  set_model(p, std::move(q), l.governed);
+  h.segments.push_back(std::move(p));
+  return h;
+}
+
+// Format 2; the models are attached by attach_models.
+Result<Header> read_header_v2(ByteReader& r, const SkeletonLayout& l,
+                              const motion::Skeleton& skeleton) {
+  Header h;
+  h.version = kPgaFormatVersion;
+  std::uint64_t frames = 0, models = 0, segments = 0;
+  if (!r.varint(frames) || !r.f64(h.frame_time_s) || !r.varint(models)) return r.error();
+  if (frames > std::numeric_limits<std::uint32_t>::max())
+    return corrupt("frame count " + std::to_string(frames) + " out of range");
+  if (models > kMaxHeaderModels) return corrupt(std::to_string(models) + " models, too many");
+  h.frame_count = static_cast<std::uint32_t>(frames);
+  for (std::uint64_t m = 0; m < models; ++m) {
+    ByteView hash;
+    if (!r.bytes(16, hash)) return r.error();
+    h.model_hashes.push_back(hex_of(hash));
+  }
+  if (!r.varint(segments)) return r.error();
+  if (segments > kMaxSegments || segments > frames + 1)
+    return corrupt(std::to_string(segments) + " segments for " + std::to_string(frames) +
+                   " frames");
+  std::uint64_t next = 0;
+  for (std::uint64_t s = 0; s < segments; ++s) {
+    Params p;
+    p.first_frame = static_cast<std::uint32_t>(next);
+    p.frame_time_s = h.frame_time_s;
+    std::uint64_t k = 0;
+    MOCARC_RETURN_IF_ERROR(read_segment(r, l, skeleton, models, p, k));
+    next += p.frame_count;
+    if (next > frames)
+      return corrupt("segments run past the clip's " + std::to_string(frames) + " frames");
+    p.quantised.variances.resize(k);  // the component count, until the model is attached
+    h.segments.push_back(std::move(p));
+  }
+  if (next != frames)
+    return corrupt("segments cover " + std::to_string(next) + " of " + std::to_string(frames) +
+                   " frames");
+  if (!r.at_end()) return corrupt("trailing bytes in the header");
+  return h;
+}
+
+// Finds, checks and dequantises the models the header names.
+Status attach_models(Header& h, std::span<const ModelRef> models, const SkeletonLayout& l) {
+  std::vector<QuantisedPoseModel> parsed;
+  for (const std::string& hash : h.model_hashes) {
+    const ModelRef* found = nullptr;
+    for (const ModelRef& m : models) {
+      if (m.content_hash == hash) found = &m;
+    }
+    if (!found) return corrupt("model " + hash + " is missing");
+    if (content_hash_hex(found->payload) != hash)
+      return corrupt("model " + hash + " does not match its hash");
+    auto q = read_pose_model(found->payload, "pga model " + hash);
+    if (!q) return q.error();
+    if (q->joint_count() != static_cast<int>(l.governed.size()))
+      return corrupt("model " + hash + " governs " + std::to_string(q->joint_count()) +
+                     " joints, the skeleton " + std::to_string(l.governed.size()));
+    parsed.push_back(std::move(*q));
+  }
+  for (Params& p : h.segments) {
+    const int k = static_cast<int>(p.quantised.variances.size());
+    if (p.model_index < 0) {
+      set_model(p, QuantisedPoseModel{}, l.governed);
+      continue;
+    }
+    const QuantisedPoseModel& q = parsed[p.model_index];
+    if (k > q.component_count())
+      return corrupt("a segment uses " + std::to_string(k) + " components of model " +
+                     h.model_hashes[p.model_index] + ", which has " +
+                     std::to_string(q.component_count()));
+    set_model(p, q.truncated(k), l.governed);
+  }
+  return Status::success();
+}
+
+Result<Header> read_header(ByteView blob, std::span<const ModelRef> models,
+                           const motion::Skeleton& skeleton, const SkeletonLayout& l,
+                           std::size_t total_frames) {
+  auto opened = open_blob(blob, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
+  if (!opened) return opened.error();
+  ByteReader r(opened->payload, "pga header");
+  Result<Header> h =
+      opened->format_version == kFormatV1 ? read_header_v1(r, l) : read_header_v2(r, l, skeleton);
+  if (!h) return h;
+  if (h->frame_count != total_frames)
+    return corrupt("header holds " + std::to_string(h->frame_count) + " frames, the clip " +
+                   std::to_string(total_frames));
+  if (!std::isfinite(h->frame_time_s) || h->frame_time_s <= 0.0)
+    return corrupt("bad frame time in the header");
+  if (h->version != kFormatV1) MOCARC_RETURN_IF_ERROR(attach_models(*h, models, l));
+  return h;
 }
 
 // --- blocks -------------------------------------------------------------------------------------
@@ -452,18 +665,88 @@ std::vector<StreamLayout> streams_of(const Params& p, const SkeletonLayout& l) {
   return s;
 }
 
+std::uint8_t stream_mask(const std::vector<StreamLayout>& streams) {
+  std::uint8_t mask = 0;
+  for (const StreamLayout& s : streams) mask |= static_cast<std::uint8_t>(1u << s.id);
+  return mask;
+}
+
 std::size_t stream_symbol_count(const StreamLayout& s, std::size_t n, int dropped) {
   return symbol_count(n, s.dimension, dropped) + (s.id == kRoot ? symbol_count(n, 3, dropped) : 0);
 }
 
-Bytes write_block(StreamId id, std::uint32_t first, std::uint32_t count,
-                  const std::vector<std::int32_t>& symbols, int zstd_level) {
+// Format 2: one blob per block, every stream a section of its own (so that reports can say
+// which stream holds which bytes).
+Bytes write_block(std::uint32_t first, std::uint32_t count,
+                  const std::vector<StreamLayout>& streams,
+                  const std::vector<std::vector<std::int32_t>>& symbols, int zstd_level) {
   ByteWriter w;
-  w.u8(id);
   w.varint(first);
   w.varint(count);
-  write_symbols(symbols, zstd_level, w);
+  w.u8(stream_mask(streams));
+  for (const StreamLayout& s : streams) write_symbols_compact(symbols[s.id], zstd_level, w);
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
+}
+
+// The symbols of every stream of the block at frame `bf` (n frames).
+Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, std::size_t bf,
+                     std::size_t n, const std::vector<StreamLayout>& streams, int dropped,
+                     std::vector<std::vector<std::int32_t>>& symbols) {
+  symbols.assign(kStreamKinds, {});
+  auto find = [&](std::string_view stream, const std::string& where) -> Result<const BlockRef*> {
+    const BlockRef* found = nullptr;
+    for (const BlockRef& b : blocks) {
+      if (b.first_frame == bf && b.stream == stream) {
+        if (found) return corrupt(where + ": stored twice");
+        found = &b;
+      }
+    }
+    if (!found) return corrupt(where + ": missing");
+    return found;
+  };
+  if (version == kFormatV1) {
+    for (const StreamLayout& stream : streams) {
+      const std::string where =
+          std::string("pga block ") + kStreamNames[stream.id] + " at frame " + std::to_string(bf);
+      auto found = find(kStreamNames[stream.id], where);
+      if (!found) return found.error();
+      auto opened = open_blob((*found)->payload, BlobKind::kPgaBlock, kFormatV1, where);
+      if (!opened) return opened.error();
+      ByteReader r(opened->payload, where);
+      std::uint8_t id = 0;
+      std::uint64_t block_start = 0, block_count = 0;
+      if (!r.u8(id) || !r.varint(block_start) || !r.varint(block_count)) return r.error();
+      if (id != stream.id || block_start != bf || block_count != n)
+        return corrupt(where + ": its header does not match its place");
+      MOCARC_RETURN_IF_ERROR(
+          read_symbols(r, stream_symbol_count(stream, n, dropped), symbols[stream.id], where));
+      if (!r.at_end()) return corrupt(where + ": trailing bytes");
+    }
+    return Status::success();
+  }
+  const std::string where = "pga block at frame " + std::to_string(bf);
+  auto found = find(kPgaBlockStream, where);
+  if (!found) return found.error();
+  auto opened = open_blob((*found)->payload, BlobKind::kPgaBlock, kPgaFormatVersion, where);
+  if (!opened) return opened.error();
+  if (opened->format_version != version)
+    return corrupt(where + ": format " + std::to_string(opened->format_version) +
+                   " in a clip of format " + std::to_string(version));
+  ByteReader r(opened->payload, where);
+  std::uint64_t block_start = 0, block_count = 0;
+  std::uint8_t mask = 0;
+  if (!r.varint(block_start) || !r.varint(block_count) || !r.u8(mask)) return r.error();
+  if (block_start != bf || block_count != n)
+    return corrupt(where + ": its header does not match its place");
+  if (mask != stream_mask(streams))
+    return corrupt(where + ": holds other streams than its segment");
+  for (const StreamLayout& stream : streams) {
+    MOCARC_RETURN_IF_ERROR(read_symbols_compact(r, stream_symbol_count(stream, n, dropped),
+                                                symbols[stream.id],
+                                                where + " " + kStreamNames[stream.id]));
+  }
+  if (!r.at_end()) return corrupt(where + ": trailing bytes");
+  return Status::success();
 }
 
 // Divides each row of `samples` by its step: the pyramid then quantises with step 1.
@@ -502,7 +785,7 @@ struct Source {
   std::vector<Eigen::Quaterniond> root_rotation;
   Eigen::MatrixXd coefficients;  // K x F, first-order projections on the full quantised model
   Eigen::MatrixXd targets;       // 3m x F
-  Eigen::MatrixXd translations;  // 3 moving x F (all other slots; constant ones unused)
+  Eigen::MatrixXd translations;  // 3 moving x F
   std::optional<motion::ErrorMeter> meter;  // the original's global positions
 };
 
@@ -513,21 +796,46 @@ struct Trial {
   std::size_t bytes = 0;
 };
 
+// One segment's encoding: its parameters (model not yet placed in the header), its blocks with
+// frame numbers of the clip, and what it cost.
+struct SegmentEncoding {
+  Params params;
+  std::vector<EncodedBlock> blocks;
+  motion::Clip decoded;
+  std::size_t bytes = 0;  // blocks and segment header, plus the model's blob when it is its own
+  std::size_t model_bytes = 0;  // that blob
+  std::string variant;
+};
+
+std::string describe_variant(const Params& p) {
+  return std::string(p.variant == PgaVariant::kIk ? "ik" : "coefficients") +
+         " k=" + std::to_string(p.k()) + (p.residuals ? " +residuals" : "") +
+         (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
+}
+
+// Encodes one segment (a clip of its own) with a model of its own or a given one.
 class Encoder {
  public:
-  Encoder(const motion::Skeleton& skeleton, const motion::Clip& clip, const PgaOptions& options)
-      : source_{skeleton, clip, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt},
-        options_(options) {}
+  Encoder(const motion::Skeleton& skeleton, const motion::Clip& segment, const PgaOptions& options,
+          const QuantisedPoseModel* fixed_model, std::uint32_t frame_offset)
+      : source_{skeleton, segment, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt},
+        options_(options),
+        fixed_model_(fixed_model),
+        frame_offset_(frame_offset) {}
 
-  Result<EncodedClip> run(const ErrorTarget& target);
+  // `reference_spread`: under a distortion target, the RMS spread the target is relative to
+  // (the whole clip's), so that segments meeting it make the clip meet it.
+  Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
 
  private:
   Status prepare();
+  void classify_slots(double threshold);
   Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                     double multiplier) const;
   Trial trial(const Params& p, int zstd_level, bool want_blocks) const;
-  motion::ErrorStats measure(const motion::Clip& decoded) const;
-  // RMS distance of the points from their mean positions: the scale of d.
+  std::size_t model_bytes(int k) const {
+    return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
+  }
   double rms_spread() const { return source_.meter->rms_spread(); }
   bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const {
     return t.kind == ErrorTargetKind::kTolerance ? s.max_err <= t.value : s.d <= t.value;
@@ -538,6 +846,8 @@ class Encoder {
 
   Source source_;
   PgaOptions options_;
+  const QuantisedPoseModel* fixed_model_;
+  std::uint32_t frame_offset_;
   Params base_;  // model (all components), slots, block size
   std::vector<double> reach_;
   // Per joint: the mean over frames of sum |p - joint|^2 over the points its rotation moves, and
@@ -558,6 +868,7 @@ Status Encoder::prepare() {
   const motion::Skeleton& skeleton = source_.skeleton;
   const SkeletonLayout& l = source_.layout;
   const std::size_t F = clip.frame_count;
+  base_.first_frame = frame_offset_;
   base_.frame_count = static_cast<std::uint32_t>(F);
   base_.frame_time_s = clip.frame_time_s;
   // Blocks of about block_seconds, a power of two frames.
@@ -574,28 +885,6 @@ Status Encoder::prepare() {
   for (std::size_t f = 0; f < F; ++f) {
     source_.root_position[f] = meter.position(f, 0);
     source_.root_rotation[f] = clip.frame_rotations(f)[0];
-  }
-  // Non-root translations: constant ones go to the header.
-  const std::size_t slots = clip.translated_joints.size();
-  base_.slot_moving.assign(l.other_slots.size(), 0);
-  base_.slot_constant.assign(l.other_slots.size(), Eigen::Vector3d::Zero());
-  std::vector<int> moving_slots;
-  for (std::size_t o = 0; o < l.other_slots.size(); ++o) {
-    const int slot = l.other_slots[o];
-    const Eigen::Vector3d first =
-        F > 0 ? clip.translations[slot] : skeleton.joints[l.slot_joint[slot]].offset;
-    bool constant = true;
-    for (std::size_t f = 1; f < F && constant; ++f)
-      constant = clip.translations[f * slots + slot] == first;
-    base_.slot_moving[o] = constant ? 0 : 1;
-    base_.slot_constant[o] = first;
-    if (!constant) moving_slots.push_back(slot);
-  }
-  source_.translations.resize(3 * moving_slots.size(), F);
-  for (std::size_t f = 0; f < F; ++f) {
-    for (std::size_t m = 0; m < moving_slots.size(); ++m) {
-      source_.translations.block<3, 1>(3 * m, f) = clip.translations[f * slots + moving_slots[m]];
-    }
   }
   // End-joint targets.
   source_.targets.resize(3 * l.targets.size(), F);
@@ -615,34 +904,28 @@ Status Encoder::prepare() {
 
   // The model, quantised as stored; the coefficients project onto the quantised model.
   const int n = static_cast<int>(l.governed.size());
-  if (n > 0 && F > 0) {
+  if (fixed_model_) {
+    set_model(base_, *fixed_model_, l.governed);
+  } else if (n > 0 && F > 0) {
     math::PgaSettings settings;
     settings.max_components = std::min<int>({kMaxComponents, 3 * n, static_cast<int>(F)});
     auto model =
         math::build_pga(clip.rotations.data(), F, skeleton.joint_count(), l.governed, settings);
     if (!model) return model.error();
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d v = math::so3_log(model->mean[i]);
-      for (int a = 0; a < 3; ++a) base_.mean_rotvec.push_back(static_cast<float>(v[a]));
-    }
-    const int K = model->component_count();
-    for (int c = 0; c < K; ++c) {
-      for (int r = 0; r < 3 * n; ++r) {
-        base_.direction_symbols.push_back(
-            static_cast<std::int32_t>(std::nearbyint(model->directions(r, c) / kDirectionStep)));
-      }
-      base_.variances.push_back(static_cast<float>(model->variances[c]));
-    }
-    dequantise_model(base_, l.governed);
-    source_.coefficients.resize(K, F);
+    set_model(base_, quantise(*model), l.governed);
+  } else {
+    QuantisedPoseModel identity;  // no frames: an identity mean, k = 0
+    identity.mean_rotvec.assign(3 * l.governed.size(), 0.0f);
+    set_model(base_, std::move(identity), l.governed);
+  }
+  const int K = base_.k();
+  source_.coefficients.resize(K, F);
+  if (K > 0) {
     Eigen::VectorXd t(K);
     for (std::size_t f = 0; f < F; ++f) {
       math::pga_project(base_.model, clip.frame_rotations(f), t);
       source_.coefficients.col(f) = t;
     }
-  } else {
-    base_.mean_rotvec.assign(3 * l.governed.size(), 0.0f);  // no frames: an identity mean, k = 0
-    dequantise_model(base_, l.governed);
   }
   reach_ = rotation_reach(skeleton, clip);
   // Which points each joint's rotation moves: every point whose chain passes below the joint.
@@ -670,6 +953,48 @@ Status Encoder::prepare() {
   return Status::success();
 }
 
+// Non-root translations that do not move (to within a small fraction of what the target allows:
+// sources print constants with noise in the last digits) are stored once in the header, or not
+// at all when they are the skeleton's offset.
+void Encoder::classify_slots(double threshold) {
+  const motion::Clip& clip = source_.clip;
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const SkeletonLayout& l = source_.layout;
+  const std::size_t F = clip.frame_count;
+  const std::size_t slots = clip.translated_joints.size();
+  base_.slot_moving.assign(l.other_slots.size(), 0);
+  base_.slot_is_offset.assign(l.other_slots.size(), 0);
+  base_.slot_constant.assign(l.other_slots.size(), Eigen::Vector3d::Zero());
+  std::vector<int> moving_slots;
+  for (std::size_t o = 0; o < l.other_slots.size(); ++o) {
+    const int slot = l.other_slots[o];
+    const Eigen::Vector3d offset = skeleton.joints[l.slot_joint[slot]].offset;
+    Eigen::Vector3d lo = F > 0 ? clip.translations[slot] : offset;
+    Eigen::Vector3d hi = lo;
+    for (std::size_t f = 1; f < F; ++f) {
+      lo = lo.cwiseMin(clip.translations[f * slots + slot]);
+      hi = hi.cwiseMax(clip.translations[f * slots + slot]);
+    }
+    const Eigen::Vector3d middle = 0.5 * (lo + hi);
+    const bool constant = (hi - lo).maxCoeff() <= 2.0 * threshold;
+    base_.slot_moving[o] = constant ? 0 : 1;
+    if (!constant) {
+      moving_slots.push_back(slot);
+    } else if ((middle - offset).cwiseAbs().maxCoeff() + 0.5 * (hi - lo).maxCoeff() <= threshold) {
+      base_.slot_is_offset[o] = 1;
+      base_.slot_constant[o] = offset;
+    } else {
+      base_.slot_constant[o] = middle.cast<float>().cast<double>();
+    }
+  }
+  source_.translations.resize(3 * moving_slots.size(), F);
+  for (std::size_t f = 0; f < F; ++f) {
+    for (std::size_t m = 0; m < moving_slots.size(); ++m) {
+      source_.translations.block<3, 1>(3 * m, f) = clip.translations[f * slots + moving_slots[m]];
+    }
+  }
+}
+
 // Truncates the model to k components and sets the steps for `multiplier`.
 Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                            double multiplier) const {
@@ -677,9 +1002,7 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
   p.variant = variant;
   p.dropped_levels = dropped_;
   const int n = static_cast<int>(source_.layout.governed.size());
-  p.variances.resize(k);
-  p.direction_symbols.resize(static_cast<std::size_t>(3 * n) * k);
-  dequantise_model(p, source_.layout.governed);
+  set_model(p, base_.quantised.truncated(k), source_.layout.governed);
   const double root_reach = std::max(reach_.empty() ? 1.0 : reach_[0], 1e-9);
   if (target.kind == ErrorTargetKind::kDistortion && residuals) {
     // d is a mean squared error: uniform quantisation noise of step s at joint a adds about
@@ -732,6 +1055,11 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
     p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
     p.target_step = 4.0 * p.root_position_step;
   }
+  for (double* s : {&p.root_position_step, &p.root_rotation_step, &p.coefficient_step,
+                    &p.target_step, &p.translation_step}) {
+    *s = stored(*s);
+  }
+  for (double& s : p.residual_steps) s = stored(s);
   return p;
 }
 
@@ -758,7 +1086,7 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
     const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
     const auto cols = [&](const Eigen::MatrixXd& m) { return m.middleCols(first, n); };
     BlockSignals s;
-    std::vector<std::vector<std::int32_t>> symbols(5);
+    std::vector<std::vector<std::int32_t>> symbols(kStreamKinds);
     // A step so small that a symbol leaves int32 fails the pyramid: the trial then fails.
     bool failed = false;
     auto code_rows = [&](StreamId id, const Eigen::MatrixXd& samples,
@@ -818,23 +1146,17 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
       assembler.add_residuals(s, n, decoded, first);
     }
     assembler.project_subsets(n, decoded, first);
-    for (const StreamLayout& stream : streams) {
-      if (!want_blocks && zstd_level <= 0) continue;
-      Bytes blob = write_block(stream.id, static_cast<std::uint32_t>(first),
-                               static_cast<std::uint32_t>(n), symbols[stream.id], zstd_level);
-      out.bytes += blob.size();
-      if (want_blocks) {
-        out.blocks.push_back({kStreamNames[stream.id], static_cast<std::uint32_t>(first),
-                              static_cast<std::uint32_t>(n), std::move(blob)});
-      }
+    if (!want_blocks && zstd_level <= 0) continue;
+    const auto at = static_cast<std::uint32_t>(frame_offset_ + first);
+    Bytes blob = write_block(at, static_cast<std::uint32_t>(n), streams, symbols, zstd_level);
+    out.bytes += blob.size();
+    if (want_blocks) {
+      out.blocks.push_back(
+          {std::string(kPgaBlockStream), at, static_cast<std::uint32_t>(n), std::move(blob)});
     }
   }
-  out.stats = measure(decoded);
+  out.stats = source_.meter->measure(decoded);
   return out;
-}
-
-motion::ErrorStats Encoder::measure(const motion::Clip& decoded) const {
-  return source_.meter->measure(decoded);
 }
 
 std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int k, bool residuals,
@@ -879,9 +1201,12 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
   return std::make_pair(lo, std::move(*best));
 }
 
-Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
-  MOCARC_RETURN_IF_ERROR(target.validate());
+Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
+  MOCARC_RETURN_IF_ERROR(clip_target.validate());
   MOCARC_RETURN_IF_ERROR(prepare());
+  ErrorTarget target = clip_target;
+  if (target.kind == ErrorTargetKind::kDistortion && rms_spread() > 0 && reference_spread > 0)
+    target.value *= reference_spread / rms_spread();
   // The bound's steps: for a distortion target, for the tolerance of an error as large as d
   // allows on average (the rate search scales them).
   const double tolerance = target.kind == ErrorTargetKind::kTolerance
@@ -911,9 +1236,10 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
                             : kFreeRotationStepDeg * to_rad;
   }
   if (!std::isfinite(min_position_step_)) min_position_step_ = target.value;
+  classify_slots(0.01 * tolerance);
   // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
   // the model alone at each k, and with residuals where the model alone falls short.
-  const int K = base_.model.component_count();
+  const int K = base_.k();
   struct Candidate {
     PgaVariant variant;
     int k;
@@ -951,7 +1277,7 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
     if (!found) return false;
     const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
     const Trial sized = trial(p, options_.search_zstd_level, false);
-    const std::size_t bytes = sized.bytes + write_header(p, source_.layout).size();
+    const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
     if (bytes >= best_bytes || !passes(sized.stats, target)) return false;
     best_bytes = bytes;
     chosen = p;
@@ -979,58 +1305,64 @@ Result<EncodedClip> Encoder::run(const ErrorTarget& target) {
     return make_error(ErrorCode::kToleranceMissed,
                       "pga: the final encoding misses " + target.describe());
   }
-  EncodedClip out;
-  out.codec = "pga";
-  out.variant =
-      std::string(chosen->variant == PgaVariant::kIk ? "ik" : "coefficients") +
-      " k=" + std::to_string(chosen->k()) + (chosen->residuals ? " +residuals" : "") +
-      (chosen->dropped_levels > 0 ? " -" + std::to_string(chosen->dropped_levels) + " levels" : "");
-  out.header = write_header(*chosen, source_.layout);
+  SegmentEncoding out;
+  out.params = *chosen;
   out.blocks = std::move(final_trial.blocks);
-  out.achieved = final_trial.stats;
+  out.decoded = std::move(final_trial.decoded);
+  out.model_bytes = model_bytes(chosen->k());
+  out.bytes = final_trial.bytes + segment_bytes(*chosen) + out.model_bytes;
+  out.variant = describe_variant(*chosen);
   return out;
 }
 
-}  // namespace
-
-Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
-                                     const ErrorTarget& target) const {
-  Encoder encoder(skeleton, clip, options_);
-  return encoder.run(target);
+// Mean squared tangent-space distance of the poses from the model's subspace (a sample of
+// frames): how well a model explains a segment, to pick which stored model to try.
+double fit_error(const math::PgaModel& model, const motion::Clip& clip) {
+  const std::size_t F = clip.frame_count;
+  if (F == 0 || model.joint_count() == 0) return 0.0;
+  const std::size_t stride = std::max<std::size_t>(1, F / 128);
+  Eigen::VectorXd x(model.tangent_dimension());
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t f = 0; f < F; f += stride, ++count) {
+    math::pga_log_map(model, clip.frame_rotations(f), x);
+    if (model.component_count() > 0) {
+      const Eigen::VectorXd t = model.directions.transpose() * x;
+      x -= model.directions * t;
+    }
+    sum += x.squaredNorm();
+  }
+  return sum / static_cast<double>(count);
 }
 
-Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView header,
-                                      std::span<const BlockRef> blocks, std::size_t total_frames,
-                                      std::size_t first, std::size_t count) const {
-  if (first > total_frames || count > total_frames - first) {
-    return make_error(ErrorCode::kUsage, "pga: frames " + std::to_string(first) + ".." +
-                                             std::to_string(first + count) +
-                                             " are outside the clip's " +
-                                             std::to_string(total_frames));
-  }
-  const SkeletonLayout l = layout_of(skeleton);
-  auto params = read_header(header, l, total_frames);
-  if (!params) return params.error();
-  const Params& p = *params;
+void copy_frames(const motion::Clip& from, std::size_t from_first, std::size_t n, motion::Clip& to,
+                 std::size_t to_first) {
+  const std::size_t joints = from.joint_count;
+  const std::size_t slots = from.translated_joints.size();
+  std::copy_n(from.rotations.begin() + from_first * joints, n * joints,
+              to.rotations.begin() + to_first * joints);
+  std::copy_n(from.translations.begin() + from_first * slots, n * slots,
+              to.translations.begin() + to_first * slots);
+}
+
+// Decodes frames [a, b) of segment p (frame numbers relative to the segment) into `out` at
+// `out_first`.
+Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l, const Params& p,
+                      std::uint16_t version, std::span<const BlockRef> blocks, std::size_t a,
+                      std::size_t b, motion::Clip& out, std::size_t out_first) {
   const std::vector<StreamLayout> streams = streams_of(p, l);
   const Assembler assembler(skeleton, l, p);
-
-  // Decode whole blocks into a clip covering them, then cut the range.
-  const std::size_t block_first = count == 0 ? first : first / p.block_frames * p.block_frames;
-  const std::size_t block_end =
-      count == 0 ? first
-                 : std::min<std::size_t>(total_frames, (first + count + p.block_frames - 1) /
-                                                           p.block_frames * p.block_frames);
+  const std::size_t block_first = a / p.block_frames * p.block_frames;
+  const std::size_t block_end = std::min<std::size_t>(
+      p.frame_count, (b + p.block_frames - 1) / p.block_frames * p.block_frames);
   // Every block of the range must be there before frames are allocated for it, so a corrupt
   // frame count cannot demand a huge allocation.
-  const std::size_t needed =
-      (block_end - block_first + p.block_frames - 1) / p.block_frames * streams.size();
+  const std::size_t needed = (block_end - block_first + p.block_frames - 1) / p.block_frames *
+                             (version == kFormatV1 ? streams.size() : 1);
   if (needed > blocks.size()) {
     return corrupt("the range needs " + std::to_string(needed) + " blocks, " +
                    std::to_string(blocks.size()) + " are stored");
   }
-  if (!std::isfinite(p.frame_time_s) || p.frame_time_s <= 0.0)
-    return corrupt("bad frame time in the header");
   motion::Clip decoded;
   decoded.frame_time_s = p.frame_time_s;
   decoded.joint_count = skeleton.joint_count();
@@ -1043,93 +1375,255 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
   const std::vector<double> translation_steps(3 * moving_count(p), p.translation_step);
   const std::vector<double> position_steps(3, p.root_position_step);
   const std::vector<double> residual_steps = residual_row_steps(p);
-
+  std::vector<std::vector<std::int32_t>> symbols;
   for (std::size_t bf = block_first; bf < block_end; bf += p.block_frames) {
-    const std::size_t n = std::min<std::size_t>(p.block_frames, total_frames - bf);
+    const std::size_t n = std::min<std::size_t>(p.block_frames, p.frame_count - bf);
+    const std::size_t at = p.first_frame + bf;
+    MOCARC_RETURN_IF_ERROR(
+        block_symbols(version, blocks, at, n, streams, p.dropped_levels, symbols));
     BlockSignals s;
     for (const StreamLayout& stream : streams) {
-      const std::string where =
-          std::string("pga block ") + kStreamNames[stream.id] + " at frame " + std::to_string(bf);
-      const BlockRef* found = nullptr;
-      for (const BlockRef& b : blocks) {
-        if (b.first_frame == bf && b.stream == kStreamNames[stream.id]) {
-          if (found) return corrupt(where + ": stored twice");
-          found = &b;
-        }
-      }
-      if (!found) return corrupt(where + ": missing");
-      auto opened = open_blob(found->payload, BlobKind::kPgaBlock, kPgaFormatVersion, where);
-      if (!opened) return opened.error();
-      ByteReader r(opened->payload, where);
-      std::uint8_t id = 0;
-      std::uint64_t block_start = 0, block_count = 0;
-      if (!r.u8(id) || !r.varint(block_start) || !r.varint(block_count)) return r.error();
-      if (id != stream.id || block_start != bf || block_count != n)
-        return corrupt(where + ": its header does not match its place");
-      std::vector<std::int32_t> symbols;
-      if (Status st =
-              read_symbols(r, stream_symbol_count(stream, n, p.dropped_levels), symbols, where);
-          !st)
-        return st.error();
-      if (!r.at_end()) return corrupt(where + ": trailing bytes");
+      const std::vector<std::int32_t>& sym = symbols[stream.id];
       std::size_t pos = 0;
       Status st;
-      switch (stream.id) {
-        case kRoot: {
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, false, 1.0,
-                                        p.dropped_levels),
-                           position_steps, s.root_position);
-          if (!st) return st.error();
-          s.root_rotation.resize(n);
-          st = math::decode(take_pyramid(symbols, stream.id == kResiduals, pos, n, 3, true,
-                                         p.root_rotation_step, p.dropped_levels),
-                            s.root_rotation);
-          break;
-        }
-        case kCoefficients:
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
+      auto rows = [&](const std::vector<double>& steps, Eigen::MatrixXd& m) {
+        return decode_rows(take_pyramid(sym, stream.id == kResiduals, pos, n, stream.dimension,
                                         false, 1.0, p.dropped_levels),
-                           coefficient_steps, s.coefficients);
+                           steps, m);
+      };
+      switch (stream.id) {
+        case kRoot:
+          st = rows(position_steps, s.root_position);
+          if (!st) break;
+          s.root_rotation.resize(n);
+          st = math::decode(
+              take_pyramid(sym, false, pos, n, 3, true, p.root_rotation_step, p.dropped_levels),
+              s.root_rotation);
+          break;
+        case kCoefficients:
+          st = rows(coefficient_steps, s.coefficients);
           break;
         case kEndJoints:
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
-                                        false, 1.0, p.dropped_levels),
-                           target_steps, s.targets);
+          st = rows(target_steps, s.targets);
           break;
         case kTranslations:
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
-                                        false, 1.0, p.dropped_levels),
-                           translation_steps, s.translations);
+          st = rows(translation_steps, s.translations);
           break;
         case kResiduals:
-          st = decode_rows(take_pyramid(symbols, stream.id == kResiduals, pos, n, stream.dimension,
-                                        false, 1.0, p.dropped_levels),
-                           residual_steps, s.residuals);
+          st = rows(residual_steps, s.residuals);
           break;
       }
-      if (!st) return corrupt(where + ": " + st.error().message);
+      if (!st)
+        return corrupt(std::string("block ") + kStreamNames[stream.id] + " at frame " +
+                       std::to_string(at) + ": " + st.error().message);
     }
     assembler.base(s, n, decoded, bf - block_first);
     assembler.add_residuals(s, n, decoded, bf - block_first);
     assembler.project_subsets(n, decoded, bf - block_first);
   }
-  if (block_first == first && decoded.frame_count == count) return decoded;
-  return decoded.slice(first - block_first, count);
+  copy_frames(decoded, a - block_first, b - a, out, out_first);
+  return Status::success();
+}
+
+}  // namespace
+
+Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
+                                     const ErrorTarget& target,
+                                     const EncodeContext& context) const {
+  MOCARC_RETURN_IF_ERROR(target.validate());
+  if (clip.joint_count != skeleton.joint_count() ||
+      clip.translated_joints != skeleton.translated_joints() ||
+      clip.rotations.size() != clip.frame_count * clip.joint_count ||
+      clip.translations.size() != clip.frame_count * clip.translated_joints.size()) {
+    return make_error(ErrorCode::kInvalidInput, "pga: the clip does not match its skeleton");
+  }
+  const SkeletonLayout l = layout_of(skeleton);
+  const std::string topology = topology_hash(skeleton);
+  const std::size_t F = clip.frame_count;
+  std::vector<FrameSpan> spans;
+  if (F > 0) {
+    spans = options_.segment ? segment_motion(skeleton, clip, options_.segmentation)
+                             : std::vector<FrameSpan>{{0, F}};
+  }
+  // Segments meet a distortion target relative to the whole clip's spread.
+  const double reference_spread = target.kind == ErrorTargetKind::kDistortion && spans.size() > 1
+                                      ? motion::ErrorMeter(skeleton, clip).rms_spread()
+                                      : 0.0;
+  // Models to try: those offered for this topology, then those this clip's segments make.
+  std::vector<std::shared_ptr<const SharedPoseModel>> offered;
+  for (const auto& m : context.shared_models) {
+    if (m && m->topology_hash == topology &&
+        m->quantised.joint_count() == static_cast<int>(l.governed.size()))
+      offered.push_back(m);
+  }
+  const std::size_t offered_count = offered.size();
+
+  EncodedClip out;
+  out.codec = "pga";
+  Header header;
+  header.frame_count = static_cast<std::uint32_t>(F);
+  header.frame_time_s = clip.frame_time_s;
+  motion::Clip decoded;
+  decoded.frame_time_s = clip.frame_time_s;
+  decoded.joint_count = clip.joint_count;
+  decoded.translated_joints = clip.translated_joints;
+  decoded.resize(F);
+  auto model_index = [&](const std::shared_ptr<const SharedPoseModel>& m, bool reused) {
+    for (std::size_t i = 0; i < out.models.size(); ++i) {
+      if (out.models[i].content_hash == m->content_hash) return static_cast<int>(i);
+    }
+    out.models.push_back(
+        {m->content_hash, topology, m->quantised.component_count(), reused, m->blob});
+    header.model_hashes.push_back(m->content_hash);
+    return static_cast<int>(out.models.size() - 1);
+  };
+  std::size_t largest = 0;
+  for (const FrameSpan& span : spans) {
+    const motion::Clip segment = spans.size() == 1 ? clip : clip.slice(span.first, span.count);
+    const auto at = static_cast<std::uint32_t>(span.first);
+    Encoder own_encoder(skeleton, segment, options_, nullptr, at);
+    Result<SegmentEncoding> own = own_encoder.run(target, reference_spread);
+    // The stored model that best explains the segment, encoded with; kept if it costs less
+    // than the segment's own model with it.
+    std::shared_ptr<const SharedPoseModel> best;
+    double best_fit = std::numeric_limits<double>::infinity();
+    if (!l.governed.empty()) {
+      for (const auto& m : offered) {
+        const double fit = fit_error(m->quantised.dequantise(l.governed), segment);
+        if (fit < best_fit) {
+          best_fit = fit;
+          best = m;
+        }
+      }
+    }
+    std::optional<Result<SegmentEncoding>> shared;
+    if (best) {
+      Encoder shared_encoder(skeleton, segment, options_, &best->quantised, at);
+      shared = shared_encoder.run(target, reference_spread);
+    }
+    // A new model will be offered to later segments too: it is charged at a weight.
+    const auto own_cost = [&] {
+      return static_cast<double>(own->bytes) -
+             (1.0 - options_.new_model_weight) * static_cast<double>(own->model_bytes);
+    };
+    const bool use_shared =
+        shared && *shared && (!own || static_cast<double>((*shared)->bytes) <= own_cost());
+    if (!use_shared && !own) return own.error();
+    SegmentEncoding& chosen = use_shared ? **shared : *own;
+    int index = -1;
+    if (use_shared) {
+      const bool made_here =
+          std::find(offered.begin() + offered_count, offered.end(), best) != offered.end();
+      index = model_index(best, !made_here);
+    } else if (!l.governed.empty()) {
+      // Stored with the components this segment uses: keeping more for later users measured
+      // larger archives on bandai1 (docs/benchmarks.md).
+      auto made = make_shared_pose_model(write_pose_model(chosen.params.quantised), topology);
+      if (!made) return made.error();
+      offered.push_back(*made);
+      index = model_index(*made, false);
+    }
+    chosen.params.model_index = index;
+    out.segments.push_back({at, static_cast<std::uint32_t>(span.count), index, chosen.variant});
+    if (span.count >= spans[largest].count) largest = out.segments.size() - 1;
+    copy_frames(chosen.decoded, 0, span.count, decoded, span.first);
+    for (EncodedBlock& b : chosen.blocks) out.blocks.push_back(std::move(b));
+    header.segments.push_back(std::move(chosen.params));
+  }
+  if (!out.segments.empty()) {
+    out.variant = out.segments[largest].variant;
+    if (out.segments.size() > 1)
+      out.variant = std::to_string(out.segments.size()) + " segments, " + out.variant;
+  }
+  out.header = write_header(header);
+  out.achieved = motion::measure_error(skeleton, clip, decoded);
+  return out;
+}
+
+Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView header,
+                                      std::span<const ModelRef> models,
+                                      std::span<const BlockRef> blocks, std::size_t total_frames,
+                                      std::size_t first, std::size_t count) const {
+  if (first > total_frames || count > total_frames - first) {
+    return make_error(ErrorCode::kUsage, "pga: frames " + std::to_string(first) + ".." +
+                                             std::to_string(first + count) +
+                                             " are outside the clip's " +
+                                             std::to_string(total_frames));
+  }
+  const SkeletonLayout l = layout_of(skeleton);
+  auto h = read_header(header, models, skeleton, l, total_frames);
+  if (!h) return h.error();
+  motion::Clip out;
+  out.frame_time_s = h->frame_time_s;
+  out.joint_count = skeleton.joint_count();
+  out.translated_joints = skeleton.translated_joints();
+  out.resize(count);
+  for (const Params& p : h->segments) {
+    const std::size_t a = std::max<std::size_t>(first, p.first_frame);
+    const std::size_t b = std::min<std::size_t>(first + count, p.first_frame + p.frame_count);
+    if (a >= b) continue;
+    MOCARC_RETURN_IF_ERROR(decode_segment(skeleton, l, p, h->version, blocks, a - p.first_frame,
+                                          b - p.first_frame, out, a - first));
+  }
+  return out;
 }
 
 Result<PgaStats> PgaCodec::inspect(ByteView header) {
   auto opened = open_blob(header, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
   if (!opened) return opened.error();
   ByteReader r(opened->payload, "pga header");
-  std::uint64_t frames = 0, block = 0, governed = 0, k = 0;
+  std::uint64_t frames = 0, block = 0, governed = 0, k = 0, models = 0, segments = 0,
+                seg_frames = 0, model = 0;
   double frame_time = 0;
   std::uint8_t variant = 0;
-  if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(block) || !r.u8(variant) ||
-      !r.varint(governed) || !r.varint(k)) {
-    return r.error();
+  if (opened->format_version == kFormatV1) {
+    if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(block) || !r.u8(variant) ||
+        !r.varint(governed) || !r.varint(k)) {
+      return r.error();
+    }
+  } else {
+    ByteView hash;
+    if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(models)) return r.error();
+    for (std::uint64_t m = 0; m < models; ++m) {
+      if (!r.bytes(16, hash)) return r.error();
+    }
+    if (!r.varint(segments)) return r.error();
+    if (segments == 0) return PgaStats{};
+    if (!r.varint(seg_frames) || !r.varint(model) || !r.varint(block) || !r.u8(variant) ||
+        !r.varint(k)) {
+      return r.error();
+    }
   }
   if (variant > 1) return corrupt("unknown variant");
   return PgaStats{static_cast<PgaVariant>(variant), static_cast<int>(k)};
+}
+
+Result<std::vector<StreamBytes>> PgaCodec::block_stream_bytes(ByteView block) {
+  auto opened = open_blob(block, BlobKind::kPgaBlock, kPgaFormatVersion, "pga block");
+  if (!opened) return opened.error();
+  ByteReader r(opened->payload, "pga block");
+  std::vector<StreamBytes> out;
+  if (opened->format_version == kFormatV1) {
+    std::uint8_t id = 0;
+    if (!r.u8(id)) return r.error();
+    if (id >= kStreamKinds) return corrupt("unknown stream " + std::to_string(id));
+    out.push_back({kStreamNames[id], block.size()});
+    return out;
+  }
+  std::uint64_t first = 0, count = 0;
+  std::uint8_t mask = 0;
+  if (!r.varint(first) || !r.varint(count) || !r.u8(mask)) return r.error();
+  out.push_back({"framing", kBlobHeaderBytes + r.position()});
+  for (int id = 0; id < kStreamKinds; ++id) {
+    if (!(mask & (1u << id))) continue;
+    const std::size_t start = r.position();
+    std::uint64_t head = 0;
+    ByteView body;
+    if (!r.varint(head) || !r.bytes(head >> 1, body)) return r.error();
+    out.push_back({kStreamNames[id], r.position() - start});
+  }
+  if (!r.at_end()) return corrupt("trailing bytes in a block");
+  return out;
 }
 
 }  // namespace mocarc::codec

@@ -1,10 +1,14 @@
-// The PGA codec (Tournier et al. 2008): a pose model of principal geodesics per clip, pyramid-
-// coded trajectories (Rahman et al. 2005), and, under a tolerance, pyramid-coded rotation
-// residuals that bound the error on every frame. docs/codec.md maps it to the paper.
+// The PGA codec (Tournier et al. 2008): pose models of principal geodesics, pyramid-coded
+// trajectories (Rahman et al. 2005), and, under a tolerance, pyramid-coded rotation residuals
+// that bound the error on every frame. docs/codec.md maps it to the paper.
 //
-// Per clip (header): the governed joints (every non-root joint with rotation channels), the
-// model mu, v_1..v_k and variances (quantised), the variant, the steps, constant translations.
-// Per block of about two seconds, independently decodable, one blob per stream:
+// A clip is cut into segments (codec/segmentation.h); each segment is coded with a pose model
+// (mu, v_1..v_k, variances; codec/pose_model.h) that is its own or one already stored for a
+// skeleton of the same topology, whichever costs fewer bytes at the target.
+// Header (format 2): the models named by content hash, and per segment its frame count, model,
+// variant, k, steps and constant translations.
+// Per block of about two seconds of a segment, independently decodable, one blob holding a
+// section per stream:
 //   "root"         root position (R^3 pyramid) and orientation (SO(3) pyramid)
 //   "coefficients" variant kCoefficients: the k PGA coordinates t (R^k pyramid)
 //   "end_joints"   variant kIk: global positions of the extremities (R^3m pyramid); the decoder
@@ -12,7 +16,8 @@
 //   "translations" animated translations of non-root joints (R^3m pyramid), when they vary
 //   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), when the
 //                  target is a tolerance
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 1.
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 2.
+// Format 1 (one segment, the model inside the header, one blob per stream) still decodes.
 #pragma once
 
 #include <cstdint>
@@ -20,10 +25,13 @@
 #include <vector>
 
 #include "codec/codec.h"
+#include "codec/segmentation.h"
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 1;
+inline constexpr std::uint16_t kPgaFormatVersion = 2;
+// The stream name of format 2 block rows (their sections are told apart by block_stream_bytes).
+inline constexpr std::string_view kPgaBlockStream = "pga";
 
 enum class PgaVariant : std::uint8_t {
   kCoefficients = 0,  // store t; decode p = mu . exp(sum t_j v_j)
@@ -37,12 +45,26 @@ struct PgaOptions {
   // Numbers of principal geodesics the rate search tries (capped by the data), for a distortion
   // target and for a tolerance (where residuals carry the precision and the model predicts).
   std::vector<int> candidate_components = {3, 5, 8, 12, 16};
-  std::vector<int> tolerance_components = {0, 3, 6};
+  // Under a tolerance, k = 0 (residuals about the mean pose) won 318 of 320 segments of the
+  // corpus at 1 cm when 3 and 6 were tried too (docs/benchmarks.md), at three times the time.
+  std::vector<int> tolerance_components = {0};
   // Under a distortion target, how many of the finest pyramid levels the search may omit.
   int max_dropped_levels = 3;
   int zstd_level = 19;
   int search_zstd_level = 3;
   double block_seconds = 2.0;
+  // When a stored model is offered, a new model's bytes count at this weight against it: a new
+  // model is offered to later segments in its turn (1: the segment's bytes alone decide).
+  double new_model_weight = 0.5;
+  // Cut long clips at behaviour changes (otherwise one segment per clip).
+  bool segment = true;
+  SegmentationOptions segmentation;
+};
+
+// Where a block's bytes go: its sections by stream kind, and "framing".
+struct StreamBytes {
+  std::string stream;
+  std::size_t bytes = 0;
 };
 
 struct PgaStats {
@@ -57,15 +79,22 @@ class PgaCodec final : public Codec {
 
   std::string_view name() const override { return "pga"; }
 
+  using Codec::decode;
+  using Codec::encode;
+
   Result<EncodedClip> encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
-                             const ErrorTarget& target) const override;
+                             const ErrorTarget& target,
+                             const EncodeContext& context) const override;
 
   Result<motion::Clip> decode(const motion::Skeleton& skeleton, ByteView header,
-                              std::span<const BlockRef> blocks, std::size_t total_frames,
-                              std::size_t first, std::size_t count) const override;
+                              std::span<const ModelRef> models, std::span<const BlockRef> blocks,
+                              std::size_t total_frames, std::size_t first,
+                              std::size_t count) const override;
 
-  // The variant and number of geodesics a header records.
+  // The variant and number of geodesics a header records (of its first segment).
   static Result<PgaStats> inspect(ByteView header);
+  // The bytes of a block blob by stream.
+  static Result<std::vector<StreamBytes>> block_stream_bytes(ByteView block);
 
  private:
   PgaOptions options_;

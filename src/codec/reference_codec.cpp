@@ -490,8 +490,8 @@ Header make_header(const Trial& trial, const motion::Clip& clip, std::size_t cha
 }  // namespace
 
 Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
-                                           const motion::Clip& clip,
-                                           const ErrorTarget& target) const {
+                                           const motion::Clip& clip, const ErrorTarget& target,
+                                           const EncodeContext& /*context*/) const {
   MOCARC_RETURN_IF_ERROR(target.validate());
   MOCARC_RETURN_IF_ERROR(check_clip(skeleton, clip));
   if (options_.block_frames == 0 || options_.block_frames > kMaxBlockFrames) {
@@ -534,6 +534,7 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
     EncodedClip out;
     out.codec = std::string(name());
     out.header = serialize_header(header, options_.zstd_level);
+    out.segments.push_back({0, static_cast<std::uint32_t>(clip.frame_count), -1, ""});
     for (std::size_t first = 0; first < clip.frame_count; first += header.block_frames) {
       const std::size_t frames =
           std::min<std::size_t>(header.block_frames, clip.frame_count - first);
@@ -564,6 +565,7 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
 }
 
 Result<motion::Clip> ReferenceCodec::decode(const motion::Skeleton& skeleton, ByteView header,
+                                            std::span<const ModelRef> /*models*/,
                                             std::span<const BlockRef> blocks,
                                             std::size_t total_frames, std::size_t first,
                                             std::size_t count) const {

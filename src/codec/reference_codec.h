@@ -40,12 +40,18 @@ class ReferenceCodec final : public Codec {
 
   std::string_view name() const override { return "reference"; }
 
+  using Codec::decode;
+  using Codec::encode;
+
+  // The reference codec has no models: the context and the model list are not used.
   Result<EncodedClip> encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
-                             const ErrorTarget& target) const override;
+                             const ErrorTarget& target,
+                             const EncodeContext& context) const override;
 
   Result<motion::Clip> decode(const motion::Skeleton& skeleton, ByteView header,
-                              std::span<const BlockRef> blocks, std::size_t total_frames,
-                              std::size_t first, std::size_t count) const override;
+                              std::span<const ModelRef> models, std::span<const BlockRef> blocks,
+                              std::size_t total_frames, std::size_t first,
+                              std::size_t count) const override;
 
  private:
   ReferenceOptions options_;

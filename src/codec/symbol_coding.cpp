@@ -15,6 +15,63 @@ void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWr
   out.bytes(packed);
 }
 
+namespace {
+
+constexpr std::uint8_t kZstdMagic[4] = {0x28, 0xB5, 0x2F, 0xFD};  // 0xFD2FB528, little-endian
+
+Status parse_varints(ByteView raw, std::size_t count, std::vector<std::int32_t>& symbols,
+                     std::string_view what) {
+  ByteReader r(raw, std::string(what));
+  symbols.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    std::int64_t v = 0;
+    if (!r.svarint(v)) return r.error();
+    if (v < std::numeric_limits<std::int32_t>::min() ||
+        v > std::numeric_limits<std::int32_t>::max()) {
+      r.fail("symbol out of range");
+      return r.error();
+    }
+    symbols[i] = static_cast<std::int32_t>(v);
+  }
+  if (!r.at_end()) {
+    r.fail("trailing bytes after " + std::to_string(count) + " symbols");
+    return r.error();
+  }
+  return Status::success();
+}
+
+}  // namespace
+
+void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+  ByteWriter raw;
+  for (std::int32_t s : symbols) raw.svarint(s);
+  if (raw.size() > 8) {
+    const Bytes packed = zstd_compress(raw.buffer(), zstd_level);
+    if (packed.size() >= sizeof kZstdMagic && packed.size() - sizeof kZstdMagic < raw.size()) {
+      const ByteView body = ByteView(packed).subspan(sizeof kZstdMagic);
+      out.varint((body.size() << 1) | 1);
+      out.bytes(body);
+      return;
+    }
+  }
+  out.varint(raw.size() << 1);
+  out.bytes(raw.buffer());
+}
+
+Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
+                            std::string_view what) {
+  std::uint64_t head = 0;
+  ByteView body;
+  if (!in.varint(head) || !in.bytes(head >> 1, body)) return in.error();
+  if ((head & 1) == 0) return parse_varints(body, count, symbols, what);
+  Bytes frame(kZstdMagic, kZstdMagic + sizeof kZstdMagic);
+  frame.insert(frame.end(), body.begin(), body.end());
+  // A 32-bit zigzag varint takes at most 5 bytes.
+  auto raw = zstd_decompress(frame, count * 5, what);
+  if (!raw) return raw.error();
+  return parse_varints(*raw, count, symbols, what);
+}
+
 Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
                     std::string_view what) {
   std::uint64_t packed_size = 0;

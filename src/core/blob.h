@@ -18,6 +18,7 @@ enum class BlobKind : std::uint16_t {
   kReferenceBlock = 3,
   kPgaHeader = 4,
   kPgaBlock = 5,
+  kPoseModel = 6,
 };
 
 Bytes frame_blob(BlobKind kind, std::uint16_t format_version, ByteView payload);

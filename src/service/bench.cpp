@@ -54,15 +54,16 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
       summary.clips.push_back(std::move(c));
       continue;
     }
-    std::vector<codec::BlockRef> refs;
+    const std::vector<codec::BlockRef> refs = codec::block_refs(*encoded);
+    const std::vector<codec::ModelRef> models = codec::model_refs(*encoded);
     c.stored_bytes = static_cast<std::int64_t>(encoded->header.size());
-    for (const auto& b : encoded->blocks) {
-      refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+    for (const auto& b : encoded->blocks)
       c.stored_bytes += static_cast<std::int64_t>(b.payload.size());
-    }
+    for (const auto& m : encoded->models)
+      c.stored_bytes += static_cast<std::int64_t>(m.payload.size());
     const auto dstart = Clock::now();
-    auto decoded = codec->decode(motion->skeleton, encoded->header, refs, clip.frame_count, 0,
-                                 clip.frame_count);
+    auto decoded = codec->decode(motion->skeleton, encoded->header, models, refs, clip.frame_count,
+                                 0, clip.frame_count);
     const double d_s = seconds_since(dstart);
     if (!decoded) {
       c.error = decoded.error().message;
@@ -70,10 +71,7 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
       continue;
     }
     const motion::ErrorStats stats = motion::measure_error(motion->skeleton, clip, *decoded);
-    if (auto pga = codec::PgaCodec::inspect(encoded->header)) {
-      c.variant = std::string(pga->variant == codec::PgaVariant::kIk ? "ik" : "coefficients") +
-                  " k=" + std::to_string(pga->components);
-    }
+    c.variant = encoded->variant;
     c.frames = static_cast<std::int64_t>(clip.frame_count);
     c.fps = clip.frame_time_s > 0 ? 1.0 / clip.frame_time_s : 0.0;
     c.raw_f32_bytes = 4 * static_cast<std::int64_t>(motion->source_channel_count) * c.frames;

@@ -5,30 +5,21 @@
 
 namespace mocarc::service {
 
-namespace {
-
-std::vector<codec::BlockRef> refs_of(const std::vector<codec::EncodedBlock>& blocks) {
-  std::vector<codec::BlockRef> refs;
-  refs.reserve(blocks.size());
-  for (const auto& b : blocks) refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
-  return refs;
-}
-
-}  // namespace
-
 Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
                                           const motion::Skeleton& skeleton,
                                           const motion::Clip& clip,
-                                          const codec::ErrorTarget& target) {
+                                          const codec::ErrorTarget& target,
+                                          const codec::EncodeContext& context) {
   // The codec aims 0.1% inside a tolerance: a BVH export rounds angles to 6 decimals of a degree,
   // and that must not carry an extracted file past the bound the archive promises.
   codec::ErrorTarget aim = target;
   if (aim.kind == codec::ErrorTargetKind::kTolerance) aim.value *= 1.0 - 1e-3;
-  auto encoded = codec.encode(skeleton, clip, aim);
+  auto encoded = codec.encode(skeleton, clip, aim, context);
   if (!encoded) return encoded.error();
-  const auto refs = refs_of(encoded->blocks);
+  const auto refs = codec::block_refs(*encoded);
+  const auto models = codec::model_refs(*encoded);
   auto decoded =
-      codec.decode(skeleton, encoded->header, refs, clip.frame_count, 0, clip.frame_count);
+      codec.decode(skeleton, encoded->header, models, refs, clip.frame_count, 0, clip.frame_count);
   if (!decoded) {
     return make_error(ErrorCode::kToleranceMissed,
                       "the encoder's output does not decode: " + decoded.error().message);
@@ -52,6 +43,12 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
 
 Result<motion::Clip> decode_range(const store::ClipPayload& payload, std::int64_t first,
                                   std::int64_t count) {
+  return decode_range(payload, payload.blocks, first, count);
+}
+
+Result<motion::Clip> decode_range(const store::ClipPayload& payload,
+                                  std::span<const store::StoredBlock> blocks, std::int64_t first,
+                                  std::int64_t count) {
   const auto codec = codec::make_codec(payload.record.codec);
   if (!codec) {
     return make_error(ErrorCode::kCorrupt, "clip " + std::to_string(payload.record.id) +
@@ -59,12 +56,15 @@ Result<motion::Clip> decode_range(const store::ClipPayload& payload, std::int64_
                                                "', which this build does not know");
   }
   std::vector<codec::BlockRef> refs;
-  refs.reserve(payload.blocks.size());
-  for (const auto& b : payload.blocks) {
+  refs.reserve(blocks.size());
+  for (const auto& b : blocks) {
     refs.push_back({b.stream, static_cast<std::uint32_t>(b.first_frame),
                     static_cast<std::uint32_t>(b.frame_count), b.payload});
   }
-  auto clip = codec->decode(payload.skeleton, payload.header, refs,
+  std::vector<codec::ModelRef> models;
+  models.reserve(payload.models.size());
+  for (const auto& m : payload.models) models.push_back({m.content_hash, m.payload});
+  auto clip = codec->decode(payload.skeleton, payload.header, models, refs,
                             static_cast<std::size_t>(payload.record.frames), first, count);
   if (!clip) {
     return make_error(clip.error().code, "clip " + std::to_string(payload.record.id) + " (" +

@@ -3,6 +3,8 @@
 // of a stored clip from the blocks the store loaded.
 #pragma once
 
+#include <span>
+
 #include "codec/codec.h"
 #include "store/archive.h"
 
@@ -13,10 +15,16 @@ namespace mocarc::service {
 Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
                                           const motion::Skeleton& skeleton,
                                           const motion::Clip& clip,
-                                          const codec::ErrorTarget& target);
+                                          const codec::ErrorTarget& target,
+                                          const codec::EncodeContext& context = {});
 
 // Frames [first, first + count) of a stored clip, from a payload loaded for that range.
 Result<motion::Clip> decode_range(const store::ClipPayload& payload, std::int64_t first,
+                                  std::int64_t count);
+// The same from a clip's head (a payload loaded for an empty range: record, skeleton, header)
+// and the blocks overlapping the range, loaded apart: for callers that keep heads cached.
+Result<motion::Clip> decode_range(const store::ClipPayload& head,
+                                  std::span<const store::StoredBlock> blocks, std::int64_t first,
                                   std::int64_t count);
 
 // A frame range as `--frames A:B` writes it: 0-based, A inclusive, B exclusive, either side

@@ -1,6 +1,10 @@
 #include "service/export.h"
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <string>
+#include <string_view>
 #include <nlohmann/json.hpp>
 
 #include "io/bvh_writer.h"
@@ -19,69 +23,201 @@ Result<ExportFormat> parse_export_format(std::string_view name) {
 
 namespace {
 
-// Shortest text that reads back to the same double.
-void put_number(std::ostream& out, double v) {
-  char text[32];
-  const auto [end, ec] = std::to_chars(text, text + sizeof text, v);
-  out.write(text, end - text);
-}
+// Text is built in a fixed buffer and handed to the stream whenever it fills: the stream sees
+// few large writes, and nothing grows or is copied as it grows. Numbers are written straight
+// into the buffer (a one-second JSON range holds tens of thousands of them).
+class TextOut {
+ public:
+  explicit TextOut(std::ostream& out) : out_(out), buffer_(kBufferBytes) {}
+  TextOut(const TextOut&) = delete;
+  TextOut& operator=(const TextOut&) = delete;
+  ~TextOut() { flush(); }
 
-void write_csv(std::ostream& out, const motion::Skeleton& skeleton, const motion::Clip& clip,
-               std::int64_t first_frame) {
-  out << "frame";
-  for (const motion::Joint& j : skeleton.joints) {
-    for (motion::ChannelType c : j.channels) out << ',' << j.name << '.' << motion::channel_name(c);
+  void put(char ch) {
+    room(1);
+    *next_++ = ch;
   }
-  out << '\n';
+  void put(std::string_view text) {
+    if (text.size() > kNumberBytes) {
+      flush();
+      out_.write(text.data(), static_cast<std::streamsize>(text.size()));
+      return;
+    }
+    room(text.size());
+    next_ = std::copy(text.begin(), text.end(), next_);
+  }
+  // Shortest text that reads back to the same double.
+  void number(double v) {
+    room(kNumberBytes);
+    next_ = std::to_chars(next_, next_ + kNumberBytes, v).ptr;
+  }
+  // JSON has no NaN or infinity: they are written as null.
+  void json_number(double v) {
+    if (std::isfinite(v)) {
+      number(v);
+    } else {
+      put("null");
+    }
+  }
+  // A decoded value with 6 decimals, as the BVH writer writes angles: at most 5e-7 from the
+  // decoded double, far inside any error target the archive keeps, in half the text of the
+  // shortest exact form. Trailing zeros are dropped and -0 is 0; NaN and infinity are null.
+  void json_fixed6(double v) {
+    const double scaled = v * 1e6;
+    if (!(std::abs(scaled) < 9e15)) {  // NaN, infinity, or beyond a double's exact integers
+      json_number(v);
+      return;
+    }
+    room(kNumberBytes);
+    const bool negative = scaled < 0;
+    const auto units = static_cast<std::uint64_t>((negative ? -scaled : scaled) + 0.5);
+    if (negative && units != 0) *next_++ = '-';
+    next_ = std::to_chars(next_, next_ + kNumberBytes, units / 1000000).ptr;
+    const auto fraction = static_cast<unsigned>(units % 1000000);
+    if (fraction == 0) return;
+    // Six digits, two at a time, then the trailing zeros taken off again.
+    *next_++ = '.';
+    const unsigned pairs[3] = {fraction / 10000, fraction / 100 % 100, fraction % 100};
+    for (unsigned pair : pairs) {
+      *next_++ = kDigitPairs[2 * pair];
+      *next_++ = kDigitPairs[2 * pair + 1];
+    }
+    while (next_[-1] == '0') --next_;
+  }
+  void integer(std::int64_t v) {
+    room(kNumberBytes);
+    next_ = std::to_chars(next_, next_ + kNumberBytes, v).ptr;
+  }
+  // A JSON string; bytes that are not UTF-8 (names come from files) become U+FFFD.
+  void json_string(const std::string& s) {
+    put(nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  }
+  void json_vector(const Eigen::Vector3d& v) {
+    put('[');
+    json_number(v.x());
+    put(',');
+    json_number(v.y());
+    put(',');
+    json_number(v.z());
+    put(']');
+  }
+  void flush() {
+    out_.write(buffer_.data(), next_ - buffer_.data());
+    next_ = buffer_.data();
+  }
+
+ private:
+  static constexpr std::size_t kBufferBytes = std::size_t{64} << 10;
+  static constexpr std::size_t kNumberBytes = 40;  // the longest number with its sign
+  static constexpr char kDigitPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
+
+  void room(std::size_t n) {
+    if (static_cast<std::size_t>(buffer_.data() + buffer_.size() - next_) < n) flush();
+  }
+
+  std::ostream& out_;
+  std::vector<char> buffer_;
+  char* next_ = buffer_.data();
+};
+
+void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
+               std::int64_t first_frame) {
+  TextOut out(stream);
+  out.put("frame");
+  for (const motion::Joint& j : skeleton.joints) {
+    for (motion::ChannelType c : j.channels) {
+      out.put(',');
+      out.put(j.name);
+      out.put('.');
+      out.put(motion::channel_name(c));
+    }
+  }
+  out.put('\n');
   const motion::PoseChannels channels(skeleton);
   const std::vector<double> rows = channels.all_rows(clip);
   const int n = channels.channel_count();
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    out << first_frame + static_cast<std::int64_t>(f);
+    out.integer(first_frame + static_cast<std::int64_t>(f));
     for (int c = 0; c < n; ++c) {
-      out << ',';
-      put_number(out, rows[f * n + c]);
+      out.put(',');
+      out.number(rows[f * n + c]);
     }
-    out << '\n';
+    out.put('\n');
   }
 }
 
-void write_json(std::ostream& out, const motion::Skeleton& skeleton, const motion::Clip& clip,
+// Written directly rather than through a JSON document: a one-second range holds tens of
+// thousands of numbers, and a document node for each costs more than decoding them. Keys are
+// in alphabetical order. Per-frame values have 6 decimals (json_fixed6); the skeleton's
+// offsets and the frame time are exact.
+void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
                 std::int64_t first_frame) {
-  using nlohmann::json;
-  json joints = json::array();
-  for (const motion::Joint& j : skeleton.joints) {
-    json channels = json::array();
-    for (motion::ChannelType c : j.channels) channels.push_back(motion::channel_name(c));
-    json joint = {{"name", j.name},
-                  {"parent", j.parent},
-                  {"offset", {j.offset.x(), j.offset.y(), j.offset.z()}},
-                  {"channels", channels}};
-    if (j.end_site) joint["end_site"] = {j.end_site->x(), j.end_site->y(), j.end_site->z()};
-    joints.push_back(std::move(joint));
-  }
+  TextOut out(stream);
   const motion::PoseChannels channels(skeleton);
   const std::vector<double> rows = channels.all_rows(clip);
   const motion::ForwardKinematics fk(skeleton);
   std::vector<Eigen::Vector3d> points(fk.point_count());
-  json frames = json::array();
   const int n = channels.channel_count();
+
+  out.put("{\"first_frame\":");
+  out.integer(first_frame);
+  out.put(",\"frame_count\":");
+  out.integer(static_cast<std::int64_t>(clip.frame_count));
+  out.put(",\"frame_time_s\":");
+  out.json_number(clip.frame_time_s);
+  out.put(",\"frames\":[");
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
+    if (f > 0) out.put(',');
+    out.put("{\"channels\":[");
+    for (int c = 0; c < n; ++c) {
+      if (c > 0) out.put(',');
+      out.json_fixed6(rows[f * n + c]);
+    }
+    out.put("],\"index\":");
+    out.integer(first_frame + static_cast<std::int64_t>(f));
+    out.put(",\"positions\":[");
     fk.positions(clip, f, points.data());
-    json positions = json::array();
-    for (const Eigen::Vector3d& p : points) positions.push_back({p.x(), p.y(), p.z()});
-    frames.push_back(
-        {{"index", first_frame + static_cast<std::int64_t>(f)},
-         {"channels", std::vector<double>(rows.begin() + f * n, rows.begin() + (f + 1) * n)},
-         {"positions", std::move(positions)}});
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      if (p > 0) out.put(',');
+      out.put('[');
+      out.json_fixed6(points[p].x());
+      out.put(',');
+      out.json_fixed6(points[p].y());
+      out.put(',');
+      out.json_fixed6(points[p].z());
+      out.put(']');
+    }
+    out.put("]}");
   }
-  const json doc = {{"skeleton", {{"joints", joints}}},
-                    {"frame_time_s", clip.frame_time_s},
-                    {"first_frame", first_frame},
-                    {"frame_count", clip.frame_count},
-                    {"points", "joints in order, then End Sites in joint order"},
-                    {"frames", frames}};
-  out << doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+  out.put("],\"points\":\"joints in order, then End Sites in joint order\",\"skeleton\":{");
+  out.put("\"joints\":[");
+  for (std::size_t i = 0; i < skeleton.joints.size(); ++i) {
+    const motion::Joint& j = skeleton.joints[i];
+    if (i > 0) out.put(',');
+    out.put("{\"channels\":[");
+    for (std::size_t c = 0; c < j.channels.size(); ++c) {
+      if (c > 0) out.put(',');
+      out.put('"');
+      out.put(motion::channel_name(j.channels[c]));
+      out.put('"');
+    }
+    out.put(']');
+    if (j.end_site) {
+      out.put(",\"end_site\":");
+      out.json_vector(*j.end_site);
+    }
+    out.put(",\"name\":");
+    out.json_string(j.name);
+    out.put(",\"offset\":");
+    out.json_vector(j.offset);
+    out.put(",\"parent\":");
+    out.integer(j.parent);
+    out.put('}');
+  }
+  out.put("]}}\n");
 }
 
 }  // namespace

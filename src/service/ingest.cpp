@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 #include <unordered_map>
@@ -15,6 +16,7 @@
 #include "io/bvh_reader.h"
 #include "io/file_text.h"
 #include "service/clip_codec.h"
+#include "service/model_library.h"
 #include "service/source_scan.h"
 
 namespace mocarc::service {
@@ -44,7 +46,7 @@ struct Prepared {
 };
 
 Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>& existing,
-                 const IngestOptions& options, const codec::Codec& codec) {
+                 const IngestOptions& options, const codec::Codec& codec, ModelLibrary& library) {
   Prepared out;
   out.result.name = item.name;
   out.result.path = item.path;
@@ -86,8 +88,13 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   auto target = options.target.resolve(options.units);
   if (!target) return fail(target.error().message);
 
-  auto encoded = encode_checked(codec, motion->skeleton, motion->clip, *target);
+  const codec::EncodeContext context =
+      options.shared_models ? library.context() : codec::EncodeContext{};
+  auto encoded = encode_checked(codec, motion->skeleton, motion->clip, *target, context);
   if (!encoded) return fail(item.path + ": " + encoded.error().message);
+  // Later clips of this ingest may use this clip's models (each clip stores every model it
+  // names, so its transaction stands alone).
+  if (options.shared_models) library.add(encoded->models);
 
   store::NewClip clip;
   store::ClipRecord& r = clip.record;
@@ -115,6 +122,12 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
     clip.blocks.push_back(
         {std::move(b.stream), b.first_frame, b.frame_count, std::move(b.payload)});
   }
+  for (codec::EncodedModel& m : encoded->models) {
+    clip.models.push_back({std::move(m.content_hash), std::move(m.topology_hash), m.components,
+                           std::move(m.payload)});
+  }
+  for (const codec::EncodedSegment& g : encoded->segments)
+    clip.segments.push_back({g.first_frame, g.frame_count, g.model, g.variant});
   out.result.outcome = existing ? IngestOutcome::kReplaced : IngestOutcome::kArchived;
   out.result.frames = r.frames;
   out.result.raw_f32_bytes = r.raw_f32_bytes;
@@ -122,6 +135,14 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   out.result.distortion = r.distortion;
   out.clip = std::move(clip);
   return out;
+}
+
+// The size of a file, 0 when it is not there (its read fails later, with the reason).
+std::int64_t file_bytes(const std::string& path) {
+  if (path.empty()) return 0;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  return ec ? 0 : static_cast<std::int64_t>(size);
 }
 
 }  // namespace
@@ -143,6 +164,13 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     }
   }
   const std::unique_ptr<codec::Codec> codec = codec::make_codec(options.codec);
+  ModelLibrary library;
+  if (options.shared_models) {
+    if (Status st = library.load(archive); !st) {
+      summary.error = st.error().message;
+      return summary;
+    }
+  }
 
   // Existing clips are looked up by the writer's connection before the workers start.
   std::vector<std::optional<store::ClipRecord>> existing(items.size());
@@ -150,12 +178,21 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     auto found = archive.find_clip(options.collection, items[i].name);
     if (found) existing[i] = std::move(*found);
   }
+  std::vector<std::int64_t> source_bytes(items.size(), 0);
+  std::int64_t source_bytes_total = 0;
+  if (progress) {
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      source_bytes[i] = file_bytes(items[i].path) + file_bytes(items[i].asf_path);
+      source_bytes_total += source_bytes[i];
+    }
+  }
 
   const int jobs = std::max(
       1, options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency()));
-  // Workers run at most `window` items ahead of the writer, which bounds memory.
+  // Workers run at most `window` items ahead of the writer, which bounds memory: item i waits
+  // in slot i % window, which the writer emptied when it took item i - window.
   const std::size_t window = static_cast<std::size_t>(jobs) * 2;
-  std::vector<std::optional<Prepared>> slots(items.size());
+  std::vector<std::optional<Prepared>> slots(window);
   std::mutex mutex;
   std::condition_variable produced, consumed;
   std::size_t next_item = 0, next_commit = 0;
@@ -172,7 +209,7 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       }
       Prepared p;
       try {
-        p = prepare(items[i], existing[i], options, *codec);
+        p = prepare(items[i], existing[i], options, *codec, library);
       } catch (const std::exception& e) {  // e.g. bad_alloc on a clip too large for this machine
         p.result.name = items[i].name;
         p.result.path = items[i].path;
@@ -181,7 +218,7 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       }
       {
         std::lock_guard lock(mutex);
-        slots[i] = std::move(p);
+        slots[i % window] = std::move(p);
       }
       produced.notify_all();
     }
@@ -190,13 +227,15 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
   for (int t = 0; t < std::min<int>(jobs, static_cast<int>(items.size())); ++t)
     threads.emplace_back(worker);
 
+  std::int64_t source_bytes_done = 0;
   for (std::size_t i = 0; i < items.size(); ++i) {
     Prepared p;
     {
       std::unique_lock lock(mutex);
-      produced.wait(lock, [&] { return slots[i].has_value(); });
-      p = std::move(*slots[i]);
-      slots[i].reset();
+      std::optional<Prepared>& slot = slots[i % window];
+      produced.wait(lock, [&] { return slot.has_value(); });
+      p = std::move(*slot);
+      slot.reset();
       next_commit = i + 1;
     }
     consumed.notify_all();
@@ -227,8 +266,10 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     }
     summary.files.push_back(std::move(p.result));
     if (progress) {
+      source_bytes_done += source_bytes[i];
       progress({i + 1, items.size(), summary.frames,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()});
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+                source_bytes_done, source_bytes_total, summary.failed});
     }
   }
   for (std::thread& t : threads) t.join();

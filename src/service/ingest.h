@@ -21,6 +21,8 @@ struct IngestOptions {
   std::string codec = "pga";
   bool replace = false;
   int jobs = 0;  // 0: the machine's cores
+  // Offer the archive's pose models (and this ingest's) to every clip; off: each clip's own.
+  bool shared_models = true;
   std::optional<std::string> asf;
 
   Status validate() const;
@@ -46,12 +48,16 @@ struct IngestSummary {
   std::int64_t frames = 0;  // frames encoded in this run
   std::int64_t raw_f32_bytes = 0, stored_bytes = 0;
   double seconds = 0.0;
+  std::string error;  // set when the ingest could not start (nothing was archived)
 };
 
 struct IngestProgress {
   std::size_t done = 0, total = 0;
   std::int64_t frames = 0;
   double seconds = 0.0;
+  // Source files' sizes, done and in all (for an ETA: clips vary in length, bytes less so).
+  std::int64_t source_bytes_done = 0, source_bytes_total = 0;
+  int failed = 0;
 };
 
 using ProgressCallback = std::function<void(const IngestProgress&)>;

@@ -87,6 +87,13 @@ std::int64_t block_row_metadata_bytes(const NewBlock& b) {
   return static_cast<std::int64_t>(b.stream.size()) + kBlockNumericColumns * kNumericColumnBytes;
 }
 
+// id, clip_id, first_frame, frame_count, model_id.
+constexpr std::int64_t kSegmentNumericColumns = 5;
+
+std::int64_t segment_row_metadata_bytes(const NewSegment& g) {
+  return static_cast<std::int64_t>(g.variant.size()) + kSegmentNumericColumns * kNumericColumnBytes;
+}
+
 // Rank `rank` (0-based, by clip id) of `sharers` clips using one shared row of `total` bytes
 // gets floor(total (rank+1) / n) - floor(total rank / n): the shares add up to `total` exactly.
 std::int64_t share_of(std::int64_t total, std::int64_t rank, std::int64_t sharers) {
@@ -96,15 +103,26 @@ std::int64_t share_of(std::int64_t total, std::int64_t rank, std::int64_t sharer
 
 // The clip columns read into a ClipRecord, then the skeleton's definition size, the clip's rank
 // among the clips sharing that skeleton and their number.
-constexpr std::string_view kRecordColumns =
-    "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
-    "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
-    "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
-    "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition), c.codec_variant";
+std::string record_columns() {
+  // The clip's exact shares (share_of) of the models its segments use, from its rank among and
+  // the number of the clips using each model.
+  const std::string rank =
+      "(SELECT COUNT(DISTINCT s3.clip_id) FROM segments s3 WHERE s3.model_id = m.id"
+      " AND s3.clip_id < c.id)";
+  const std::string users =
+      "(SELECT COUNT(DISTINCT s4.clip_id) FROM segments s4 WHERE s4.model_id = m.id)";
+  return "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
+         "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
+         "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
+         "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition), c.codec_variant, "
+         "(SELECT COALESCE(SUM(length(m.payload) * (" +
+         rank + " + 1) / " + users + " - length(m.payload) * " + rank + " / " + users +
+         "), 0) FROM models m WHERE m.id IN (SELECT model_id FROM segments WHERE clip_id = c.id))";
+}
 
 // For one clip: its rank among the skeleton's sharers by two index lookups.
 std::string single_clip_query(std::string_view where) {
-  return std::string("SELECT ") + std::string(kRecordColumns) +
+  return "SELECT " + record_columns() +
          ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id AND o.id < c.id)"
          ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id)"
          " FROM clips c JOIN collections col ON col.id = c.collection_id"
@@ -115,7 +133,7 @@ std::string single_clip_query(std::string_view where) {
 // For many clips: ranks over all clips in one pass (window functions over the whole table, so
 // that filtering by collection does not change the shares).
 std::string many_clips_query(std::string_view where) {
-  return std::string("SELECT ") + std::string(kRecordColumns) +
+  return "SELECT " + record_columns() +
          ", r.sharer_rank, r.sharers FROM clips c"
          " JOIN (SELECT id, ROW_NUMBER() OVER (PARTITION BY skeleton_id ORDER BY id) - 1"
          " AS sharer_rank, COUNT(*) OVER (PARTITION BY skeleton_id) AS sharers FROM clips) r"
@@ -148,8 +166,9 @@ ClipRecord read_record(const Statement& q) {
   r.max_err = q.column_double(17);
   r.mean_err = q.column_double(18);
   r.distortion = q.column_double(19);
-  r.stored_bytes =
-      q.column_int64(20) + share_of(q.column_int64(22), q.column_int64(24), q.column_int64(25));
+  r.stored_bytes = q.column_int64(20) +
+                   share_of(q.column_int64(22), q.column_int64(25), q.column_int64(26)) +
+                   q.column_int64(24);
   r.ingested_at = q.column_text(21);
   r.codec_variant = q.column_text(23);
   return r;
@@ -342,6 +361,39 @@ Status delete_orphans(const Connection& c, std::set<std::int64_t> skeleton_ids,
   return Status::success();
 }
 
+// The id of a model with this content, stored now if it is new.
+Result<std::int64_t> store_model(const Connection& c, const NewModel& m, std::int64_t skeleton_id,
+                                 const std::string& label) {
+  if (content_hash_hex(m.payload) != m.content_hash) {
+    return make_error(ErrorCode::kUsage,
+                      label + ": content hash '" + m.content_hash + "' does not match its payload");
+  }
+  auto framing = check_framing(m.payload, label);
+  if (!framing) return framing.error();
+  const std::string doing = "storing " + label;
+  auto find = Statement::prepare(c, "SELECT id FROM models WHERE content_hash = ?1", doing);
+  if (!find) return find.error();
+  find->bind(1, m.content_hash);
+  auto row = find->step();
+  if (!row) return row.error();
+  if (*row) return find->column_int64(0);
+  auto insert = Statement::prepare(
+      c,
+      "INSERT INTO models(skeleton_id, kind, format_version, checksum, payload, content_hash,"
+      " topology_hash, components) VALUES (?1, 'pga', ?2, ?3, ?4, ?5, ?6, ?7)",
+      doing);
+  if (!insert) return insert.error();
+  insert->bind(1, skeleton_id)
+      .bind(2, static_cast<std::int64_t>(framing->format_version))
+      .bind(3, to_sql_bits(checksum64(m.payload)))
+      .bind_blob(4, m.payload)
+      .bind(5, m.content_hash)
+      .bind(6, m.topology_hash)
+      .bind(7, static_cast<std::int64_t>(m.components));
+  MOCARC_RETURN_IF_ERROR(insert->run());
+  return static_cast<std::int64_t>(sqlite3_last_insert_rowid(c.db));
+}
+
 // The models used by a clip's segments.
 Result<std::set<std::int64_t>> models_of_clip(const Connection& c, std::int64_t clip_id) {
   auto q = Statement::prepare(
@@ -510,6 +562,20 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
                                                " has no stream name or a negative frame range");
     }
   }
+  std::int64_t next_frame = 0;
+  for (const NewSegment& g : clip.segments) {
+    if (g.first_frame != next_frame || g.frame_count <= 0 ||
+        g.model >= static_cast<int>(clip.models.size()) || g.model < -1) {
+      return make_error(ErrorCode::kUsage,
+                        label + ": segment at frame " + std::to_string(g.first_frame) +
+                            " does not follow the one before it or names no stored model");
+    }
+    next_frame += g.frame_count;
+  }
+  if (!clip.segments.empty() && next_frame != r.frames) {
+    return make_error(ErrorCode::kUsage, label + ": segments cover " + std::to_string(next_frame) +
+                                             " of " + std::to_string(r.frames) + " frames");
+  }
   MOCARC_RETURN_IF_ERROR(clip.skeleton.validate());
   const Bytes definition = clip.skeleton.serialize();
   const std::string skeleton_hash = content_hash_hex(definition);
@@ -522,6 +588,7 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
     metadata_bytes += block_row_metadata_bytes(b);
     stored_bytes += static_cast<std::int64_t>(b.payload.size());
   }
+  for (const NewSegment& g : clip.segments) metadata_bytes += segment_row_metadata_bytes(g);
   stored_bytes += metadata_bytes;
 
   const std::string doing = "inserting clip " + label;
@@ -645,11 +712,46 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
     clip_id = sqlite3_last_insert_rowid(db_);
   }
 
+  // Models, stored once by content; then the segments naming them.
+  std::vector<std::int64_t> model_ids;
+  for (std::size_t i = 0; i < clip.models.size(); ++i) {
+    auto id = store_model(c, clip.models[i], skeleton_id, label + ": model " + std::to_string(i));
+    if (!id) return id.error();
+    model_ids.push_back(*id);
+  }
+  std::vector<std::int64_t> segment_ids;
+  {
+    auto insert = Statement::prepare(
+        c,
+        "INSERT INTO segments(clip_id, first_frame, frame_count, model_id, variant)"
+        " VALUES (?1, ?2, ?3, ?4, ?5)",
+        doing);
+    if (!insert) return insert.error();
+    for (const NewSegment& g : clip.segments) {
+      insert->reset();
+      insert->bind(1, clip_id).bind(2, g.first_frame).bind(3, g.frame_count).bind(5, g.variant);
+      if (g.model >= 0) {
+        insert->bind(4, model_ids[g.model]);
+      } else {
+        insert->bind_null(4);
+      }
+      MOCARC_RETURN_IF_ERROR(insert->run());
+      segment_ids.push_back(sqlite3_last_insert_rowid(db_));
+    }
+  }
+  // The segment holding a frame (segments are consecutive from frame 0).
+  auto segment_of = [&](std::int64_t frame) -> std::optional<std::int64_t> {
+    for (std::size_t i = clip.segments.size(); i-- > 0;) {
+      if (clip.segments[i].first_frame <= frame) return segment_ids[i];
+    }
+    return std::nullopt;
+  };
+
   {
     auto insert = Statement::prepare(
         c,
         "INSERT INTO blocks(clip_id, segment_id, stream, first_frame, frame_count,"
-        " format_version, checksum, payload) VALUES (?1, NULL, ?2, ?3, ?4, ?5, ?6, ?7)",
+        " format_version, checksum, payload) VALUES (?1, ?8, ?2, ?3, ?4, ?5, ?6, ?7)",
         doing);
     if (!insert) return insert.error();
     for (std::size_t i = 0; i < clip.blocks.size(); ++i) {
@@ -666,6 +768,11 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
           .bind(5, static_cast<std::int64_t>(framing->format_version))
           .bind(6, to_sql_bits(checksum64(b.payload)))
           .bind_blob(7, b.payload);
+      if (auto segment = segment_of(b.first_frame)) {
+        insert->bind(8, *segment);
+      } else {
+        insert->bind_null(8);
+      }
       MOCARC_RETURN_IF_ERROR(insert->run());
     }
   }
@@ -725,6 +832,31 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
     }
     payload.header.assign(header.begin(), header.end());
   }
+  {
+    auto q = Statement::prepare(
+        c,
+        "SELECT id, content_hash, topology_hash, components, checksum, payload FROM models"
+        " WHERE id IN (SELECT model_id FROM segments WHERE clip_id = ?1) ORDER BY id",
+        doing);
+    if (!q) return q.error();
+    q->bind(1, clip_id);
+    while (true) {
+      auto row = q->step();
+      if (!row) return row.error();
+      if (!*row) break;
+      StoredModel m;
+      m.id = q->column_int64(0);
+      m.content_hash = q->column_text(1);
+      m.topology_hash = q->column_text(2);
+      m.components = static_cast<int>(q->column_int64(3));
+      const ByteView blob = q->column_blob(5);
+      if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
+        return corrupt(where + ": model " + std::to_string(m.id) + ": stored checksum mismatch");
+      }
+      m.payload.assign(blob.begin(), blob.end());
+      payload.models.push_back(std::move(m));
+    }
+  }
   if (count == 0) return payload;
   // [first, end) with end saturated, so that "to the end" may be passed as a huge count.
   const std::int64_t end = count > std::numeric_limits<std::int64_t>::max() - first
@@ -758,6 +890,37 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
   return payload;
 }
 
+Result<std::vector<StoredModel>> Archive::list_models(std::int64_t limit) {
+  const Connection c{db_, path_};
+  auto q = Statement::prepare(
+      c,
+      "SELECT m.id, m.content_hash, m.topology_hash, m.components, m.checksum, m.payload"
+      " FROM models m LEFT JOIN (SELECT model_id, COUNT(DISTINCT clip_id) AS users FROM segments"
+      " GROUP BY model_id) u ON u.model_id = m.id WHERE m.content_hash <> ''"
+      " ORDER BY COALESCE(u.users, 0) DESC, m.id LIMIT ?1",
+      "listing models");
+  if (!q) return q.error();
+  q->bind(1, limit);
+  std::vector<StoredModel> out;
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    StoredModel m;
+    m.id = q->column_int64(0);
+    m.content_hash = q->column_text(1);
+    m.topology_hash = q->column_text(2);
+    m.components = static_cast<int>(q->column_int64(3));
+    const ByteView blob = q->column_blob(5);
+    if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
+      return corrupt("model " + std::to_string(m.id) + ": stored checksum mismatch");
+    }
+    m.payload.assign(blob.begin(), blob.end());
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 Status Archive::remove_clip(std::int64_t clip_id) {
   const Connection c{db_, path_};
   const std::string doing = "removing clip " + std::to_string(clip_id);
@@ -780,92 +943,6 @@ Status Archive::remove_clip(std::int64_t clip_id) {
   MOCARC_RETURN_IF_ERROR(drop->run());
   MOCARC_RETURN_IF_ERROR(delete_orphans(c, {skeleton_id}, *models, collection_id));
   return tx->commit();
-}
-
-Result<StorageReport> Archive::report() {
-  const Connection c{db_, path_};
-  StorageReport report;
-  // One read transaction, so that the figures come from one snapshot even while a writer commits.
-  MOCARC_RETURN_IF_ERROR(exec(c, "BEGIN", "reading the storage report"));
-  struct EndRead {
-    sqlite3* db;
-    ~EndRead() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
-  } end_read{db_};
-
-  auto q = Statement::prepare(c, many_clips_query(""), "reading the storage report");
-  if (!q) return q.error();
-  auto records = read_records(*q);
-  if (!records) return records.error();
-  for (const ClipRecord& r : *records) {
-    report.clips += 1;
-    report.frames += r.frames;
-    report.duration_s += static_cast<double>(r.frames) * r.frame_time_s;
-    report.raw_f32_bytes += r.raw_f32_bytes;
-    report.stored_bytes += r.stored_bytes;
-    report.source_bytes += r.source_bytes;
-    // Records come ordered by collection.
-    if (report.collections.empty() || report.collections.back().collection != r.collection) {
-      report.collections.push_back(CollectionUsage{r.collection});
-    }
-    CollectionUsage& usage = report.collections.back();
-    usage.clips += 1;
-    usage.frames += r.frames;
-    usage.raw_f32_bytes += r.raw_f32_bytes;
-    usage.stored_bytes += r.stored_bytes;
-    usage.source_bytes += r.source_bytes;
-    const std::string variant = r.codec + (r.codec_variant.empty() ? "" : " " + r.codec_variant);
-    auto v = std::find_if(report.variants.begin(), report.variants.end(),
-                          [&](const VariantUsage& u) { return u.variant == variant; });
-    if (v == report.variants.end())
-      v = report.variants.insert(report.variants.end(), VariantUsage{variant});
-    v->clips += 1;
-    v->frames += r.frames;
-    v->raw_f32_bytes += r.raw_f32_bytes;
-    v->stored_bytes += r.stored_bytes;
-  }
-  std::sort(report.variants.begin(), report.variants.end(),
-            [](const VariantUsage& a, const VariantUsage& b) { return a.variant < b.variant; });
-  {
-    auto s = Statement::prepare(
-        c, "SELECT COUNT(*), COALESCE(SUM(length(definition)), 0) FROM skeletons",
-        "reading the storage report");
-    if (!s) return s.error();
-    MOCARC_RETURN_IF_ERROR(s->step_row());
-    report.skeletons = s->column_int64(0);
-    report.skeleton_bytes = s->column_int64(1);
-  }
-  {
-    auto s = Statement::prepare(
-        c, "SELECT COALESCE(SUM(length(header)), 0), COALESCE(SUM(metadata_bytes), 0) FROM clips",
-        "reading the storage report");
-    if (!s) return s.error();
-    MOCARC_RETURN_IF_ERROR(s->step_row());
-    report.header_bytes = s->column_int64(0);
-    report.metadata_bytes = s->column_int64(1);
-  }
-  {
-    auto s = Statement::prepare(
-        c,
-        "SELECT stream, COUNT(*), SUM(length(payload)) FROM blocks GROUP BY stream"
-        " ORDER BY stream",
-        "reading the storage report");
-    if (!s) return s.error();
-    while (true) {
-      auto row = s->step();
-      if (!row) return row.error();
-      if (!*row) break;
-      report.streams.push_back(
-          StreamUsage{s->column_text(0), s->column_int64(1), s->column_int64(2)});
-    }
-  }
-  if (path_ != ":memory:" && !path_.empty()) {
-    std::error_code ec;
-    const auto main_bytes = std::filesystem::file_size(path_, ec);
-    if (!ec) report.db_file_bytes += static_cast<std::int64_t>(main_bytes);
-    const auto wal_bytes = std::filesystem::file_size(path_ + "-wal", ec);
-    if (!ec) report.db_file_bytes += static_cast<std::int64_t>(wal_bytes);
-  }
-  return report;
 }
 
 Result<std::vector<VerifyProblem>> Archive::verify_storage() {

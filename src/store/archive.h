@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -51,11 +53,46 @@ struct NewBlock {
   Bytes payload;
 };
 
+// A pose model a clip's segments use. Models are stored once, found by content_hash (checked
+// against the payload), and kept while a segment names them.
+struct NewModel {
+  std::string content_hash;   // content_hash_hex(payload)
+  std::string topology_hash;  // which skeletons it may serve (codec/pose_model.h)
+  int components = 0;
+  Bytes payload;  // a framed blob
+};
+
+struct NewSegment {
+  std::int64_t first_frame = 0;
+  std::int64_t frame_count = 0;
+  int model = -1;  // index into NewClip::models, or -1
+  std::string variant;
+};
+
 struct NewClip {
   ClipRecord record;  // id, skeleton_id, stored_bytes and ingested_at are filled by the store
   motion::Skeleton skeleton;
   Bytes header;
   std::vector<NewBlock> blocks;
+  std::vector<NewModel> models;
+  // Consecutive, covering the clip; each block is recorded in the segment holding its first
+  // frame. Empty: one segment without a model.
+  std::vector<NewSegment> segments;
+};
+
+struct StoredModel {
+  std::int64_t id = 0;
+  std::string content_hash;
+  std::string topology_hash;
+  int components = 0;
+  Bytes payload;
+};
+
+// Where one block lies, without its payload.
+struct BlockSpan {
+  std::string stream;
+  std::int64_t first_frame = 0;
+  std::int64_t frame_count = 0;
 };
 
 struct StoredBlock {
@@ -69,12 +106,13 @@ struct ClipPayload {
   ClipRecord record;
   motion::Skeleton skeleton;
   Bytes header;
+  std::vector<StoredModel> models;  // every model the clip's segments use
   std::vector<StoredBlock> blocks;  // overlapping the range; by stream, then first_frame
 };
 
 struct StreamUsage {
   std::string stream;
-  std::int64_t blocks = 0;
+  std::int64_t blocks = 0;  // blocks holding the stream (or a section of it)
   std::int64_t bytes = 0;
 };
 
@@ -96,6 +134,132 @@ struct VariantUsage {
   std::int64_t stored_bytes = 0;
 };
 
+// Clips of one skeleton (definition); `definition_bytes` is counted once, in their stored bytes.
+struct SkeletonUsage {
+  std::int64_t skeleton_id = 0;
+  int joints = 0;
+  std::int64_t definition_bytes = 0;
+  std::int64_t clips = 0;
+  std::int64_t frames = 0;
+  std::int64_t raw_f32_bytes = 0;
+  std::int64_t stored_bytes = 0;
+};
+
+// A pose model and what uses it.
+struct ModelUsage {
+  std::int64_t model_id = 0;
+  std::int64_t skeleton_id = 0;
+  std::string kind;
+  int components = 0;
+  std::int64_t bytes = 0;  // the stored payload
+  std::int64_t segments = 0;
+  std::int64_t clips = 0;  // distinct clips with a segment on it
+};
+
+struct ModelSharing {
+  std::int64_t models = 0;
+  std::int64_t model_bytes = 0;
+  std::int64_t segments = 0;             // every segment row
+  std::int64_t segments_with_model = 0;  // those that name a model
+  std::int64_t shared_models = 0;        // used by two clips or more
+  std::int64_t clips_per_model_min = 0;
+  double clips_per_model_mean = 0.0;
+  std::int64_t clips_per_model_max = 0;
+  // An estimate of what one model per clip would have added: the sum over models of
+  // (clips using it - 1) x its payload bytes (a model of one clip's own would differ in size).
+  std::int64_t bytes_saved_estimate = 0;
+  std::vector<ModelUsage> most_shared;  // by clips, then bytes; at most ReportOptions::top
+};
+
+// Nearest-rank order statistics of one figure over clips whose figure is finite (all 0 when
+// count is 0).
+struct Distribution {
+  std::int64_t count = 0;
+  double min = 0.0;
+  double median = 0.0;
+  double p90 = 0.0;
+  double max = 0.0;
+};
+
+struct ErrorTargetUsage {
+  std::string kind;  // "tolerance" or "distortion"
+  double value = 0.0;
+  std::int64_t clips = 0;
+};
+
+struct ErrorSummary {
+  std::vector<ErrorTargetUsage> targets;  // by kind, then value
+  Distribution distortion;                // achieved d
+  Distribution max_err;                   // source units (mixed when clips' units differ)
+  // target_use() of the clips with each kind of target.
+  Distribution tolerance_use;
+  Distribution distortion_use;
+};
+
+// How much of its error target a clip uses: max_err / tolerance, or d / target distortion
+// (1 = exactly at the target); 0 when the target is not positive.
+double target_use(const ClipRecord& record);
+
+struct SegmentUsage {
+  std::int64_t segment_id = 0;
+  std::int64_t first_frame = 0;
+  std::int64_t frame_count = 0;
+  std::optional<std::int64_t> model_id;
+  std::string variant;
+  std::int64_t blocks = 0;  // blocks that name this segment
+  std::int64_t block_bytes = 0;
+};
+
+// Where one clip's bytes are.
+struct ClipDetail {
+  ClipRecord record;
+  std::int64_t header_bytes = 0;
+  std::int64_t metadata_bytes = 0;
+  std::int64_t shared_bytes = 0;       // stored_bytes minus its own rows: its shares of shared rows
+  std::vector<StreamUsage> streams;    // its blocks by stream
+  std::vector<SegmentUsage> segments;  // by first frame
+  std::vector<ModelUsage> models;      // the models its segments use (figures archive-wide)
+};
+
+// One b-tree (table or index) of the file, from SQLite's dbstat virtual table.
+struct SqliteBtreeUsage {
+  std::string name;
+  bool index = false;
+  std::int64_t pages = 0;
+  std::int64_t bytes = 0;          // pages x page size
+  std::int64_t payload_bytes = 0;  // record bytes on its pages (cell headers excluded)
+  std::int64_t unused_bytes = 0;   // free space inside its pages
+};
+
+struct SqliteUsage {
+  std::int64_t page_size = 0;
+  std::int64_t page_count = 0;  // of the database as this read sees it
+  std::int64_t freelist_pages = 0;
+  std::int64_t main_file_bytes = 0;      // 0 for :memory:
+  std::int64_t wal_file_bytes = 0;       // pages not yet checkpointed into the main file
+  bool dbstat = false;                   // whether this SQLite has the dbstat table
+  std::vector<SqliteBtreeUsage> btrees;  // with dbstat, by bytes (largest first)
+  std::int64_t other_pages = 0;  // page_count - freelist - b-tree pages (lock-byte, pointer maps)
+};
+
+// A named part of a block blob, for blobs that hold several streams (the PGA codec's format 2
+// blocks: root, coefficients, residuals ... in one blob).
+struct StreamSection {
+  std::string stream;
+  std::int64_t bytes = 0;
+};
+// The sections of one block blob; their bytes add up to the blob's size. The store knows no
+// codec: the service passes the codec's splitter (service/storage_report.h).
+using BlockSplitter = std::function<Result<std::vector<StreamSection>>(ByteView payload)>;
+
+struct ReportOptions {
+  std::int64_t top = 10;                // rows of the top and worst clip lists
+  std::optional<std::int64_t> clip_id;  // fill StorageReport::clip for this clip
+  // Blocks of these streams are read and reported by section instead (a block that does not
+  // split, or whose sections do not add up to its size, stays whole under its stream).
+  std::map<std::string, BlockSplitter> split_streams;
+};
+
 struct StorageReport {
   std::int64_t clips = 0;
   std::int64_t frames = 0;
@@ -111,6 +275,39 @@ struct StorageReport {
   std::vector<StreamUsage> streams;
   std::vector<CollectionUsage> collections;
   std::vector<VariantUsage> variants;
+  // Added for collection-scale accounting (archive_report.cpp).
+  std::int64_t model_bytes = 0;  // payloads of the models table
+  // db_file_bytes minus streams, headers, skeletons, metadata and models: page slack, record
+  // and index overhead, free pages and the WAL. 0 for :memory:.
+  std::int64_t sqlite_overhead_bytes = 0;
+  std::vector<SkeletonUsage> skeleton_usage;  // by skeleton id
+  std::vector<ClipRecord> top_clips;          // by stored bytes, at most ReportOptions::top
+  std::vector<ClipRecord> worst_clips;        // by target_use(), at most ReportOptions::top
+  ModelSharing model_sharing;
+  ErrorSummary errors;
+  SqliteUsage sqlite;
+  std::optional<ClipDetail> clip;  // with ReportOptions::clip_id
+};
+
+// Which clips `mocarc ls` and the server's /clips list; an empty field matches every clip.
+// Values are checked by validate() (service/clip_filter.h parses them from text).
+struct ClipQuery {
+  std::optional<std::string> collection;
+  // SQLite GLOB over the clip name, case-sensitive: `*` any run of characters (`/` included),
+  // `?` one character, `[abc]`, `[a-z]`, `[^abc]` one of (or none of) a set.
+  std::optional<std::string> name_glob;
+  std::optional<std::int64_t> skeleton_id;
+  std::optional<std::int64_t> min_frames;  // inclusive
+  std::optional<std::int64_t> max_frames;  // inclusive
+  std::optional<std::int64_t> limit;       // none: every match
+  std::int64_t offset = 0;
+
+  Status validate() const;
+};
+
+struct ClipPage {
+  std::vector<ClipRecord> clips;  // by collection, then name, after offset and limit
+  std::int64_t total = 0;         // clips matching before offset and limit
 };
 
 struct VerifyProblem {
@@ -139,7 +336,13 @@ class Archive {
   // A clip by id (digits) or by name; a name present in several collections is an error that
   // lists them; "collection/name" is not special (names contain '/').
   Result<ClipRecord> resolve_clip(const std::string& id_or_name);
+  // Only the id resolve_clip would find, by the same rules (archive_query.cpp): one short
+  // query, for callers that have the rest cached (the server).
+  Result<std::int64_t> resolve_clip_id(const std::string& id_or_name);
   Result<std::vector<ClipRecord>> list_clips(const std::optional<std::string>& collection);
+  // The clips matching `query` (archive_query.cpp), in list_clips order; an unknown
+  // collection is a kNotFound error.
+  Result<ClipPage> query_clips(const ClipQuery& query);
 
   // Stores the clip, its skeleton (deduplicated by content) and its blocks in one transaction.
   // With `replace`, an existing clip of the same collection and name is removed in the same
@@ -148,10 +351,23 @@ class Archive {
 
   // Header, skeleton and the blocks overlapping [first, first + count).
   Result<ClipPayload> load_clip(std::int64_t clip_id, std::int64_t first, std::int64_t count);
+  // Only the blocks overlapping [first, first + count) (archive_query.cpp), for a caller that
+  // holds the clip's header and skeleton already (the server's cache). A clip that is not there
+  // (removed since it was looked up) is a kNotFound error.
+  Result<std::vector<StoredBlock>> load_blocks(std::int64_t clip_id, std::int64_t first,
+                                               std::int64_t count);
+  // Where each of the clip's blocks lies, by stream, then first_frame (archive_query.cpp).
+  Result<std::vector<BlockSpan>> block_spans(std::int64_t clip_id);
 
   Status remove_clip(std::int64_t clip_id);
 
-  Result<StorageReport> report();
+  // Stored models, most used first (by the number of clips using them), at most `limit`: what
+  // an ingest offers its encoders for reuse.
+  Result<std::vector<StoredModel>> list_models(std::int64_t limit);
+
+  // Every figure from one read snapshot (archive_report.cpp). A clip_id that is not there is a
+  // kNotFound error.
+  Result<StorageReport> report(const ReportOptions& options = {});
 
   // PRAGMA integrity_check and foreign_key_check, every blob's framing and stored checksum.
   // Decoding is the service's part: it iterates clips with load_clip.

@@ -1,6 +1,7 @@
-// Golden blobs: bytes written by format version 1 of each codec must decode to the same frames
-// forever. Regenerate (only when a new format version is added, never for an old one) with
-//   MOCARC_WRITE_GOLDEN=1 build/codec_tests --gtest_filter='Golden*'
+// Golden blobs: bytes written by every format version of each codec must decode to the same
+// frames forever. Write the files of a new format version (never rewrite an old one) with
+//   MOCARC_WRITE_GOLDEN=1 build/codec_tests --gtest_filter='*Golden*'
+// which writes only the versions marked current below.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -30,12 +31,20 @@ Bytes pack(const EncodedClip& e) {
     w.varint(b.payload.size());
     w.bytes(b.payload);
   }
+  // Models (format 2 of the PGA codec on); version 1 files end before this.
+  w.varint(e.models.size());
+  for (const auto& m : e.models) {
+    w.string(m.content_hash);
+    w.varint(m.payload.size());
+    w.bytes(m.payload);
+  }
   return w.take();
 }
 
 struct Unpacked {
   Bytes header;
   std::vector<EncodedBlock> blocks;
+  std::vector<EncodedModel> models;
 };
 
 Unpacked unpack(const std::string& text) {
@@ -50,11 +59,21 @@ Unpacked unpack(const std::string& text) {
   for (std::uint64_t i = 0; i < count; ++i) {
     EncodedBlock b;
     std::uint64_t first = 0, frames = 0;
-    EXPECT_TRUE(r.string(b.stream, 64) && r.varint(first) && r.varint(frames) && r.varint(n) && r.bytes(n, view));
+    EXPECT_TRUE(r.string(b.stream, 64) && r.varint(first) && r.varint(frames) && r.varint(n) &&
+                r.bytes(n, view));
     b.first_frame = static_cast<std::uint32_t>(first);
     b.frame_count = static_cast<std::uint32_t>(frames);
     b.payload.assign(view.begin(), view.end());
     u.blocks.push_back(std::move(b));
+  }
+  if (!r.at_end()) {
+    EXPECT_TRUE(r.varint(count));
+    for (std::uint64_t i = 0; i < count; ++i) {
+      EncodedModel m;
+      EXPECT_TRUE(r.string(m.content_hash, 64) && r.varint(n) && r.bytes(n, view));
+      m.payload.assign(view.begin(), view.end());
+      u.models.push_back(std::move(m));
+    }
   }
   EXPECT_TRUE(r.at_end());
   return u;
@@ -74,16 +93,24 @@ std::string frames_text(const motion::Clip& c) {
   return out;
 }
 
-class Golden : public ::testing::TestWithParam<const char*> {};
+struct GoldenCase {
+  const char* codec;
+  int version;
+  bool current;  // written by this build (MOCARC_WRITE_GOLDEN)
+};
+
+class Golden : public ::testing::TestWithParam<GoldenCase> {};
 
 TEST_P(Golden, DecodesToTheRecordedFrames) {
-  const std::string codec_name = GetParam();
+  const std::string codec_name = GetParam().codec;
+  const std::string version = "_v" + std::to_string(GetParam().version);
+  const bool write = GetParam().current && std::getenv("MOCARC_WRITE_GOLDEN");
   const auto codec = make_codec(codec_name);
   auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
   ASSERT_TRUE(source.ok());
-  const fs::path blob_file = golden(codec_name + "_v1.bin");
-  const fs::path frames_file = golden(codec_name + "_v1_frames.txt");
-  if (std::getenv("MOCARC_WRITE_GOLDEN")) {
+  const fs::path blob_file = golden(codec_name + version + ".bin");
+  const fs::path frames_file = golden(codec_name + version + "_frames.txt");
+  if (write) {
     auto e = codec->encode(source->skeleton, source->clip, {ErrorTargetKind::kTolerance, 0.5});
     ASSERT_TRUE(e.ok());
     const Bytes packed = pack(*e);
@@ -92,14 +119,24 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
   ASSERT_TRUE(fs::exists(blob_file)) << blob_file;
   const Unpacked u = unpack(test::read_text(blob_file));
   std::vector<BlockRef> refs;
-  for (const auto& b : u.blocks) refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
-  auto decoded = codec->decode(source->skeleton, u.header, refs, source->clip.frame_count, 0, source->clip.frame_count);
+  for (const auto& b : u.blocks)
+    refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+  std::vector<ModelRef> models;
+  for (const auto& m : u.models) models.push_back({m.content_hash, m.payload});
+  auto decoded = codec->decode(source->skeleton, u.header, models, refs, source->clip.frame_count,
+                               0, source->clip.frame_count);
   ASSERT_TRUE(decoded.ok()) << decoded.error().message;
-  if (std::getenv("MOCARC_WRITE_GOLDEN")) test::write_text(frames_file, frames_text(*decoded));
+  if (write) test::write_text(frames_file, frames_text(*decoded));
   EXPECT_EQ(frames_text(*decoded), test::read_text(frames_file));
 }
 
-INSTANTIATE_TEST_SUITE_P(Codecs, Golden, ::testing::Values("reference", "pga"));
+INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
+                         ::testing::Values(GoldenCase{"reference", 1, true},
+                                           GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, true}),
+                         [](const auto& info) {
+                           return std::string(info.param.codec) + "_v" +
+                                  std::to_string(info.param.version);
+                         });
 
 }  // namespace
 }  // namespace mocarc::codec

@@ -1,4 +1,5 @@
 #include "codec/pga_codec.h"
+#include "codec/pose_model.h"
 
 #include <gtest/gtest.h>
 
@@ -15,16 +16,11 @@ io::MotionFile load(const std::string& name) {
   return std::move(*m);
 }
 
-std::vector<BlockRef> refs_of(const EncodedClip& e) {
-  std::vector<BlockRef> refs;
-  for (const auto& b : e.blocks)
-    refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
-  return refs;
-}
+std::vector<BlockRef> refs_of(const EncodedClip& e) { return block_refs(e); }
 
 motion::Clip decode_all(const Codec& codec, const io::MotionFile& m, const EncodedClip& e) {
-  auto d =
-      codec.decode(m.skeleton, e.header, refs_of(e), m.clip.frame_count, 0, m.clip.frame_count);
+  auto d = codec.decode(m.skeleton, e.header, model_refs(e), refs_of(e), m.clip.frame_count, 0,
+                        m.clip.frame_count);
   EXPECT_TRUE(d.ok()) << (d.ok() ? "" : d.error().message);
   return std::move(*d);
 }
@@ -76,7 +72,11 @@ TEST(PgaCodec, IkVariantDecodesByInverseKinematics) {
   EXPECT_EQ(stats->variant, PgaVariant::kIk);
   EXPECT_EQ(stats->components, 8);
   bool has_end_joints = false;
-  for (const auto& b : e->blocks) has_end_joints = has_end_joints || b.stream == "end_joints";
+  for (const auto& b : e->blocks) {
+    auto streams = PgaCodec::block_stream_bytes(b.payload);
+    ASSERT_TRUE(streams.ok()) << streams.error().message;
+    for (const auto& s : *streams) has_end_joints = has_end_joints || s.stream == "end_joints";
+  }
   EXPECT_TRUE(has_end_joints);
   const auto measured = motion::measure_error(m.skeleton, m.clip, decode_all(codec, m, *e));
   EXPECT_LE(measured.d, 5.0);
@@ -95,7 +95,8 @@ TEST(PgaCodec, RangeEqualsSliceOfFullDecode) {
     for (const auto& b : refs_of(*e)) {
       if (b.first_frame < first + count && b.first_frame + b.frame_count > first) some.push_back(b);
     }
-    auto part = codec.decode(m.skeleton, e->header, some, m.clip.frame_count, first, count);
+    auto part =
+        codec.decode(m.skeleton, e->header, model_refs(*e), some, m.clip.frame_count, first, count);
     ASSERT_TRUE(part.ok()) << part.error().message;
     ASSERT_EQ(part->frame_count, count);
     const motion::Clip cut = full.slice(first, count);
@@ -104,7 +105,8 @@ TEST(PgaCodec, RangeEqualsSliceOfFullDecode) {
     for (std::size_t i = 0; i < cut.translations.size(); ++i)
       EXPECT_EQ(part->translations[i], cut.translations[i]);
   }
-  auto outside = codec.decode(m.skeleton, e->header, refs_of(*e), m.clip.frame_count, 340, 10);
+  auto outside =
+      codec.decode(m.skeleton, e->header, model_refs(*e), refs_of(*e), m.clip.frame_count, 340, 10);
   ASSERT_FALSE(outside.ok());
   EXPECT_EQ(outside.error().code, ErrorCode::kUsage);
 }
@@ -122,7 +124,9 @@ TEST(PgaCodec, DecodingIsDeterministic) {
 }
 
 TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
-  const PgaCodec codec;
+  PgaOptions options;
+  options.block_seconds = 0.5;  // several blocks
+  const PgaCodec codec(options);
   io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok());
@@ -130,7 +134,7 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
   for (std::size_t i = 0; i < e->header.size(); ++i) {
     Bytes bad = e->header;
     bad[i] ^= 0x20;
-    auto r = codec.decode(m.skeleton, bad, refs_of(*e), frames, 0, frames);
+    auto r = codec.decode(m.skeleton, bad, model_refs(*e), refs_of(*e), frames, 0, frames);
     ASSERT_FALSE(r.ok()) << "header byte " << i;
     EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
   }
@@ -138,19 +142,23 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
     for (std::size_t n = 0; n < e->blocks[bi].payload.size(); n += 3) {
       EncodedClip cut = *e;
       cut.blocks[bi].payload.resize(n);
-      auto r = codec.decode(m.skeleton, cut.header, refs_of(cut), frames, 0, frames);
+      auto r =
+          codec.decode(m.skeleton, cut.header, model_refs(cut), refs_of(cut), frames, 0, frames);
       ASSERT_FALSE(r.ok()) << "block " << bi << " cut at " << n;
       EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
     }
   }
   EncodedClip missing = *e;
+  ASSERT_GE(missing.blocks.size(), 2u) << "the test needs a clip of several blocks";
   missing.blocks.pop_back();
-  auto r = codec.decode(m.skeleton, missing.header, refs_of(missing), frames, 0, frames);
+  auto r = codec.decode(m.skeleton, missing.header, model_refs(missing), refs_of(missing), frames,
+                        0, frames);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("blocks"), std::string::npos) << r.error().message;
   EncodedClip doubled = *e;
   doubled.blocks.back() = doubled.blocks.front();
-  r = codec.decode(m.skeleton, doubled.header, refs_of(doubled), frames, 0, frames);
+  r = codec.decode(m.skeleton, doubled.header, model_refs(doubled), refs_of(doubled), frames, 0,
+                   frames);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("stored twice"), std::string::npos) << r.error().message;
 }
@@ -162,7 +170,7 @@ TEST(PgaCodec, EmptyAndSingleFrameClips) {
     const motion::Clip clip = m.clip.slice(0, frames);
     auto e = codec.encode(m.skeleton, clip, {ErrorTargetKind::kTolerance, 0.1});
     ASSERT_TRUE(e.ok()) << frames << ": " << e.error().message;
-    auto d = codec.decode(m.skeleton, e->header, refs_of(*e), frames, 0, frames);
+    auto d = codec.decode(m.skeleton, e->header, model_refs(*e), refs_of(*e), frames, 0, frames);
     ASSERT_TRUE(d.ok()) << d.error().message;
     EXPECT_EQ(d->frame_count, frames);
     EXPECT_LE(motion::measure_error(m.skeleton, clip, *d).max_err, 0.1);
@@ -195,9 +203,116 @@ TEST(PgaCodec, HugeFrameCountWithoutItsBlocksIsCorruptNotAnAllocation) {
   const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok());
-  auto r = codec.decode(m.skeleton, e->header, refs_of(*e), std::size_t{1} << 40, 0, std::size_t{1} << 40);
+  auto r = codec.decode(m.skeleton, e->header, model_refs(*e), refs_of(*e), std::size_t{1} << 40, 0,
+                        std::size_t{1} << 40);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
+}
+
+}  // namespace
+}  // namespace mocarc::codec
+
+namespace mocarc::codec {
+namespace {
+
+std::shared_ptr<const SharedPoseModel> offered_model(const EncodedClip& e) {
+  EXPECT_FALSE(e.models.empty());
+  auto m = make_shared_pose_model(e.models.front().payload, e.models.front().topology_hash);
+  EXPECT_TRUE(m.ok());
+  return *m;
+}
+
+TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("dataset-1_walk_normal_002.bvh");
+  const std::size_t F = m.clip.frame_count;
+  const motion::Clip first = m.clip.slice(0, F - 20);
+  const motion::Clip later = m.clip.slice(20, F - 20);
+  const ErrorTarget target{ErrorTargetKind::kDistortion, 5.0};
+  auto a = codec.encode(m.skeleton, first, target);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  ASSERT_EQ(a->models.size(), 1u);
+  EXPECT_FALSE(a->models[0].reused);
+
+  auto alone = codec.encode(m.skeleton, later, target);
+  auto shared = codec.encode(m.skeleton, later, target, EncodeContext{{offered_model(*a)}});
+  ASSERT_TRUE(alone.ok() && shared.ok());
+  ASSERT_EQ(shared->models.size(), 1u);
+  EXPECT_TRUE(shared->models[0].reused);
+  EXPECT_EQ(shared->models[0].content_hash, a->models[0].content_hash);
+  auto size = [](const EncodedClip& e, bool with_models) {
+    std::size_t n = e.header.size();
+    for (const auto& b : e.blocks) n += b.payload.size();
+    if (with_models)
+      for (const auto& md : e.models) n += md.payload.size();
+    return n;
+  };
+  EXPECT_LT(size(*shared, false), size(*alone, true));
+  auto d = codec.decode(m.skeleton, shared->header, model_refs(*shared), block_refs(*shared),
+                        later.frame_count, 0, later.frame_count);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  EXPECT_LE(motion::measure_error(m.skeleton, later, *d).d, 5.0);
+}
+
+TEST(PgaCodec, ModelsOfAnotherTopologyAreNotOffered) {
+  const PgaCodec codec;
+  const io::MotionFile bandai = load("dataset-1_walk_normal_002.bvh");
+  const io::MotionFile cmu = load("02_01.bvh");
+  auto a = codec.encode(bandai.skeleton, bandai.clip, {ErrorTargetKind::kDistortion, 5.0});
+  ASSERT_TRUE(a.ok());
+  auto b = codec.encode(cmu.skeleton, cmu.clip, {ErrorTargetKind::kDistortion, 5.0},
+                        EncodeContext{{offered_model(*a)}});
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  for (const auto& md : b->models) {
+    EXPECT_FALSE(md.reused);
+    EXPECT_NE(md.content_hash, a->models[0].content_hash);
+  }
+}
+
+TEST(PgaCodec, MissingOrAlteredModelsAreCorrupt) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+  ASSERT_TRUE(e.ok());
+  const std::size_t F = m.clip.frame_count;
+  auto none = codec.decode(m.skeleton, e->header, {}, block_refs(*e), F, 0, F);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(none.error().message.find("missing"), std::string::npos) << none.error().message;
+  EncodedClip altered = *e;
+  altered.models[0].payload[altered.models[0].payload.size() / 2] ^= 4;
+  auto bad = codec.decode(m.skeleton, e->header, model_refs(altered), block_refs(*e), F, 0, F);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, ErrorCode::kCorrupt);
+}
+
+TEST(PgaCodec, SegmentedClipDecodesSeamlesslyAcrossItsBoundary) {
+  PgaOptions options;
+  options.segmentation.min_seconds = 1.0;
+  options.segmentation.max_seconds = 1.5;  // forces a cut in a 2.9 s clip
+  const PgaCodec codec(options);
+  const io::MotionFile m = load("02_01.bvh");
+  const ErrorTarget target{ErrorTargetKind::kTolerance, 0.1};
+  auto e = codec.encode(m.skeleton, m.clip, target);
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  ASSERT_GE(e->segments.size(), 2u);
+  const std::size_t F = m.clip.frame_count;
+  std::size_t next = 0;
+  for (const auto& s : e->segments) {
+    EXPECT_EQ(s.first_frame, next);
+    next += s.frame_count;
+  }
+  EXPECT_EQ(next, F);
+  const motion::Clip full = decode_all(codec, m, *e);
+  EXPECT_LE(motion::measure_error(m.skeleton, m.clip, full).max_err, 0.1);
+  // A range across the first boundary equals the same frames of the full decode.
+  const std::size_t boundary = e->segments[1].first_frame;
+  auto part =
+      codec.decode(m.skeleton, e->header, model_refs(*e), block_refs(*e), F, boundary - 5, 10);
+  ASSERT_TRUE(part.ok()) << part.error().message;
+  const motion::Clip cut = full.slice(boundary - 5, 10);
+  for (std::size_t i = 0; i < cut.rotations.size(); ++i)
+    EXPECT_EQ(part->rotations[i].coeffs(), cut.rotations[i].coeffs());
 }
 
 }  // namespace

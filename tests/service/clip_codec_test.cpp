@@ -55,13 +55,15 @@ class LossyCodec final : public codec::Codec {
  public:
   std::string_view name() const override { return "lossy"; }
   Result<codec::EncodedClip> encode(const motion::Skeleton& s, const motion::Clip& c,
-                                    const codec::ErrorTarget& t) const override {
-    return inner_->encode(s, c, t);
+                                    const codec::ErrorTarget& t,
+                                    const codec::EncodeContext& context) const override {
+    return inner_->encode(s, c, t, context);
   }
   Result<motion::Clip> decode(const motion::Skeleton& s, ByteView h,
+                              std::span<const codec::ModelRef> models,
                               std::span<const codec::BlockRef> b, std::size_t total,
                               std::size_t first, std::size_t count) const override {
-    auto clip = inner_->decode(s, h, b, total, first, count);
+    auto clip = inner_->decode(s, h, models, b, total, first, count);
     if (clip) {
       for (auto& q : clip->rotations) q = Eigen::Quaterniond::Identity();
     }

@@ -922,3 +922,94 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
 
 }  // namespace
 }  // namespace mocarc::store
+
+namespace mocarc::store {
+namespace {
+
+// A clip whose two segments use the given models (payloads made from `seeds`).
+NewClip clip_with_models(const std::string& name, const Skeleton& skeleton,
+                         const std::vector<std::uint8_t>& seeds) {
+  NewClip clip = make_clip("cmu", name, skeleton);
+  for (std::uint8_t seed : seeds) {
+    NewModel m;
+    m.payload = framed(BlobKind::kPoseModel, 300, seed);
+    m.content_hash = content_hash_hex(m.payload);
+    m.topology_hash = "topology";
+    m.components = 3;
+    clip.models.push_back(std::move(m));
+  }
+  clip.segments = {{0, 20, 0, "coefficients k=3"},
+                   {20, 5, static_cast<int>(seeds.size()) - 1, "coefficients k=0 +residuals"}};
+  return clip;
+}
+
+TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
+  const Skeleton s = make_skeleton(5);
+  const std::int64_t a = insert_or_die(*archive_, clip_with_models("a", s, {1, 2}));
+  const std::int64_t b = insert_or_die(*archive_, clip_with_models("b", s, {2}));
+  auto models = archive_->list_models(10);
+  ASSERT_TRUE(models.ok()) << models.error().message;
+  ASSERT_EQ(models->size(), 2u);
+  // Most used first: seed 2 serves both clips.
+  EXPECT_EQ(models->front().payload, framed(BlobKind::kPoseModel, 300, 2));
+  EXPECT_EQ(models->front().topology_hash, "topology");
+
+  auto loaded = archive_->load_clip(b, 0, 25);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_EQ(loaded->models.size(), 1u);
+  EXPECT_EQ(loaded->models[0].content_hash, models->front().content_hash);
+  // Each clip's stored bytes carry an exact share of the models it uses: against the same clips
+  // without models, the difference is every model's bytes once.
+  auto without = open_or_die(":memory:");
+  auto bare = [&](NewClip c) {
+    c.models.clear();
+    for (auto& g : c.segments) g.model = -1;
+    return c;
+  };
+  const std::int64_t a0 = insert_or_die(*without, bare(clip_with_models("a", s, {1, 2})));
+  const std::int64_t b0 = insert_or_die(*without, bare(clip_with_models("b", s, {2})));
+  auto stored = [](Archive& archive, std::int64_t id) {
+    auto r = archive.resolve_clip(std::to_string(id));
+    EXPECT_TRUE(r.ok());
+    return r.ok() ? r->stored_bytes : 0;
+  };
+  std::int64_t model_bytes = 0;
+  for (const auto& m : *models) model_bytes += static_cast<std::int64_t>(m.payload.size());
+  EXPECT_EQ(
+      stored(*archive_, a) + stored(*archive_, b) - stored(*without, a0) - stored(*without, b0),
+      model_bytes);
+
+  ASSERT_TRUE(archive_->remove_clip(a).ok());
+  models = archive_->list_models(10);
+  ASSERT_TRUE(models.ok());
+  ASSERT_EQ(models->size(), 1u);  // seed 1 was a's alone
+  ASSERT_TRUE(archive_->remove_clip(b).ok());
+  models = archive_->list_models(10);
+  ASSERT_TRUE(models.ok());
+  EXPECT_TRUE(models->empty());
+}
+
+TEST_P(ArchiveClips, ModelsAndSegmentsAreChecked) {
+  const Skeleton s = make_skeleton(5);
+  NewClip wrong_hash = clip_with_models("a", s, {1});
+  wrong_hash.models[0].content_hash = std::string(32, '0');
+  auto r = archive_->insert_clip(wrong_hash, false);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("does not match"), std::string::npos) << r.error().message;
+  NewClip gap = clip_with_models("b", s, {1});
+  gap.segments[1].first_frame = 21;
+  r = archive_->insert_clip(gap, false);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("segment"), std::string::npos) << r.error().message;
+  NewClip short_cover = clip_with_models("c", s, {1});
+  short_cover.segments.pop_back();
+  r = archive_->insert_clip(short_cover, false);
+  ASSERT_FALSE(r.ok());
+  // Nothing of the refused clips stayed.
+  auto models = archive_->list_models(10);
+  ASSERT_TRUE(models.ok());
+  EXPECT_TRUE(models->empty());
+}
+
+}  // namespace
+}  // namespace mocarc::store

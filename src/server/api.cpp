@@ -1,0 +1,521 @@
+#include "server/api.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "core/hash.h"
+#include "service/clip_codec.h"
+#include "service/clip_filter.h"
+#include "service/clip_json.h"
+#include "service/export.h"
+#include "service/report_json.h"
+#include "service/storage_report.h"
+#include "service/version.h"
+
+namespace mocarc::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Archive errors as HTTP statuses: what the request got wrong is a 4xx; a damaged archive or a
+// database that stayed busy is the server's failure.
+int status_of(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kInvalidInput:
+    case ErrorCode::kUsage:
+      return 400;
+    case ErrorCode::kNotFound:
+      return 404;
+    case ErrorCode::kConflict:
+      return 409;
+    case ErrorCode::kIo:
+      return 503;
+    case ErrorCode::kCorrupt:
+    case ErrorCode::kToleranceMissed:
+      break;
+  }
+  return 500;
+}
+
+ApiResponse from_error(const Error& error) {
+  return error_response(status_of(error.code), error.message);
+}
+
+std::string dump(const nlohmann::json& doc) {
+  // Names come from file paths and may hold bytes that are not UTF-8.
+  return doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + '\n';
+}
+
+ApiResponse json_response(const nlohmann::json& doc, Endpoint endpoint) {
+  ApiResponse response;
+  response.body = dump(doc);
+  response.endpoint = endpoint;
+  return response;
+}
+
+int hex_digit(char ch) {
+  if (ch >= '0' && ch <= '9') return ch - '0';
+  if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+  if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+  return -1;
+}
+
+// One path segment with its %XX escapes decoded (so %2F is a '/' inside the segment); nothing
+// when an escape is malformed.
+std::optional<std::string> decode_segment(std::string_view segment) {
+  std::string out;
+  out.reserve(segment.size());
+  for (std::size_t i = 0; i < segment.size(); ++i) {
+    if (segment[i] != '%') {
+      out += segment[i];
+      continue;
+    }
+    if (i + 2 >= segment.size()) return std::nullopt;
+    const int high = hex_digit(segment[i + 1]);
+    const int low = hex_digit(segment[i + 2]);
+    if (high < 0 || low < 0) return std::nullopt;
+    out += static_cast<char>(high * 16 + low);
+    i += 2;
+  }
+  return out;
+}
+
+// The parameter's value, "" when it is absent.
+std::string param(const QueryParams& params, const std::string& key) {
+  const auto found = params.find(key);
+  return found == params.end() ? std::string() : found->second;
+}
+
+// A parameter the route does not take, or one given twice, is refused by name: a misspelt
+// filter must not quietly list everything.
+std::optional<ApiResponse> check_params(const QueryParams& params,
+                                        std::initializer_list<std::string_view> allowed) {
+  for (auto it = params.begin(); it != params.end(); it = params.upper_bound(it->first)) {
+    bool known = false;
+    for (std::string_view name : allowed) known = known || it->first == name;
+    if (!known) {
+      std::string names;
+      for (std::string_view name : allowed) {
+        names += (names.empty() ? "" : ", ") + std::string(name);
+      }
+      return error_response(400, "unknown parameter '" + it->first + "'" +
+                                     (names.empty() ? std::string(" (this path takes none)")
+                                                    : " (this path takes " + names + ")"));
+    }
+    if (params.count(it->first) > 1) {
+      return error_response(400, "parameter '" + it->first + "' is given more than once");
+    }
+  }
+  return std::nullopt;
+}
+
+// A frame index as `from` or `to` writes it; `fallback` when the parameter is empty.
+std::optional<std::int64_t> parse_index(const std::string& text, std::int64_t fallback) {
+  if (text.empty()) return fallback;
+  if (text.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  std::int64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// from/to as `extract --frames from:to` reads them: 0-based, from inclusive, to exclusive,
+// either may be left out. A malformed or reversed range is a 400; one past the clip's end a 416.
+std::optional<ApiResponse> parse_range(const QueryParams& params, std::int64_t frames,
+                                       service::FrameRange& range) {
+  const std::string from_text = param(params, "from");
+  const std::string to_text = param(params, "to");
+  const auto from = parse_index(from_text, 0);
+  const auto to = parse_index(to_text, frames);
+  if (!from || !to) {
+    return error_response(400, std::string(!from ? "from '" + from_text : "to '" + to_text) +
+                                   "': expected a frame index (a non-negative whole number)");
+  }
+  if (*from > frames || *to > frames) {
+    return error_response(416, "frames " + std::to_string(*from) + " to " +
+                                   std::to_string(*to) + " are outside the clip, which has " +
+                                   std::to_string(frames) + " frames");
+  }
+  if (*from > *to) {
+    return error_response(400, "the range from=" + std::to_string(*from) +
+                                   " to=" + std::to_string(*to) + " is reversed");
+  }
+  range = service::FrameRange{*from, *to - *from};
+  return std::nullopt;
+}
+
+// Weak, since a compressed and an identity response carry the same validator.
+std::string etag_of(const CachedClip& clip, const service::FrameRange& range,
+                    std::string_view format) {
+  const store::ClipRecord& r = clip.head.record;
+  const std::string key = std::to_string(r.id) + ':' + std::to_string(clip.header_checksum) +
+                          ':' + r.source_hash + ':' + std::to_string(range.first) + ':' +
+                          std::to_string(range.count) + ':' + std::string(format) + ':' +
+                          service::version();
+  char text[24];
+  std::snprintf(text, sizeof text, "%016llx",
+                static_cast<unsigned long long>(checksum64(ByteView(
+                    reinterpret_cast<const std::uint8_t*>(key.data()), key.size()))));
+  return "W/\"" + std::string(text) + "\"";
+}
+
+// If-None-Match: "*" or a comma-separated list of entity tags, compared weakly.
+bool matches_etag(std::string_view header, std::string_view etag) {
+  auto strip_weak = [](std::string_view tag) {
+    return tag.substr(0, 2) == "W/" ? tag.substr(2) : tag;
+  };
+  const std::string_view wanted = strip_weak(etag);
+  while (!header.empty()) {
+    const std::size_t comma = header.find(',');
+    std::string_view tag = header.substr(0, comma);
+    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
+    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
+    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
+    if (tag == "*" || strip_weak(tag) == wanted) return true;
+  }
+  return false;
+}
+
+std::string content_type_of(service::ExportFormat format) {
+  switch (format) {
+    case service::ExportFormat::kBvh:
+      return "text/plain; charset=utf-8";
+    case service::ExportFormat::kCsv:
+      return "text/csv; charset=utf-8";
+    case service::ExportFormat::kJson:
+      break;
+  }
+  return "application/json";
+}
+
+// About the size of a range's text, reserved so that the body is not copied as it grows:
+// shortest doubles take up to 19 bytes with their separator, BVH angles about 11.
+std::size_t estimated_bytes(service::ExportFormat format, const motion::Skeleton& skeleton,
+                            std::int64_t frames) {
+  const std::size_t channels = static_cast<std::size_t>(skeleton.channel_count());
+  const std::size_t points = 2 * skeleton.joints.size();  // joints, and End Sites at most
+  std::size_t per_frame = 0;
+  switch (format) {
+    case service::ExportFormat::kBvh:
+      per_frame = 11 * channels;
+      break;
+    case service::ExportFormat::kCsv:
+      per_frame = 19 * channels;
+      break;
+    case service::ExportFormat::kJson:
+      per_frame = 19 * (channels + 3 * points);
+      break;
+  }
+  return static_cast<std::size_t>(frames) * per_frame + 64 * skeleton.joints.size() + 1024;
+}
+
+// Appends what is written to a string, which then becomes the body without another copy (as
+// std::ostringstream::str() would make).
+class StringAppender : public std::streambuf {
+ public:
+  explicit StringAppender(std::string& out) : out_(out) {}
+
+ protected:
+  int_type overflow(int_type ch) override {
+    if (!traits_type::eq_int_type(ch, traits_type::eof())) out_ += traits_type::to_char_type(ch);
+    return traits_type::not_eof(ch);
+  }
+  std::streamsize xsputn(const char* text, std::streamsize n) override {
+    out_.append(text, static_cast<std::size_t>(n));
+    return n;
+  }
+
+ private:
+  std::string& out_;
+};
+
+}  // namespace
+
+ApiResponse error_response(int status, const std::string& message) {
+  ApiResponse response;
+  response.status = status;
+  response.body = dump(nlohmann::json{{"error", message}});
+  return response;
+}
+
+ApiResponse Api::handle(const ApiRequest& request) {
+  const std::string_view target = request.target;
+  const std::string_view path = target.substr(0, target.find('?'));
+  std::vector<std::string> segments;
+  if (path.empty() || path.front() != '/') return error_response(400, "the path must start with /");
+  for (std::size_t start = 1; start <= path.size();) {
+    const std::size_t slash = std::min(path.find('/', start), path.size());
+    auto segment = decode_segment(path.substr(start, slash - start));
+    if (!segment) {
+      return error_response(400, "malformed percent-encoding in the path '" +
+                                     std::string(path) + "'");
+    }
+    segments.push_back(std::move(*segment));
+    start = slash + 1;
+  }
+  auto join = [&](std::size_t first, std::size_t end) {
+    std::string name;
+    for (std::size_t i = first; i < end; ++i) name += (i > first ? "/" : "") + segments[i];
+    return name;
+  };
+  ApiResponse response;
+  try {
+    const std::size_t n = segments.size();
+    if (n == 1 && segments[0] == "health") {
+      response = health();
+    } else if (n == 1 && segments[0] == "metrics") {
+      response = metrics();
+    } else if (n == 1 && segments[0] == "report") {
+      response = report(request.params);
+    } else if (n == 1 && segments[0] == "clips") {
+      response = clips(request.params);
+    } else if (n >= 3 && segments[0] == "clips" && segments[n - 1] == "frames") {
+      response = frames(join(1, n - 1), request);
+    } else if (n >= 2 && segments[0] == "clips" && !join(1, n).empty()) {
+      response = clip(join(1, n), request.params);
+    } else {
+      response = error_response(404, "no such path: " + std::string(path) +
+                                         " (the API has /health, /metrics, /clips, "
+                                         "/clips/{clip}, /clips/{clip}/frames, /report)");
+      response.endpoint = Endpoint::kOther;
+      return response;
+    }
+  } catch (const std::exception& e) {  // out of memory, or a library's exception
+    response = error_response(500, std::string("internal error: ") + e.what());
+  }
+  return response;
+}
+
+ApiResponse Api::health() {
+  auto archive = archives_.acquire();
+  if (!archive) return from_error(archive.error());
+  return json_response({{"status", "ok"},
+                        {"version", service::version()},
+                        {"schema_version", (*archive)->schema_version()}},
+                       Endpoint::kHealth);
+}
+
+ApiResponse Api::metrics() const {
+  ApiResponse response;
+  response.endpoint = Endpoint::kMetrics;
+  response.content_type = "text/plain; version=0.0.4; charset=utf-8";
+  response.body = metrics_.prometheus_text(heads_.stats(), tiles_.stats());
+  return response;
+}
+
+ApiResponse Api::clips(const QueryParams& params) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(params, {"collection", "name", "skeleton", "min_frames",
+                                         "max_frames", "limit", "offset"})) {
+      return *bad;
+    }
+    service::ClipFilterText text;
+    text.collection = param(params, "collection");
+    text.name = param(params, "name");
+    text.skeleton = param(params, "skeleton");
+    text.min_frames = param(params, "min_frames");
+    text.max_frames = param(params, "max_frames");
+    text.limit = param(params, "limit");
+    text.offset = param(params, "offset");
+    auto query = service::parse_clip_filter(text, service::FilterSpelling::kQueryParameters);
+    if (!query) return from_error(query.error());
+    auto archive = archives_.acquire();
+    if (!archive) return from_error(archive.error());
+    auto page = (*archive)->query_clips(*query);
+    if (!page) return from_error(page.error());
+    nlohmann::json list = nlohmann::json::array();
+    for (const store::ClipRecord& c : page->clips) list.push_back(service::clip_json(c));
+    return json_response({{"total", page->total},
+                          {"offset", query->offset},
+                          {"limit", query->limit ? nlohmann::json(*query->limit) : nullptr},
+                          {"clips", std::move(list)}},
+                         Endpoint::kClips);
+  }();
+  response.endpoint = Endpoint::kClips;
+  return response;
+}
+
+ApiResponse Api::clip(const std::string& id_or_name, const QueryParams& params) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(params, {})) return *bad;
+    auto archive = archives_.acquire();
+    if (!archive) return from_error(archive.error());
+    auto record = (*archive)->resolve_clip(id_or_name);
+    if (!record) return from_error(record.error());
+    return json_response(service::clip_detail_json(*record), Endpoint::kClip);
+  }();
+  response.endpoint = Endpoint::kClip;
+  return response;
+}
+
+ApiResponse Api::report(const QueryParams& params) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(params, {"top", "clip"})) return *bad;
+    store::ReportOptions options;  // as `mocarc report [--top N] [--clip CLIP]`
+    const std::string top = param(params, "top");
+    if (!top.empty()) {
+      const auto value = parse_index(top, 0);
+      if (!value) return error_response(400, "top '" + top + "': expected a whole number");
+      options.top = *value;
+    }
+    auto archive = archives_.acquire();
+    if (!archive) return from_error(archive.error());
+    const std::string clip = param(params, "clip");
+    if (!clip.empty()) {
+      auto record = (*archive)->resolve_clip(clip);
+      if (!record) return from_error(record.error());
+      options.clip_id = record->id;
+    }
+    auto report = service::storage_report(**archive, std::move(options));
+    if (!report) return from_error(report.error());
+    return json_response(service::storage_report_json(*report), Endpoint::kReport);
+  }();
+  response.endpoint = Endpoint::kReport;
+  return response;
+}
+
+Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip,
+                                 std::int64_t first, std::int64_t count) {
+  const std::int64_t id = clip.head.record.id;
+  const std::vector<Tile>& tiles = clip.tiles;
+  if (count == 0 || tiles.empty() || tiles_.stats().capacity_bytes == 0) {
+    auto blocks = archive.load_blocks(id, first, count);
+    if (!blocks) return blocks.error();
+    return service::decode_range(clip.head, *blocks, first, count);
+  }
+  const std::int64_t end = first + count;
+  // The tile holding `first`: the last one that starts at or before it.
+  auto tile = std::upper_bound(tiles.begin(), tiles.end(), first,
+                               [](std::int64_t f, const Tile& t) { return f < t.first_frame; });
+  --tile;
+  std::vector<std::pair<Tile, std::shared_ptr<const motion::Clip>>> parts;
+  for (; tile != tiles.end() && tile->first_frame < end; ++tile) {
+    const TileKey key{id, tile->first_frame};
+    std::shared_ptr<const motion::Clip> frames = tiles_.find(key);
+    if (!frames) {
+      auto blocks = archive.load_blocks(id, tile->first_frame, tile->frame_count);
+      if (!blocks) return blocks.error();
+      auto decoded =
+          service::decode_range(clip.head, *blocks, tile->first_frame, tile->frame_count);
+      if (!decoded) return decoded.error();
+      if (decoded->frame_count != static_cast<std::size_t>(tile->frame_count)) {
+        return make_error(ErrorCode::kCorrupt,
+                          "clip " + std::to_string(id) + ": frames " +
+                              std::to_string(tile->first_frame) + " + " +
+                              std::to_string(tile->frame_count) + " decoded to " +
+                              std::to_string(decoded->frame_count) + " frames");
+      }
+      frames = std::make_shared<const motion::Clip>(std::move(*decoded));
+      tiles_.insert(key, frames, decoded_bytes(*frames));
+    }
+    parts.emplace_back(*tile, std::move(frames));
+  }
+  // The range, cut from its tiles.
+  const motion::Clip& model = *parts.front().second;
+  motion::Clip out;
+  out.frame_time_s = model.frame_time_s;
+  out.joint_count = model.joint_count;
+  out.translated_joints = model.translated_joints;
+  out.frame_count = static_cast<std::size_t>(count);
+  const std::size_t joints = static_cast<std::size_t>(model.joint_count);
+  const std::size_t translated = model.translated_joints.size();
+  out.rotations.reserve(out.frame_count * joints);
+  out.translations.reserve(out.frame_count * translated);
+  for (const auto& [t, frames] : parts) {
+    const auto lo = static_cast<std::size_t>(std::max(first, t.first_frame) - t.first_frame);
+    const auto hi =
+        static_cast<std::size_t>(std::min(end, t.first_frame + t.frame_count) - t.first_frame);
+    out.rotations.insert(out.rotations.end(), frames->rotations.begin() + lo * joints,
+                         frames->rotations.begin() + hi * joints);
+    out.translations.insert(out.translations.end(), frames->translations.begin() + lo * translated,
+                            frames->translations.begin() + hi * translated);
+  }
+  return out;
+}
+
+ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(request.params, {"from", "to", "format"})) return *bad;
+    std::string format_name = param(request.params, "format");
+    if (format_name.empty()) format_name = "bvh";  // as extract
+    auto format = service::parse_export_format(format_name);
+    if (!format) return from_error(format.error());
+
+    std::shared_ptr<const CachedClip> cached;
+    service::FrameRange range;
+    std::string etag;
+    double decode_seconds = 0.0;
+    std::optional<motion::Clip> decoded;
+    {
+      auto archive = archives_.acquire();
+      if (!archive) return from_error(archive.error());
+      auto id = (*archive)->resolve_clip_id(id_or_name);
+      if (!id) return from_error(id.error());
+      cached = heads_.find(*id);
+      if (!cached) {
+        auto head = (*archive)->load_clip(*id, 0, 0);
+        if (!head) return from_error(head.error());
+        auto spans = (*archive)->block_spans(*id);
+        if (!spans) return from_error(spans.error());
+        cached = make_cached_clip(std::move(*head), *spans);
+        heads_.insert(cached);
+      }
+      if (auto bad = parse_range(request.params, cached->head.record.frames, range)) return *bad;
+      etag = etag_of(*cached, range, format_name);
+      if (!request.if_none_match.empty() && matches_etag(request.if_none_match, etag)) {
+        ApiResponse not_modified;
+        not_modified.status = 304;
+        not_modified.content_type.clear();
+        not_modified.headers.emplace_back("ETag", etag);
+        return not_modified;
+      }
+      const auto decode_start = Clock::now();
+      auto frames = decode(**archive, *cached, range.first, range.count);
+      if (!frames) return from_error(frames.error());
+      decode_seconds = seconds_since(decode_start);
+      decoded = std::move(*frames);
+    }  // the connection goes back to the pool before the text is written
+
+    ApiResponse ok;
+    ok.content_type = content_type_of(*format);
+    ok.headers.emplace_back("ETag", etag);
+    const std::int64_t values = range.count * cached->head.record.channels;
+    auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
+    ServerMetrics& metrics = metrics_;
+    const service::ExportFormat export_format = *format;
+    const std::int64_t first = range.first;
+    if (values > stream_above_values_) {
+      ok.stream = [cached, clip, export_format, first, decode_seconds,
+                   &metrics](std::ostream& out) {
+        const auto render_start = Clock::now();
+        service::write_export(out, export_format, cached->head.skeleton, *clip, first);
+        metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
+                              seconds_since(render_start));
+      };
+    } else {
+      const auto render_start = Clock::now();
+      ok.body.reserve(estimated_bytes(export_format, cached->head.skeleton, range.count));
+      StringAppender appender(ok.body);
+      std::ostream out(&appender);
+      service::write_export(out, export_format, cached->head.skeleton, *clip, first);
+      metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
+                            seconds_since(render_start));
+    }
+    return ok;
+  }();
+  response.endpoint = Endpoint::kFrames;
+  return response;
+}
+
+}  // namespace mocarc::server

@@ -1,0 +1,83 @@
+// The HTTP API's routes and answers, apart from the HTTP library (server.cpp carries requests
+// and responses to and from the socket):
+//   GET /health                       {"status": "ok", ...}
+//   GET /metrics                      Prometheus text
+//   GET /clips?collection=&name=&skeleton=&min_frames=&max_frames=&limit=&offset=
+//   GET /clips/{clip}                 a clip's metadata and achieved error
+//   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv
+//   GET /report?top=N&clip=           the storage report, as `mocarc report --json`
+// {clip} is an id or a name; a name's '/' may be sent raw or as %2F. Errors are JSON
+// {"error": "..."}: 400 bad parameter or range, 404 unknown clip or path, 416 a range outside the
+// clip. Nothing in a request reaches the file system: names and values only bind SQL parameters.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <ostream>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "server/archive_pool.h"
+#include "server/clip_cache.h"
+#include "server/metrics.h"
+
+namespace mocarc::server {
+
+using QueryParams = std::multimap<std::string, std::string>;  // decoded
+
+struct ApiRequest {
+  std::string_view target;  // as sent: the path, percent-encoded, then maybe '?' and a query
+  const QueryParams& params;
+  std::string_view if_none_match;  // the header's value, "" when absent
+};
+
+struct ApiResponse {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+  // For long ranges, instead of `body`: writes the body, which is then sent chunked.
+  std::function<void(std::ostream& out)> stream;
+  Endpoint endpoint = Endpoint::kOther;
+};
+
+class Api {
+ public:
+  // Ranges of more than `stream_above_values` values (frames x channels) are streamed.
+  Api(ArchivePool& archives, ClipCache& heads, TileCache& tiles, ServerMetrics& metrics,
+      std::int64_t stream_above_values)
+      : archives_(archives),
+        heads_(heads),
+        tiles_(tiles),
+        metrics_(metrics),
+        stream_above_values_(stream_above_values) {}
+
+  // Never throws for bad input; a request that fails inside (a corrupt archive, SQLite busy
+  // past its timeout) is a 5xx with the reason.
+  ApiResponse handle(const ApiRequest& request);
+
+ private:
+  ApiResponse health();
+  ApiResponse metrics() const;
+  ApiResponse clips(const QueryParams& params);
+  ApiResponse clip(const std::string& id_or_name, const QueryParams& params);
+  ApiResponse frames(const std::string& id_or_name, const ApiRequest& request);
+  ApiResponse report(const QueryParams& params);
+  // The range from the clip's cached tiles, decoding (and caching) those that are not.
+  Result<motion::Clip> decode(store::Archive& archive, const CachedClip& clip,
+                              std::int64_t first, std::int64_t count);
+
+  ArchivePool& archives_;
+  ClipCache& heads_;
+  TileCache& tiles_;
+  ServerMetrics& metrics_;
+  const std::int64_t stream_above_values_;
+};
+
+// A JSON error answer: {"error": message}.
+ApiResponse error_response(int status, const std::string& message);
+
+}  // namespace mocarc::server

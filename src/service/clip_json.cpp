@@ -1,0 +1,52 @@
+#include "service/clip_json.h"
+
+#include <nlohmann/json.hpp>
+
+namespace mocarc::service {
+
+namespace {
+
+double fps_of(const store::ClipRecord& c) {
+  return c.frame_time_s > 0 ? 1.0 / c.frame_time_s : 0.0;
+}
+
+}  // namespace
+
+nlohmann::json clip_json(const store::ClipRecord& c) {
+  return {{"id", c.id},
+          {"name", c.name},
+          {"collection", c.collection},
+          {"frames", c.frames},
+          {"fps", fps_of(c)},
+          {"frame_time_s", c.frame_time_s},
+          {"joints", c.joints},
+          {"channels", c.channels},
+          {"raw_f32_bytes", c.raw_f32_bytes},
+          {"stored_bytes", c.stored_bytes},
+          {"codec", c.codec},
+          {"codec_variant", c.codec_variant},
+          {"units", c.units},
+          {"error_target_kind", c.error_target_kind},
+          {"error_target", c.error_target},
+          {"max_err", c.max_err},
+          {"mean_err", c.mean_err},
+          {"d", c.distortion},
+          {"source_path", c.source_path}};
+}
+
+nlohmann::json clip_detail_json(const store::ClipRecord& c) {
+  nlohmann::json detail = clip_json(c);
+  const double duration_s = static_cast<double>(c.frames) * c.frame_time_s;
+  detail["skeleton_id"] = c.skeleton_id;
+  detail["source_format"] = c.source_format;
+  detail["source_hash"] = c.source_hash;
+  detail["source_bytes"] = c.source_bytes;
+  detail["duration_s"] = duration_s;
+  detail["ratio"] =
+      c.stored_bytes > 0 ? static_cast<double>(c.raw_f32_bytes) / c.stored_bytes : 0.0;
+  detail["bytes_per_second"] = duration_s > 0 ? c.stored_bytes / duration_s : 0.0;
+  detail["ingested_at"] = c.ingested_at;
+  return detail;
+}
+
+}  // namespace mocarc::service

@@ -1,0 +1,117 @@
+// mocarc ingest's summary: the line for people, --json for scripts, failures with their reasons.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "app.h"
+#include "support/test_support.h"
+
+namespace mocarc::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int status;
+  std::string out, err;
+};
+
+CliRun mocarc(std::vector<std::string> args) {
+  args.insert(args.begin(), "mocarc");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int status = run(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {status, out.str(), err.str()};
+}
+
+class IngestCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::create_directories(src);
+    fs::copy_file(test::data_file("02_01.bvh"), src / "02_01.bvh");
+    fs::copy_file(test::data_file("dataset-1_dash_normal_001.bvh"), src / "dash.bvh");
+    fs::copy_file(test::data_file("dataset-1_walk_normal_002.bvh"), src / "walk.bvh");
+    test::write_text(src / "broken.bvh", "HIERARCHY\nROOT a\n{\n\tOFFSET 0 0\n}\n");
+  }
+  CliRun ingest_json(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"ingest", "--db", db, "--jobs", "2", "--json"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    args.push_back(src.string());
+    return mocarc(args);
+  }
+  test::TempDir dir;
+  fs::path src = dir / "src";
+  std::string db = (dir / "i.db").string();
+};
+
+TEST_F(IngestCommand, JsonSummaryCountsFramesFailuresAndRatio) {
+  const CliRun in = ingest_json();
+  EXPECT_EQ(in.status, 1) << in.err;  // one file failed
+  const auto s = nlohmann::json::parse(in.out);
+  EXPECT_EQ(s["clips"], 4);
+  EXPECT_EQ(s["archived"], 3);
+  EXPECT_EQ(s["replaced"], 0);
+  EXPECT_EQ(s["unchanged"], 0);
+  EXPECT_EQ(s["failed"], 1);
+  ASSERT_EQ(s["failures"].size(), 1u);
+  const auto& failure = s["failures"][0];
+  EXPECT_EQ(failure["name"], "broken");
+  EXPECT_NE(failure["reason"].get<std::string>().find("broken.bvh:4:"), std::string::npos)
+      << failure["reason"];
+  // The reason is on stderr too, and no progress bar is drawn off a terminal.
+  EXPECT_NE(in.err.find("broken.bvh:4:"), std::string::npos) << in.err;
+  EXPECT_EQ(in.err.find('\r'), std::string::npos);
+
+  // Frames, bytes and ratio are those of the archived clips.
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out);
+  ASSERT_EQ(clips.size(), 3u);
+  std::int64_t frames = 0, raw = 0, stored = 0;
+  for (const auto& c : clips) {
+    frames += c["frames"].get<std::int64_t>();
+    raw += c["raw_f32_bytes"].get<std::int64_t>();
+    stored += c["stored_bytes"].get<std::int64_t>();
+  }
+  EXPECT_EQ(s["frames"], frames);
+  EXPECT_EQ(s["raw_f32_bytes"], raw);
+  // Stored bytes are each clip's as it was committed; later clips' shares of shared rows
+  // (skeletons, models) change earlier ones', never the total by more than the shared rows.
+  EXPECT_GT(s["stored_bytes"].get<std::int64_t>(), 0);
+  EXPECT_DOUBLE_EQ(s["ratio"].get<double>(),
+                   static_cast<double>(raw) / s["stored_bytes"].get<double>());
+  EXPECT_GT(s["seconds"].get<double>(), 0.0);
+  EXPECT_NEAR(s["frames_per_second"].get<double>(),
+              static_cast<double>(frames) / s["seconds"].get<double>(), 1e-6);
+  ASSERT_EQ(s["files"].size(), 4u);
+
+  // Again: nothing to do but the broken file; a changed file with --replace is "replaced".
+  const auto again = nlohmann::json::parse(ingest_json().out);
+  EXPECT_EQ(again["unchanged"], 3);
+  EXPECT_EQ(again["archived"], 0);
+  EXPECT_EQ(again["failed"], 1);
+  EXPECT_EQ(again["frames"], 0);
+  test::write_text(src / "dash.bvh", test::read_text(src / "dash.bvh") + "\n");
+  fs::remove(src / "broken.bvh");
+  const CliRun replaced = ingest_json({"--replace"});
+  EXPECT_EQ(replaced.status, 0) << replaced.err;
+  const auto r = nlohmann::json::parse(replaced.out);
+  EXPECT_EQ(r["archived"], 1);
+  EXPECT_EQ(r["replaced"], 1);
+  EXPECT_EQ(r["unchanged"], 2);
+  EXPECT_TRUE(r["failures"].empty());
+}
+
+TEST_F(IngestCommand, TextSummaryNamesReplacedClips) {
+  fs::remove(src / "broken.bvh");
+  ASSERT_EQ(mocarc({"ingest", "--db", db, src.string()}).status, 0);
+  test::write_text(src / "walk.bvh", test::read_text(src / "walk.bvh") + "\n");
+  const CliRun in = mocarc({"ingest", "--db", db, "--replace", src.string()});
+  EXPECT_EQ(in.status, 0) << in.err;
+  EXPECT_NE(in.out.find("1 archived (1 replaced, 31 frames), 2 unchanged, 0 failed"),
+            std::string::npos)
+      << in.out;
+}
+
+}  // namespace
+}  // namespace mocarc::cli
