@@ -17,9 +17,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
-#include <sstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -152,8 +152,9 @@ std::vector<ClipInfo> list_clips(const std::string& url) {
   client.set_read_timeout(30, 0);
   auto res = client.Get("/clips");
   if (!res || res->status != 200) {
-    std::fprintf(stderr, "mocarc_load: GET %s/clips failed: %s\n", url.c_str(),
-                 res ? std::to_string(res->status).c_str() : httplib::to_string(res.error()).c_str());
+    std::fprintf(
+        stderr, "mocarc_load: GET %s/clips failed: %s\n", url.c_str(),
+        res ? std::to_string(res->status).c_str() : httplib::to_string(res.error()).c_str());
     std::exit(1);
   }
   std::vector<ClipInfo> clips;
@@ -182,8 +183,8 @@ void worker(const Options& o, const std::vector<ClipInfo>& clips, unsigned seed,
   std::uint64_t n = 0;
   while (!stop) {
     const ClipInfo& clip = clips[random() % clips.size()];
-    const std::int64_t length = std::clamp<std::int64_t>(
-        std::llround(clip.fps * o.range_seconds), 1, clip.frames);
+    const std::int64_t length =
+        std::clamp<std::int64_t>(std::llround(clip.fps * o.range_seconds), 1, clip.frames);
     const std::int64_t from =
         static_cast<std::int64_t>(random() % static_cast<std::uint64_t>(clip.frames - length + 1));
     const std::string format = o.format == "mixed" ? formats[n % 2] : o.format;
@@ -238,8 +239,8 @@ int main(int argc, char** argv) {
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(o.duration_s));
   while (Clock::now() < end) {
-    std::this_thread::sleep_for(std::min<Clock::duration>(std::chrono::milliseconds(500),
-                                                          end - Clock::now()));
+    std::this_thread::sleep_for(
+        std::min<Clock::duration>(std::chrono::milliseconds(500), end - Clock::now()));
     rss_max = std::max(rss_max, rss_kb(o.pid));
   }
   measuring = false;
@@ -261,30 +262,27 @@ int main(int argc, char** argv) {
   }
   std::sort(all.begin(), all.end());
   const double rps = all.size() / elapsed;
-  nlohmann::json report = {{"url", o.url},
-                           {"clips", clips.size()},
-                           {"connections", o.connections},
-                           {"format", o.format},
-                           {"range_seconds", o.range_seconds},
-                           {"duration_s", elapsed},
-                           {"requests", all.size()},
-                           {"requests_per_s", rps},
-                           {"p50_ms", percentile(all, 0.50)},
-                           {"p90_ms", percentile(all, 0.90)},
-                           {"p99_ms", percentile(all, 0.99)},
-                           {"max_ms", all.empty() ? 0.0 : all.back()},
-                           {"errors", errors},
-                           {"mb_per_s", bytes / elapsed / 1e6},
-                           {"client_cpu_us_per_request",
-                            all.empty() ? 0.0 : 1e6 * client_cpu / all.size()},
-                           {"server_cpu_us_per_request",
-                            all.empty() || o.pid <= 0 ? 0.0 : 1e6 * server_cpu / all.size()},
-                           {"load_average_1min", load_average()},
-                           {"server_rss_kb",
-                            {{"start", rss_start},
-                             {"after_warmup", rss_warm},
-                             {"max", rss_max},
-                             {"end", rss_end}}}};
+  nlohmann::json report = {
+      {"url", o.url},
+      {"clips", clips.size()},
+      {"connections", o.connections},
+      {"format", o.format},
+      {"range_seconds", o.range_seconds},
+      {"duration_s", elapsed},
+      {"requests", all.size()},
+      {"requests_per_s", rps},
+      {"p50_ms", percentile(all, 0.50)},
+      {"p90_ms", percentile(all, 0.90)},
+      {"p99_ms", percentile(all, 0.99)},
+      {"max_ms", all.empty() ? 0.0 : all.back()},
+      {"errors", errors},
+      {"mb_per_s", bytes / elapsed / 1e6},
+      {"client_cpu_us_per_request", all.empty() ? 0.0 : 1e6 * client_cpu / all.size()},
+      {"server_cpu_us_per_request",
+       all.empty() || o.pid <= 0 ? 0.0 : 1e6 * server_cpu / all.size()},
+      {"load_average_1min", load_average()},
+      {"server_rss_kb",
+       {{"start", rss_start}, {"after_warmup", rss_warm}, {"max", rss_max}, {"end", rss_end}}}};
   if (!first_error.empty()) report["first_error"] = first_error;
   if (o.json) {
     std::printf("%s\n", report.dump(2).c_str());
@@ -297,8 +295,10 @@ int main(int argc, char** argv) {
                 all.empty() ? 0.0 : all.back());
     std::printf("errors %llu, received %.1f MB/s\n", static_cast<unsigned long long>(errors),
                 bytes / elapsed / 1e6);
-    std::printf("CPU per request: client %.0f us", 1e6 * client_cpu / std::max<std::size_t>(1, all.size()));
-    if (o.pid > 0) std::printf(", server %.0f us", 1e6 * server_cpu / std::max<std::size_t>(1, all.size()));
+    std::printf("CPU per request: client %.0f us",
+                1e6 * client_cpu / std::max<std::size_t>(1, all.size()));
+    if (o.pid > 0)
+      std::printf(", server %.0f us", 1e6 * server_cpu / std::max<std::size_t>(1, all.size()));
     std::printf("; load average (1 min) at the end %.2f\n", load_average());
     if (o.pid > 0) {
       std::printf("server RSS kB: start %ld, after warm-up %ld, max %ld, end %ld\n", rss_start,

@@ -14,8 +14,8 @@
 //   "end_joints"   variant kIk: global positions of the extremities (R^3m pyramid); the decoder
 //                  solves t by IK in the PGA subspace (the paper's decoding)
 //   "translations" animated translations of non-root joints (R^3m pyramid), when they vary
-//   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), when the
-//                  target is a tolerance
+//   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), under a
+//                  tolerance and where a distortion target is met more cheaply with them
 // Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 2.
 // Format 1 (one segment, the model inside the header, one blob per stream) still decodes.
 #pragma once

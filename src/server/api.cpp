@@ -143,9 +143,9 @@ std::optional<ApiResponse> parse_range(const QueryParams& params, std::int64_t f
                                    "': expected a frame index (a non-negative whole number)");
   }
   if (*from > frames || *to > frames) {
-    return error_response(416, "frames " + std::to_string(*from) + " to " +
-                                   std::to_string(*to) + " are outside the clip, which has " +
-                                   std::to_string(frames) + " frames");
+    return error_response(416, "frames " + std::to_string(*from) + " to " + std::to_string(*to) +
+                                   " are outside the clip, which has " + std::to_string(frames) +
+                                   " frames");
   }
   if (*from > *to) {
     return error_response(400, "the range from=" + std::to_string(*from) +
@@ -159,14 +159,14 @@ std::optional<ApiResponse> parse_range(const QueryParams& params, std::int64_t f
 std::string etag_of(const CachedClip& clip, const service::FrameRange& range,
                     std::string_view format) {
   const store::ClipRecord& r = clip.head.record;
-  const std::string key = std::to_string(r.id) + ':' + std::to_string(clip.header_checksum) +
-                          ':' + r.source_hash + ':' + std::to_string(range.first) + ':' +
+  const std::string key = std::to_string(r.id) + ':' + std::to_string(clip.header_checksum) + ':' +
+                          r.source_hash + ':' + std::to_string(range.first) + ':' +
                           std::to_string(range.count) + ':' + std::string(format) + ':' +
                           service::version();
   char text[24];
   std::snprintf(text, sizeof text, "%016llx",
-                static_cast<unsigned long long>(checksum64(ByteView(
-                    reinterpret_cast<const std::uint8_t*>(key.data()), key.size()))));
+                static_cast<unsigned long long>(checksum64(
+                    ByteView(reinterpret_cast<const std::uint8_t*>(key.data()), key.size()))));
   return "W/\"" + std::string(text) + "\"";
 }
 
@@ -258,8 +258,8 @@ ApiResponse Api::handle(const ApiRequest& request) {
     const std::size_t slash = std::min(path.find('/', start), path.size());
     auto segment = decode_segment(path.substr(start, slash - start));
     if (!segment) {
-      return error_response(400, "malformed percent-encoding in the path '" +
-                                     std::string(path) + "'");
+      return error_response(400,
+                            "malformed percent-encoding in the path '" + std::string(path) + "'");
     }
     segments.push_back(std::move(*segment));
     start = slash + 1;
@@ -478,6 +478,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
         not_modified.status = 304;
         not_modified.content_type.clear();
         not_modified.headers.emplace_back("ETag", etag);
+        not_modified.headers.emplace_back("Vary", "Accept-Encoding");
         return not_modified;
       }
       const auto decode_start = Clock::now();
@@ -490,6 +491,8 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     ApiResponse ok;
     ok.content_type = content_type_of(*format);
     ok.headers.emplace_back("ETag", etag);
+    // cpp-httplib compresses text for a client that asks.
+    ok.headers.emplace_back("Vary", "Accept-Encoding");
     const std::int64_t values = range.count * cached->head.record.channels;
     auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
     ServerMetrics& metrics = metrics_;

@@ -67,8 +67,8 @@ class Api {
   ApiResponse frames(const std::string& id_or_name, const ApiRequest& request);
   ApiResponse report(const QueryParams& params);
   // The range from the clip's cached tiles, decoding (and caching) those that are not.
-  Result<motion::Clip> decode(store::Archive& archive, const CachedClip& clip,
-                              std::int64_t first, std::int64_t count);
+  Result<motion::Clip> decode(store::Archive& archive, const CachedClip& clip, std::int64_t first,
+                              std::int64_t count);
 
   ArchivePool& archives_;
   ClipCache& heads_;

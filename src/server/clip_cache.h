@@ -38,8 +38,8 @@ std::shared_ptr<const CachedClip> make_cached_clip(store::ClipPayload head,
 
 class ClipCache : public LruCache<std::int64_t, CachedClip> {
  public:
-  using LruCache::LruCache;
   using LruCache::insert;
+  using LruCache::LruCache;
   void insert(std::shared_ptr<const CachedClip> clip) {
     if (clip) insert(clip->head.record.id, clip, clip->bytes);
   }

@@ -81,8 +81,7 @@ std::uint64_t ServerMetrics::requests(Endpoint endpoint, int status) const {
   return found == by_status.end() ? 0 : found->second;
 }
 
-std::string ServerMetrics::prometheus_text(const CacheStats& heads,
-                                           const CacheStats& tiles) const {
+std::string ServerMetrics::prometheus_text(const CacheStats& heads, const CacheStats& tiles) const {
   std::string out;
   const std::lock_guard lock(mutex_);
   out +=
@@ -102,7 +101,8 @@ std::string ServerMetrics::prometheus_text(const CacheStats& heads,
   for (std::size_t i = 0; i < kEndpointCount; ++i) {
     const PerEndpoint& e = endpoints_[i];
     if (e.count == 0) continue;
-    const std::string label = "endpoint=\"" + std::string(endpoint_label(static_cast<Endpoint>(i))) + "\"";
+    const std::string label =
+        "endpoint=\"" + std::string(endpoint_label(static_cast<Endpoint>(i))) + "\"";
     std::uint64_t cumulative = 0;
     for (std::size_t b = 0; b <= kLatencyBuckets.size(); ++b) {
       cumulative += e.buckets[b];
@@ -128,26 +128,25 @@ std::string ServerMetrics::prometheus_text(const CacheStats& heads,
     out += endpoint_label(static_cast<Endpoint>(i));
     out += "\"} " + std::to_string(endpoints_[i].body_bytes) + '\n';
   }
-  append_metric(out, "mocarc_decode_seconds_total", "Time spent decoding frame ranges.",
-                 "counter", decode_seconds_);
+  append_metric(out, "mocarc_decode_seconds_total", "Time spent decoding frame ranges.", "counter",
+                decode_seconds_);
   append_metric(out, "mocarc_render_seconds_total",
-                 "Time spent writing decoded ranges as BVH, CSV or JSON.", "counter",
-                 render_seconds_);
+                "Time spent writing decoded ranges as BVH, CSV or JSON.", "counter",
+                render_seconds_);
   append_metric(out, "mocarc_decoded_ranges_total", "Frame ranges decoded.", "counter",
-                 static_cast<double>(ranges_decoded_));
+                static_cast<double>(ranges_decoded_));
   append_metric(out, "mocarc_decoded_frames_total", "Frames decoded.", "counter",
-                 static_cast<double>(frames_decoded_));
+                static_cast<double>(frames_decoded_));
   for (const auto& [cache, stats, what] :
        {std::tuple{"clip", &heads, "clip heads (header, skeleton, models)"},
         std::tuple{"tile", &tiles, "decoded tiles (the frames of one block)"}}) {
     const std::string prefix = std::string("mocarc_") + cache + "_cache_";
     append_metric(out, prefix + "hits_total", std::string("Lookups of ") + what + " that hit.",
                   "counter", static_cast<double>(stats->hits));
-    append_metric(out, prefix + "misses_total",
-                  std::string("Lookups of ") + what + " that missed.", "counter",
-                  static_cast<double>(stats->misses));
-    append_metric(out, prefix + "evictions_total", std::string("Evicted ") + what + ".",
-                  "counter", static_cast<double>(stats->evictions));
+    append_metric(out, prefix + "misses_total", std::string("Lookups of ") + what + " that missed.",
+                  "counter", static_cast<double>(stats->misses));
+    append_metric(out, prefix + "evictions_total", std::string("Evicted ") + what + ".", "counter",
+                  static_cast<double>(stats->evictions));
     append_metric(out, prefix + "entries", std::string("Cached ") + what + ".", "gauge",
                   static_cast<double>(stats->entries));
     append_metric(out, prefix + "bytes", "Estimated bytes the cache holds.", "gauge",

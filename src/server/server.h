@@ -1,9 +1,11 @@
 // `mocarc serve`: the HTTP API (server/api.h) over one archive, on cpp-httplib's thread pool.
 // Each worker thread serves one connection at a time and leases an archive connection per
-// request; a cache of clip heads is shared by all. httplib.h stays in server.cpp.
+// request; the caches of clip heads and decoded blocks are shared by all. httplib.h stays in
+// server.cpp.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 

@@ -53,18 +53,17 @@ Result<store::ClipQuery> parse_clip_filter(const ClipFilterText& text, FilterSpe
   MOCARC_RETURN_IF_ERROR(number(text.offset, "offset", offset));
   query.offset = offset.value_or(0);
   if (query.min_frames && query.max_frames && *query.min_frames > *query.max_frames) {
-    return make_error(ErrorCode::kUsage, field_name("min_frames", spelling) + " " +
-                                             text.min_frames + " is above " +
-                                             field_name("max_frames", spelling) + " " +
-                                             text.max_frames);
+    return make_error(ErrorCode::kUsage,
+                      field_name("min_frames", spelling) + " " + text.min_frames + " is above " +
+                          field_name("max_frames", spelling) + " " + text.max_frames);
   }
   if (query.name_glob) {
     store::ClipQuery glob_only;
     glob_only.name_glob = query.name_glob;
     const Status glob = glob_only.validate();
     if (!glob.ok()) {
-      return make_error(ErrorCode::kUsage, field_name("name", spelling) + ": " +
-                                               glob.error().message);
+      return make_error(ErrorCode::kUsage,
+                        field_name("name", spelling) + ": " + glob.error().message);
     }
   }
   MOCARC_RETURN_IF_ERROR(query.validate());

@@ -101,8 +101,9 @@ std::int64_t share_of(std::int64_t total, std::int64_t rank, std::int64_t sharer
   return total * (rank + 1) / sharers - total * rank / sharers;
 }
 
-// The clip columns read into a ClipRecord, then the skeleton's definition size, the clip's rank
-// among the clips sharing that skeleton and their number.
+// The clip columns read into a ClipRecord, the skeleton's definition size, the variant and the
+// clip's shares of its models; the queries below append its rank among the clips sharing its
+// skeleton and their number.
 std::string record_columns() {
   // The clip's exact shares (share_of) of the models its segments use, from its rank among and
   // the number of the clips using each model.

@@ -58,8 +58,8 @@ Status ClipQuery::validate() const {
   MOCARC_RETURN_IF_ERROR(check_not_negative(limit, "limit"));
   MOCARC_RETURN_IF_ERROR(check_not_negative(offset, "offset"));
   if (min_frames && max_frames && *min_frames > *max_frames) {
-    return usage("minimum frame count " + std::to_string(*min_frames) +
-                 " is above the maximum " + std::to_string(*max_frames));
+    return usage("minimum frame count " + std::to_string(*min_frames) + " is above the maximum " +
+                 std::to_string(*max_frames));
   }
   return Status::success();
 }
@@ -82,8 +82,7 @@ Result<ClipPage> Archive::query_clips(const ClipQuery& query) {
   if (query.skeleton_id) where += " AND c.skeleton_id = ?3";
   if (query.min_frames) where += " AND c.frames >= ?4";
   if (query.max_frames) where += " AND c.frames <= ?5";
-  const std::string from =
-      " FROM clips c JOIN collections col ON col.id = c.collection_id" + where;
+  const std::string from = " FROM clips c JOIN collections col ON col.id = c.collection_id" + where;
   auto bind_filter = [&](Statement& q) {
     if (query.collection) q.bind(1, *query.collection);
     if (query.name_glob) q.bind(2, *query.name_glob);
@@ -165,8 +164,8 @@ Result<std::vector<StoredBlock>> Archive::load_blocks(std::int64_t clip_id, std:
   const Connection c{db_, path_};
   const std::string where = "clip " + std::to_string(clip_id);
   if (first < 0 || count < 0) {
-    return usage(where + ": frame range " + std::to_string(first) + " + " +
-                 std::to_string(count) + " is negative");
+    return usage(where + ": frame range " + std::to_string(first) + " + " + std::to_string(count) +
+                 " is negative");
   }
   std::vector<StoredBlock> blocks;
   if (count == 0) return blocks;
@@ -204,7 +203,8 @@ Result<std::vector<StoredBlock>> Archive::load_blocks(std::int64_t clip_id, std:
     block.payload.assign(blob.begin(), blob.end());
     blocks.push_back(std::move(block));
   }
-  if (!clip_found) return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+  if (!clip_found)
+    return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
   return blocks;
 }
 

@@ -189,8 +189,8 @@ TEST_F(ServerTest, ClipDetailByIdAndByNameWithSlashes) {
   RunningServer server(options());
   auto client = server.client();
   const std::int64_t id = id_of("cmu/02_01");
-  for (const std::string path :
-       {"/clips/" + std::to_string(id), std::string("/clips/cmu/02_01"), std::string("/clips/cmu%2F02_01")}) {
+  for (const std::string& path : {"/clips/" + std::to_string(id), std::string("/clips/cmu/02_01"),
+                                  std::string("/clips/cmu%2F02_01")}) {
     auto res = client.Get(path.c_str());
     ASSERT_TRUE(res) << path;
     ASSERT_EQ(res->status, 200) << path << ": " << res->body;
@@ -227,11 +227,11 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
                         {"cmu/02_01", 7, 7}};
   for (const Case& c : cases) {
     for (const std::string format : {"bvh", "json", "csv", "json"}) {
-      const std::string label = c.clip + " " + std::to_string(c.from) + ":" +
-                                std::to_string(c.to) + " " + format;
-      const CliRun extract = mocarc({"extract", "--db", *db_, c.clip, "--frames",
-                                     std::to_string(c.from) + ":" + std::to_string(c.to),
-                                     "--format", format});
+      const std::string label =
+          c.clip + " " + std::to_string(c.from) + ":" + std::to_string(c.to) + " " + format;
+      const CliRun extract =
+          mocarc({"extract", "--db", *db_, c.clip, "--frames",
+                  std::to_string(c.from) + ":" + std::to_string(c.to), "--format", format});
       ASSERT_EQ(extract.status, 0) << label << ": " << extract.err;
       const std::string path = "/clips/" + c.clip + "/frames?from=" + std::to_string(c.from) +
                                "&to=" + std::to_string(c.to) + "&format=" + format;
@@ -239,10 +239,10 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
       ASSERT_TRUE(res) << label;
       ASSERT_EQ(res->status, 200) << label << ": " << res->body;
       EXPECT_TRUE(res->body == extract.out) << label << ": the served bytes differ from extract's";
-      EXPECT_EQ(res->get_header_value("Content-Type"),
-                format == "json"  ? "application/json"
-                : format == "csv" ? "text/csv; charset=utf-8"
-                                  : "text/plain; charset=utf-8");
+      EXPECT_EQ(res->get_header_value("Content-Type"), format == "json" ? "application/json"
+                                                       : format == "csv"
+                                                           ? "text/csv; charset=utf-8"
+                                                           : "text/plain; charset=utf-8");
       const bool long_range = (c.to - c.from) * 96 > o.stream_above_values;
       if (long_range) {
         EXPECT_EQ(res->get_header_value("Transfer-Encoding"), "chunked") << label;
@@ -252,6 +252,7 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
             << label;
       }
       EXPECT_FALSE(res->get_header_value("ETag").empty()) << label;
+      EXPECT_EQ(res->get_header_value("Vary"), "Accept-Encoding") << label;
     }
   }
   // No parameters: the whole clip as BVH, as extract without --frames and --format.
@@ -263,14 +264,13 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
                          {{"Accept-Encoding", "gzip"}});
   ASSERT_TRUE(gzip);
   EXPECT_EQ(gzip->status, 200);
-  EXPECT_EQ(gzip->body, mocarc({"extract", "--db", *db_, "cmu/02_01", "--frames", "0:100",
-                                "--format", "json"})
-                            .out);
+  EXPECT_EQ(gzip->get_header_value("Content-Encoding"), "gzip");
+  EXPECT_EQ(
+      gzip->body,
+      mocarc({"extract", "--db", *db_, "cmu/02_01", "--frames", "0:100", "--format", "json"}).out);
   const std::string metrics_text = client.Get("/metrics")->body;
   const bool caching = GetParam() > 0;
-  EXPECT_EQ(metrics_text.find("mocarc_tile_cache_hits_total 0\n") ==
-                std::string::npos,
-            caching);
+  EXPECT_EQ(metrics_text.find("mocarc_tile_cache_hits_total 0\n") == std::string::npos, caching);
 }
 
 INSTANTIATE_TEST_SUITE_P(TileCache, RangeTest,
@@ -400,10 +400,10 @@ TEST_F(ServerTest, MetricsCountRequestsAndCache) {
     if (at == std::string::npos) return -1;
     return std::stod(text.substr(at + series.size() + 2));
   };
-  EXPECT_EQ(value_of("mocarc_http_requests_total{endpoint=\"/clips/{clip}/frames\",status=\"200\"}"),
-            3);
-  EXPECT_EQ(value_of("mocarc_http_requests_total{endpoint=\"/clips/{clip}/frames\",status=\"404\"}"),
-            1);
+  EXPECT_EQ(
+      value_of("mocarc_http_requests_total{endpoint=\"/clips/{clip}/frames\",status=\"200\"}"), 3);
+  EXPECT_EQ(
+      value_of("mocarc_http_requests_total{endpoint=\"/clips/{clip}/frames\",status=\"404\"}"), 1);
   EXPECT_EQ(value_of("mocarc_clip_cache_misses_total"), 1);
   EXPECT_EQ(value_of("mocarc_clip_cache_hits_total"), 2);
   EXPECT_GE(value_of("mocarc_tile_cache_misses_total"), 1);
@@ -411,11 +411,12 @@ TEST_F(ServerTest, MetricsCountRequestsAndCache) {
   EXPECT_GT(value_of("mocarc_tile_cache_bytes"), 30 * 31 * 32);
   EXPECT_EQ(value_of("mocarc_decoded_frames_total"), 90);
   EXPECT_GT(value_of("mocarc_decode_seconds_total"), 0);
-  EXPECT_EQ(value_of("mocarc_http_request_duration_seconds_count{endpoint=\"/clips/{clip}/frames\"}"),
-            4);
-  EXPECT_EQ(value_of("mocarc_http_request_duration_seconds_bucket{endpoint=\"/clips/{clip}/frames\","
-                     "le=\"+Inf\"}"),
-            4);
+  EXPECT_EQ(
+      value_of("mocarc_http_request_duration_seconds_count{endpoint=\"/clips/{clip}/frames\"}"), 4);
+  EXPECT_EQ(
+      value_of("mocarc_http_request_duration_seconds_bucket{endpoint=\"/clips/{clip}/frames\","
+               "le=\"+Inf\"}"),
+      4);
   EXPECT_GT(value_of("mocarc_http_response_body_bytes_total{endpoint=\"/clips/{clip}/frames\"}"),
             3 * 30 * 96);
   EXPECT_EQ(server->metrics().requests(Endpoint::kFrames, 200), 3u);
@@ -424,8 +425,7 @@ TEST_F(ServerTest, MetricsCountRequestsAndCache) {
 TEST_F(ServerTest, ConcurrentClientsGetTheSameBytes) {
   RunningServer server(options());
   const std::string expected =
-      mocarc({"extract", "--db", *db_, "cmu/05_01", "--frames", "100:220", "--format", "json"})
-          .out;
+      mocarc({"extract", "--db", *db_, "cmu/05_01", "--frames", "100:220", "--format", "json"}).out;
   std::atomic<int> mismatches{0}, done{0};
   std::vector<std::thread> clients;
   for (int t = 0; t < 4; ++t) {

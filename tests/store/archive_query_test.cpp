@@ -55,9 +55,9 @@ NewClip make_clip(const std::string& collection, const std::string& name,
   clip.header = framed(BlobKind::kReferenceHeader, 16, 1);
   for (const char* stream : {"a", "b"}) {
     for (std::int64_t first = 0; first < frames; first += 10) {
-      clip.blocks.push_back({stream, first, std::min<std::int64_t>(10, frames - first),
-                             framed(BlobKind::kReferenceBlock, 20,
-                                    static_cast<std::uint8_t>(first))});
+      clip.blocks.push_back(
+          {stream, first, std::min<std::int64_t>(10, frames - first),
+           framed(BlobKind::kReferenceBlock, 20, static_cast<std::uint8_t>(first))});
     }
   }
   return clip;
@@ -235,7 +235,7 @@ TEST(ClipQueryValidate, RefusesWhatCannotMeanAnything) {
 }
 
 TEST_F(ArchiveQueryTest, LoadBlocksReadsOnlyTheOverlappingBlocks) {
-  const std::int64_t id = ids["b/jump"];  // 100 frames, blocks of 10 in streams a and b
+  const std::int64_t id = ids["b/jump"];           // 100 frames, blocks of 10 in streams a and b
   auto blocks = archive->load_blocks(id, 15, 20);  // frames 15..34: blocks 10, 20, 30
   ASSERT_TRUE(blocks.ok()) << blocks.error().message;
   ASSERT_EQ(blocks->size(), 6u);
