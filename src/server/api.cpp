@@ -353,7 +353,9 @@ ApiResponse Api::clip(const std::string& id_or_name, const QueryParams& params) 
     if (!archive) return from_error(archive.error());
     auto record = (*archive)->resolve_clip(id_or_name);
     if (!record) return from_error(record.error());
-    return json_response(service::clip_detail_json(*record), Endpoint::kClip);
+    auto segments = (*archive)->clip_segments(record->id);
+    if (!segments) return from_error(segments.error());
+    return json_response(service::clip_detail_json(*record, *segments), Endpoint::kClip);
   }();
   response.endpoint = Endpoint::kClip;
   return response;

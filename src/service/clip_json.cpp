@@ -34,7 +34,8 @@ nlohmann::json clip_json(const store::ClipRecord& c) {
           {"source_path", c.source_path}};
 }
 
-nlohmann::json clip_detail_json(const store::ClipRecord& c) {
+nlohmann::json clip_detail_json(const store::ClipRecord& c,
+                                const std::vector<store::SegmentRecord>& segments) {
   nlohmann::json detail = clip_json(c);
   const double duration_s = static_cast<double>(c.frames) * c.frame_time_s;
   detail["skeleton_id"] = c.skeleton_id;
@@ -46,6 +47,22 @@ nlohmann::json clip_detail_json(const store::ClipRecord& c) {
       c.stored_bytes > 0 ? static_cast<double>(c.raw_f32_bytes) / c.stored_bytes : 0.0;
   detail["bytes_per_second"] = duration_s > 0 ? c.stored_bytes / duration_s : 0.0;
   detail["ingested_at"] = c.ingested_at;
+  nlohmann::json list = nlohmann::json::array();
+  for (const store::SegmentRecord& g : segments) {
+    nlohmann::json segment = {
+        {"first_frame", g.first_frame}, {"frame_count", g.frame_count}, {"variant", g.variant}};
+    if (g.model_id) {
+      segment["model"] = {{"id", *g.model_id},
+                          {"content_hash", g.model_hash},
+                          {"components", g.model_components},
+                          {"bytes", g.model_bytes},
+                          {"clips", g.model_clips}};
+    } else {
+      segment["model"] = nullptr;
+    }
+    list.push_back(std::move(segment));
+  }
+  detail["segments"] = std::move(list);
   return detail;
 }
 

@@ -14,8 +14,9 @@ namespace mocarc::service {
 nlohmann::json clip_json(const store::ClipRecord& clip);
 
 // clip_json and everything else the archive records of the clip: its skeleton id, source
-// format, hash and size, duration, ratio, bytes_per_second, ingest time. The one place where
-// what a clip's detail holds is decided.
-nlohmann::json clip_detail_json(const store::ClipRecord& clip);
+// format, hash and size, duration, ratio, bytes_per_second, ingest time, and its segments with
+// their models. The one place where what a clip's detail holds is decided.
+nlohmann::json clip_detail_json(const store::ClipRecord& clip,
+                                const std::vector<store::SegmentRecord>& segments);
 
 }  // namespace mocarc::service

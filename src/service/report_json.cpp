@@ -34,7 +34,7 @@ nlohmann::json ranked_clip_json(const store::ClipRecord& c) {
 }
 
 nlohmann::json clip_usage_json(const store::ClipDetail& d) {
-  nlohmann::json j = clip_detail_json(d.record);
+  nlohmann::json j = clip_detail_json(d.record, {});  // segments: the fuller list below
   j["target_use"] = store::target_use(d.record);
   j["header_bytes"] = d.header_bytes;
   j["metadata_bytes"] = d.metadata_bytes;

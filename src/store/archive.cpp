@@ -891,6 +891,47 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
   return payload;
 }
 
+Result<std::vector<SegmentRecord>> Archive::clip_segments(std::int64_t clip_id) {
+  const Connection c{db_, path_};
+  const std::string doing = "reading the segments of clip " + std::to_string(clip_id);
+  auto exists = Statement::prepare(c, "SELECT 1 FROM clips WHERE id = ?1", doing);
+  if (!exists) return exists.error();
+  exists->bind(1, clip_id);
+  auto found = exists->step();
+  if (!found) return found.error();
+  if (!*found)
+    return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+  auto q = Statement::prepare(
+      c,
+      "SELECT s.first_frame, s.frame_count, s.variant, s.model_id, m.content_hash, m.components,"
+      " length(m.payload), (SELECT COUNT(DISTINCT o.clip_id) FROM segments o"
+      " WHERE o.model_id = s.model_id)"
+      " FROM segments s LEFT JOIN models m ON m.id = s.model_id WHERE s.clip_id = ?1"
+      " ORDER BY s.first_frame",
+      doing);
+  if (!q) return q.error();
+  q->bind(1, clip_id);
+  std::vector<SegmentRecord> out;
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    SegmentRecord g;
+    g.first_frame = q->column_int64(0);
+    g.frame_count = q->column_int64(1);
+    g.variant = q->column_text(2);
+    if (!q->column_is_null(3)) {
+      g.model_id = q->column_int64(3);
+      g.model_hash = q->column_text(4);
+      g.model_components = static_cast<int>(q->column_int64(5));
+      g.model_bytes = q->column_int64(6);
+      g.model_clips = q->column_int64(7);
+    }
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
 Result<std::vector<StoredModel>> Archive::list_models(std::int64_t limit) {
   const Connection c{db_, path_};
   auto q = Statement::prepare(

@@ -80,6 +80,18 @@ struct NewClip {
   std::vector<NewSegment> segments;
 };
 
+// A clip's segment as stored, with what its model is.
+struct SegmentRecord {
+  std::int64_t first_frame = 0;
+  std::int64_t frame_count = 0;
+  std::string variant;
+  std::optional<std::int64_t> model_id;
+  std::string model_hash;  // content hash, "" without a model
+  int model_components = 0;
+  std::int64_t model_bytes = 0;
+  std::int64_t model_clips = 0;  // clips with a segment on that model
+};
+
 struct StoredModel {
   std::int64_t id = 0;
   std::string content_hash;
@@ -360,6 +372,9 @@ class Archive {
   Result<std::vector<BlockSpan>> block_spans(std::int64_t clip_id);
 
   Status remove_clip(std::int64_t clip_id);
+
+  // The clip's segments in frame order, with their models (kNotFound for an unknown clip).
+  Result<std::vector<SegmentRecord>> clip_segments(std::int64_t clip_id);
 
   // Stored models, most used first (by the number of clips using them), at most `limit`: what
   // an ingest offers its encoders for reuse.

@@ -204,6 +204,18 @@ TEST_F(ServerTest, ClipDetailByIdAndByNameWithSlashes) {
     }
     EXPECT_GT(clip["max_err"].get<double>(), 0.0);
     EXPECT_LE(clip["max_err"].get<double>(), clip["error_target"].get<double>());
+    // Its segments cover the clip, each with the model it uses.
+    ASSERT_TRUE(clip["segments"].is_array()) << res->body;
+    ASSERT_FALSE(clip["segments"].empty());
+    std::int64_t next = 0;
+    for (const json& segment : clip["segments"]) {
+      EXPECT_EQ(segment["first_frame"], next);
+      next += segment["frame_count"].get<std::int64_t>();
+      ASSERT_TRUE(segment["model"].is_object()) << segment.dump();
+      EXPECT_EQ(segment["model"]["content_hash"].get<std::string>().size(), 32u);
+      EXPECT_GE(segment["model"]["clips"].get<std::int64_t>(), 1);
+    }
+    EXPECT_EQ(next, 344);
   }
 }
 
