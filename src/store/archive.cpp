@@ -362,6 +362,22 @@ Status delete_orphans(const Connection& c, std::set<std::int64_t> skeleton_ids,
   return Status::success();
 }
 
+// A model row selected as (id, content_hash, topology_hash, components, checksum, payload),
+// its checksum checked.
+Result<StoredModel> read_model_row(const Statement& q, const std::string& where) {
+  StoredModel m;
+  m.id = q.column_int64(0);
+  m.content_hash = q.column_text(1);
+  m.topology_hash = q.column_text(2);
+  m.components = static_cast<int>(q.column_int64(3));
+  const ByteView blob = q.column_blob(5);
+  if (checksum64(blob) != from_sql_bits(q.column_int64(4))) {
+    return corrupt(where + "model " + std::to_string(m.id) + ": stored checksum mismatch");
+  }
+  m.payload.assign(blob.begin(), blob.end());
+  return m;
+}
+
 // The id of a model with this content, stored now if it is new.
 Result<std::int64_t> store_model(const Connection& c, const NewModel& m, std::int64_t skeleton_id,
                                  const std::string& label) {
@@ -845,17 +861,9 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
       auto row = q->step();
       if (!row) return row.error();
       if (!*row) break;
-      StoredModel m;
-      m.id = q->column_int64(0);
-      m.content_hash = q->column_text(1);
-      m.topology_hash = q->column_text(2);
-      m.components = static_cast<int>(q->column_int64(3));
-      const ByteView blob = q->column_blob(5);
-      if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
-        return corrupt(where + ": model " + std::to_string(m.id) + ": stored checksum mismatch");
-      }
-      m.payload.assign(blob.begin(), blob.end());
-      payload.models.push_back(std::move(m));
+      auto m = read_model_row(*q, where + ": ");
+      if (!m) return m.error();
+      payload.models.push_back(std::move(*m));
     }
   }
   if (count == 0) return payload;
@@ -948,17 +956,9 @@ Result<std::vector<StoredModel>> Archive::list_models(std::int64_t limit) {
     auto row = q->step();
     if (!row) return row.error();
     if (!*row) break;
-    StoredModel m;
-    m.id = q->column_int64(0);
-    m.content_hash = q->column_text(1);
-    m.topology_hash = q->column_text(2);
-    m.components = static_cast<int>(q->column_int64(3));
-    const ByteView blob = q->column_blob(5);
-    if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
-      return corrupt("model " + std::to_string(m.id) + ": stored checksum mismatch");
-    }
-    m.payload.assign(blob.begin(), blob.end());
-    out.push_back(std::move(m));
+    auto m = read_model_row(*q, "");
+    if (!m) return m.error();
+    out.push_back(std::move(*m));
   }
   return out;
 }

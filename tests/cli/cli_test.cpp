@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "app.h"
+#include "cli/cli_run.h"
 #include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "store/archive.h"
@@ -20,20 +21,6 @@ namespace mocarc::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int status;
-  std::string out, err;
-};
-
-CliRun mocarc(std::vector<std::string> args) {
-  args.insert(args.begin(), "mocarc");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int status = run(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {status, out.str(), err.str()};
-}
 
 class CliTest : public ::testing::Test {
  protected:

@@ -5,26 +5,13 @@
 #include <sstream>
 
 #include "app.h"
+#include "cli/cli_run.h"
 #include "support/test_support.h"
 
 namespace mocarc::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int status;
-  std::string out, err;
-};
-
-CliRun mocarc(std::vector<std::string> args) {
-  args.insert(args.begin(), "mocarc");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int status = run(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {status, out.str(), err.str()};
-}
 
 class IngestCommand : public ::testing::Test {
  protected:

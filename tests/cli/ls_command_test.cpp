@@ -5,26 +5,13 @@
 #include <sstream>
 
 #include "app.h"
+#include "cli/cli_run.h"
 #include "support/test_support.h"
 
 namespace mocarc::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct LsRun {
-  int status;
-  std::string out, err;
-};
-
-LsRun mocarc(std::vector<std::string> args) {
-  args.insert(args.begin(), "mocarc");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int status = run(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {status, out.str(), err.str()};
-}
 
 class LsFilterTest : public ::testing::Test {
  protected:
@@ -34,12 +21,12 @@ class LsFilterTest : public ::testing::Test {
     fs::copy_file(test::data_file("05_01.bvh"), dir / "src" / "cmu" / "05_01.bvh");
     fs::copy_file(test::data_file("dataset-1_dash_normal_001.bvh"), dir / "src" / "dash.bvh");
     db = (dir / "a.db").string();
-    const LsRun in = mocarc({"ingest", "--db", db, (dir / "src").string()});
+    const CliRun in = mocarc({"ingest", "--db", db, (dir / "src").string()});
     ASSERT_EQ(in.status, 0) << in.err;
   }
   std::vector<std::string> names(std::vector<std::string> flags) {
     flags.insert(flags.begin(), {"ls", "--db", db, "--json"});
-    const LsRun ls = mocarc(flags);
+    const CliRun ls = mocarc(flags);
     EXPECT_EQ(ls.status, 0) << ls.err;
     std::vector<std::string> out;
     for (const auto& c : nlohmann::json::parse(ls.out)) out.push_back(c["name"]);
@@ -62,10 +49,10 @@ TEST_F(LsFilterTest, FiltersNarrowTheList) {
   const auto dash =
       nlohmann::json::parse(mocarc({"ls", "--db", db, "--json", "--name", "dash"}).out);
   ASSERT_EQ(dash.size(), 1u);
-  const LsRun by_skeleton = mocarc({"ls", "--db", db, "--skeleton", "999"});
+  const CliRun by_skeleton = mocarc({"ls", "--db", db, "--skeleton", "999"});
   EXPECT_EQ(by_skeleton.status, 0);
   // The table keeps its header line and shows only the matches.
-  const LsRun table = mocarc({"ls", "--db", db, "--name", "cmu/*"});
+  const CliRun table = mocarc({"ls", "--db", db, "--name", "cmu/*"});
   ASSERT_EQ(table.status, 0) << table.err;
   EXPECT_NE(table.out.find("cmu/05_01"), std::string::npos);
   EXPECT_EQ(table.out.find("dash"), std::string::npos);
@@ -80,12 +67,12 @@ TEST_F(LsFilterTest, BadValuesAreUsageErrors) {
   for (const auto& flags : bad) {
     std::vector<std::string> args = {"ls", "--db", db};
     args.insert(args.end(), flags.begin(), flags.end());
-    const LsRun ls = mocarc(args);
+    const CliRun ls = mocarc(args);
     EXPECT_EQ(ls.status, 2) << flags[0] << ": " << ls.err;
     EXPECT_NE(ls.err.find(flags[0]), std::string::npos) << ls.err;
     EXPECT_TRUE(ls.out.empty());
   }
-  const LsRun unknown = mocarc({"ls", "--db", db, "--collection", "nosuch"});
+  const CliRun unknown = mocarc({"ls", "--db", db, "--collection", "nosuch"});
   EXPECT_EQ(unknown.status, 3) << unknown.err;
 }
 
