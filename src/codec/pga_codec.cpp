@@ -320,6 +320,7 @@ struct Header {
   double frame_time_s = 0.0;
   std::vector<std::string> model_hashes;
   std::vector<Params> segments;
+  std::vector<int> components;  // per segment, format 2: how many of its model's it uses
 };
 
 // Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
@@ -580,7 +581,7 @@ Result<Header> read_header_v2(ByteReader& r, const SkeletonLayout& l,
     next += p.frame_count;
     if (next > frames)
       return corrupt("segments run past the clip's " + std::to_string(frames) + " frames");
-    p.quantised.variances.resize(k);  // the component count, until the model is attached
+    h.components.push_back(static_cast<int>(k));
     h.segments.push_back(std::move(p));
   }
   if (next != frames)
@@ -608,8 +609,9 @@ Status attach_models(Header& h, std::span<const ModelRef> models, const Skeleton
                      " joints, the skeleton " + std::to_string(l.governed.size()));
     parsed.push_back(std::move(*q));
   }
-  for (Params& p : h.segments) {
-    const int k = static_cast<int>(p.quantised.variances.size());
+  for (std::size_t s = 0; s < h.segments.size(); ++s) {
+    Params& p = h.segments[s];
+    const int k = h.components[s];
     if (p.model_index < 0) {
       set_model(p, QuantisedPoseModel{}, l.governed);
       continue;

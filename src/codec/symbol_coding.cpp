@@ -7,14 +7,6 @@
 
 namespace mocarc::codec {
 
-void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
-  ByteWriter raw;
-  for (std::int32_t s : symbols) raw.svarint(s);
-  const Bytes packed = raw.size() == 0 ? Bytes{} : zstd_compress(raw.buffer(), zstd_level);
-  out.varint(packed.size());
-  out.bytes(packed);
-}
-
 namespace {
 
 constexpr std::uint8_t kZstdMagic[4] = {0x28, 0xB5, 0x2F, 0xFD};  // 0xFD2FB528, little-endian
@@ -41,6 +33,14 @@ Status parse_varints(ByteView raw, std::size_t count, std::vector<std::int32_t>&
 }
 
 }  // namespace
+
+void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+  ByteWriter raw;
+  for (std::int32_t s : symbols) raw.svarint(s);
+  const Bytes packed = raw.size() == 0 ? Bytes{} : zstd_compress(raw.buffer(), zstd_level);
+  out.varint(packed.size());
+  out.bytes(packed);
+}
 
 void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
   ByteWriter raw;
@@ -86,22 +86,7 @@ Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>
   // A 32-bit zigzag varint takes at most 5 bytes.
   auto raw = zstd_decompress(packed, count * 5, what);
   if (!raw) return raw.error();
-  ByteReader r(*raw, std::string(what));
-  for (std::size_t i = 0; i < count; ++i) {
-    std::int64_t v = 0;
-    if (!r.svarint(v)) return r.error();
-    if (v < std::numeric_limits<std::int32_t>::min() ||
-        v > std::numeric_limits<std::int32_t>::max()) {
-      r.fail("symbol out of range");
-      return r.error();
-    }
-    symbols[i] = static_cast<std::int32_t>(v);
-  }
-  if (!r.at_end()) {
-    r.fail("trailing bytes after " + std::to_string(count) + " symbols");
-    return r.error();
-  }
-  return Status::success();
+  return parse_varints(*raw, count, symbols, what);
 }
 
 }  // namespace mocarc::codec
