@@ -12,6 +12,7 @@
 #include "core/blob.h"
 #include "core/hash.h"
 #include "store/archive.h"
+#include "store/store_fixtures.h"
 #include "support/test_support.h"
 
 namespace mocarc::store {
@@ -21,30 +22,8 @@ using motion::ChannelType;
 using motion::Joint;
 using motion::Skeleton;
 
-// A chain of `joints` joints; `stretch` changes the offsets, so a different definition.
-Skeleton chain(int joints, double stretch = 1.0) {
-  Skeleton s;
-  for (int i = 0; i < joints; ++i) {
-    Joint j;
-    j.name = "joint" + std::to_string(i);
-    j.parent = i - 1;
-    j.offset = Eigen::Vector3d(0.0, stretch * i, 0.5);
-    if (i == 0) {
-      j.channels = {ChannelType::kXposition, ChannelType::kYposition, ChannelType::kZposition};
-    }
-    j.channels.insert(j.channels.end(),
-                      {ChannelType::kZrotation, ChannelType::kYrotation, ChannelType::kXrotation});
-    s.joints.push_back(j);
-  }
-  s.joints.back().end_site = Eigen::Vector3d(0.0, 1.0, 0.0);
-  return s;
-}
-
-Bytes framed(BlobKind kind, std::size_t size, std::uint8_t seed) {
-  Bytes payload(size);
-  for (std::size_t i = 0; i < size; ++i) payload[i] = static_cast<std::uint8_t>(seed + 7 * i);
-  return frame_blob(kind, 1, payload);
-}
+using testing::chain_skeleton;
+using testing::framed;
 
 NewModel model(std::size_t size, std::uint8_t seed) {
   NewModel m;
@@ -130,7 +109,7 @@ class ArchiveReport : public ::testing::Test {
   }
   // Three collections over two skeletons, with clips of different lengths and targets.
   void fill() {
-    const Skeleton small = chain(4), large = chain(9, 2.0);
+    const Skeleton small = chain_skeleton(4), large = chain_skeleton(9, 2.0);
     NewClip a = clip_of("cmu", "walk", large, 40);
     NewClip b = clip_of("cmu", "run", large, 25);
     b.record.max_err = 0.45;  // 0.9 of its tolerance
@@ -194,7 +173,7 @@ TEST_F(ArchiveReport, PartsAddUpToTheFileSizeAfterACheckpoint) {
 TEST_F(ArchiveReport, PartsStillAddUpWithFreePagesAndAPendingWal) {
   fill();
   // Removing a large clip frees pages; the WAL holds the change until a checkpoint.
-  NewClip big = clip_of("cmu", "long", chain(9, 2.0), 3000);
+  NewClip big = clip_of("cmu", "long", chain_skeleton(9, 2.0), 3000);
   const std::int64_t big_id = insert_or_die(*archive_, big);
   reopen();
   ASSERT_TRUE(archive_->remove_clip(big_id).ok());
@@ -324,7 +303,7 @@ TEST_F(ArchiveReport, TopAndWorstClipsAndErrorDistributions) {
 
 // Clips whose NewClip names the same model content share one stored model.
 TEST_F(ArchiveReport, ModelSharingFiguresAndAClipsDetail) {
-  const Skeleton s = chain(6);
+  const Skeleton s = chain_skeleton(6);
   const NewModel walk = model(300, 1), turn = model(120, 2), own = model(200, 3);
   NewClip a = clip_of("cmu", "walk_a", s, 30);
   a.models = {walk};
@@ -481,13 +460,13 @@ TEST_F(ArchiveReport, UnknownClipDetailIsNotFound) {
   EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
   EXPECT_NE(r.error().message.find("987654"), std::string::npos);
   // The read transaction was closed: the archive still takes writes.
-  insert_or_die(*archive_, clip_of("cmu", "after", chain(3), 5));
+  insert_or_die(*archive_, clip_of("cmu", "after", chain_skeleton(3), 5));
 }
 
 TEST(ArchiveReportMemory, AnArchiveInMemoryHasNoFileAndNoOverhead) {
   auto archive = Archive::open(":memory:");
   ASSERT_TRUE(archive.ok()) << archive.error().message;
-  insert_or_die(**archive, clip_of("cmu", "a", chain(3), 20));
+  insert_or_die(**archive, clip_of("cmu", "a", chain_skeleton(3), 20));
   const StorageReport r = report_or_die(**archive);
   EXPECT_EQ(r.db_file_bytes, 0);
   EXPECT_EQ(r.sqlite_overhead_bytes, 0);

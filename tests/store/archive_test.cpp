@@ -12,6 +12,7 @@
 #include "core/blob.h"
 #include "core/hash.h"
 #include "store/migrations.h"
+#include "store/store_fixtures.h"
 #include "support/test_support.h"
 
 namespace mocarc::store {
@@ -21,30 +22,8 @@ using motion::ChannelType;
 using motion::Joint;
 using motion::Skeleton;
 
-// A chain of `joints` joints; `stretch` changes the offsets, so a different definition.
-Skeleton make_skeleton(int joints, double stretch = 1.0) {
-  Skeleton s;
-  for (int i = 0; i < joints; ++i) {
-    Joint j;
-    j.name = "joint" + std::to_string(i);
-    j.parent = i - 1;
-    j.offset = Eigen::Vector3d(0.0, stretch * i, 0.5);
-    if (i == 0) {
-      j.channels = {ChannelType::kXposition, ChannelType::kYposition, ChannelType::kZposition};
-    }
-    j.channels.insert(j.channels.end(),
-                      {ChannelType::kZrotation, ChannelType::kYrotation, ChannelType::kXrotation});
-    s.joints.push_back(j);
-  }
-  s.joints.back().end_site = Eigen::Vector3d(0.0, 1.0, 0.0);
-  return s;
-}
-
-Bytes framed(BlobKind kind, std::size_t size, std::uint8_t seed) {
-  Bytes payload(size);
-  for (std::size_t i = 0; i < size; ++i) payload[i] = static_cast<std::uint8_t>(seed + 7 * i);
-  return frame_blob(kind, 1, payload);
-}
+using testing::chain_skeleton;
+using testing::framed;
 
 NewBlock make_block(std::string stream, std::int64_t first, std::int64_t count,
                     std::size_t size = 40) {
@@ -194,7 +173,7 @@ TEST(ArchiveOpen, ReopenIsIdempotentAndKeepsData) {
   {
     auto archive = open_or_die(path);
     ASSERT_TRUE(archive);
-    id = insert_or_die(*archive, make_clip("cmu", "07_01", make_skeleton(4)));
+    id = insert_or_die(*archive, make_clip("cmu", "07_01", chain_skeleton(4)));
   }
   std::int64_t objects = 0;
   {
@@ -315,7 +294,7 @@ INSTANTIATE_TEST_SUITE_P(MemoryAndFile, ArchiveClips, ::testing::Bool(),
                          [](const auto& info) { return info.param ? "File" : "Memory"; });
 
 TEST_P(ArchiveClips, InsertThenFindReturnsTheRecord) {
-  const NewClip clip = make_clip("cmu", "subject/07_01", make_skeleton(5));
+  const NewClip clip = make_clip("cmu", "subject/07_01", chain_skeleton(5));
   const std::int64_t id = insert_or_die(*archive_, clip);
   ASSERT_GT(id, 0);
 
@@ -361,7 +340,7 @@ TEST_P(ArchiveClips, InsertThenFindReturnsTheRecord) {
 }
 
 TEST_P(ArchiveClips, ListIsOrderedByCollectionThenNameAndFilters) {
-  const Skeleton s = make_skeleton(3);
+  const Skeleton s = chain_skeleton(3);
   insert_or_die(*archive_, make_clip("zeta", "b", s));
   insert_or_die(*archive_, make_clip("alpha", "c", s));
   insert_or_die(*archive_, make_clip("zeta", "a", s));
@@ -389,7 +368,7 @@ TEST_P(ArchiveClips, ListIsOrderedByCollectionThenNameAndFilters) {
 }
 
 TEST_P(ArchiveClips, ResolveByIdOrNameAndReportsAmbiguity) {
-  const Skeleton s = make_skeleton(3);
+  const Skeleton s = chain_skeleton(3);
   const std::int64_t a = insert_or_die(*archive_, make_clip("cmu", "walk", s));
   const std::int64_t b = insert_or_die(*archive_, make_clip("xia", "walk", s));
   const std::int64_t run = insert_or_die(*archive_, make_clip("cmu", "run/fast", s));
@@ -426,7 +405,7 @@ TEST_P(ArchiveClips, ResolveByIdOrNameAndReportsAmbiguity) {
 }
 
 TEST_P(ArchiveClips, LoadReturnsOnlyBlocksOverlappingTheRange) {
-  const NewClip clip = make_clip("cmu", "07_01", make_skeleton(4));
+  const NewClip clip = make_clip("cmu", "07_01", chain_skeleton(4));
   const std::int64_t id = insert_or_die(*archive_, clip);
 
   auto spans = [](const ClipPayload& p) {
@@ -478,9 +457,9 @@ TEST_P(ArchiveClips, LoadReturnsOnlyBlocksOverlappingTheRange) {
 }
 
 TEST_P(ArchiveClips, IdenticalSkeletonsAreStoredOnce) {
-  const std::int64_t a = insert_or_die(*archive_, make_clip("cmu", "a", make_skeleton(4)));
-  const std::int64_t b = insert_or_die(*archive_, make_clip("xia", "b", make_skeleton(4)));
-  const std::int64_t c = insert_or_die(*archive_, make_clip("cmu", "c", make_skeleton(4, 2.0)));
+  const std::int64_t a = insert_or_die(*archive_, make_clip("cmu", "a", chain_skeleton(4)));
+  const std::int64_t b = insert_or_die(*archive_, make_clip("xia", "b", chain_skeleton(4)));
+  const std::int64_t c = insert_or_die(*archive_, make_clip("cmu", "c", chain_skeleton(4, 2.0)));
   auto ra = archive_->resolve_clip(std::to_string(a));
   auto rb = archive_->resolve_clip(std::to_string(b));
   auto rc = archive_->resolve_clip(std::to_string(c));
@@ -491,15 +470,15 @@ TEST_P(ArchiveClips, IdenticalSkeletonsAreStoredOnce) {
   ASSERT_TRUE(report.ok()) << report.error().message;
   EXPECT_EQ(report->skeletons, 2);
   EXPECT_EQ(report->skeleton_bytes,
-            static_cast<std::int64_t>(make_skeleton(4).serialize().size() +
-                                      make_skeleton(4, 2.0).serialize().size()));
+            static_cast<std::int64_t>(chain_skeleton(4).serialize().size() +
+                                      chain_skeleton(4, 2.0).serialize().size()));
 }
 
 TEST_P(ArchiveClips, ExistingNameIsAConflictUnlessReplaced) {
-  NewClip first = make_clip("cmu", "07_01", make_skeleton(4));
+  NewClip first = make_clip("cmu", "07_01", chain_skeleton(4));
   const std::int64_t old_id = insert_or_die(*archive_, first);
 
-  NewClip second = make_clip("cmu", "07_01", make_skeleton(6, 3.0), 40);
+  NewClip second = make_clip("cmu", "07_01", chain_skeleton(6, 3.0), 40);
   second.blocks = {make_block("z", 0, 40, 100)};
   auto conflict = archive_->insert_clip(second, /*replace=*/false);
   ASSERT_FALSE(conflict.ok());
@@ -538,7 +517,7 @@ TEST_P(ArchiveClips, ExistingNameIsAConflictUnlessReplaced) {
 }
 
 TEST_P(ArchiveClips, ReplacingWithTheSameSkeletonKeepsIt) {
-  const Skeleton s = make_skeleton(4);
+  const Skeleton s = chain_skeleton(4);
   insert_or_die(*archive_, make_clip("cmu", "07_01", s));
   const std::int64_t id = insert_or_die(*archive_, make_clip("cmu", "07_01", s), true);
   auto loaded = archive_->load_clip(id, 0, 10);
@@ -551,7 +530,7 @@ TEST_P(ArchiveClips, ReplacingWithTheSameSkeletonKeepsIt) {
 }
 
 TEST_P(ArchiveClips, RemoveDeletesTheClipAndWhatOnlyItUsed) {
-  const Skeleton shared = make_skeleton(4);
+  const Skeleton shared = chain_skeleton(4);
   const std::int64_t a = insert_or_die(*archive_, make_clip("cmu", "a", shared));
   const std::int64_t b = insert_or_die(*archive_, make_clip("xia", "b", shared));
 
@@ -581,10 +560,10 @@ TEST_P(ArchiveClips, RemoveDeletesTheClipAndWhatOnlyItUsed) {
 
 TEST_P(ArchiveClips, ReportTotalsAddUp) {
   // Two clips share one skeleton (its bytes split between them), one has its own.
-  const Skeleton shared = make_skeleton(5);
+  const Skeleton shared = chain_skeleton(5);
   insert_or_die(*archive_, make_clip("cmu", "a", shared, 25));
   insert_or_die(*archive_, make_clip("cmu", "b", shared, 25));
-  NewClip other = make_clip("bandai", "c", make_skeleton(7, 2.0), 60);
+  NewClip other = make_clip("bandai", "c", chain_skeleton(7, 2.0), 60);
   other.blocks = {make_block("a", 0, 30, 33), make_block("a", 30, 30, 17),
                   make_block("c", 0, 60, 91)};
   insert_or_die(*archive_, other);
@@ -666,15 +645,15 @@ TEST_P(ArchiveClips, ReportTotalsAddUp) {
 }
 
 TEST_P(ArchiveClips, VerifyOfAHealthyArchiveFindsNothing) {
-  insert_or_die(*archive_, make_clip("cmu", "a", make_skeleton(4)));
-  insert_or_die(*archive_, make_clip("cmu", "b", make_skeleton(4)));
+  insert_or_die(*archive_, make_clip("cmu", "a", chain_skeleton(4)));
+  insert_or_die(*archive_, make_clip("cmu", "b", chain_skeleton(4)));
   auto problems = archive_->verify_storage();
   ASSERT_TRUE(problems.ok()) << problems.error().message;
   for (const VerifyProblem& p : *problems) ADD_FAILURE() << p.where << ": " << p.what;
 }
 
 TEST_P(ArchiveClips, InvalidBlobsAreRefused) {
-  NewClip bad_header = make_clip("cmu", "a", make_skeleton(4));
+  NewClip bad_header = make_clip("cmu", "a", chain_skeleton(4));
   bad_header.header = {1, 2, 3};
   auto header = archive_->insert_clip(bad_header, false);
   ASSERT_FALSE(header.ok());
@@ -682,7 +661,7 @@ TEST_P(ArchiveClips, InvalidBlobsAreRefused) {
   EXPECT_NE(header.error().message.find("cmu/a: header"), std::string::npos)
       << header.error().message;
 
-  NewClip bad_block = make_clip("cmu", "a", make_skeleton(4));
+  NewClip bad_block = make_clip("cmu", "a", chain_skeleton(4));
   bad_block.blocks[2].payload[kBlobHeaderBytes + 1] ^= 0x10;  // breaks the framing checksum
   auto block = archive_->insert_clip(bad_block, false);
   ASSERT_FALSE(block.ok());
@@ -693,18 +672,18 @@ TEST_P(ArchiveClips, InvalidBlobsAreRefused) {
 
 TEST_P(ArchiveClips, InsertFailingMidwayLeavesNothingBehind) {
   // A clip already there must survive a failed insert and a failed replace untouched.
-  const std::int64_t kept = insert_or_die(*archive_, make_clip("cmu", "kept", make_skeleton(3)));
+  const std::int64_t kept = insert_or_die(*archive_, make_clip("cmu", "kept", chain_skeleton(3)));
   auto before = archive_->report();
   ASSERT_TRUE(before.ok());
 
   // New collection, new skeleton, two good blocks stored, then a bad one.
-  NewClip failing = make_clip("fresh", "x", make_skeleton(9, 4.0));
+  NewClip failing = make_clip("fresh", "x", chain_skeleton(9, 4.0));
   failing.blocks.push_back(make_block("a", 25, 5));
   failing.blocks.back().payload.resize(10);  // truncated framing
   ASSERT_FALSE(archive_->insert_clip(failing, false).ok());
 
   // The same failure while replacing "kept": the old clip stays.
-  NewClip failing_replace = make_clip("cmu", "kept", make_skeleton(9, 4.0));
+  NewClip failing_replace = make_clip("cmu", "kept", chain_skeleton(9, 4.0));
   failing_replace.blocks = failing.blocks;
   ASSERT_FALSE(archive_->insert_clip(failing_replace, true).ok());
 
@@ -723,10 +702,10 @@ TEST_P(ArchiveClips, InsertFailingMidwayLeavesNothingBehind) {
   EXPECT_EQ(fresh.error().code, ErrorCode::kNotFound);
   auto still = archive_->load_clip(kept, 0, 100);
   ASSERT_TRUE(still.ok()) << still.error().message;
-  EXPECT_EQ(still->skeleton, make_skeleton(3));
+  EXPECT_EQ(still->skeleton, chain_skeleton(3));
   EXPECT_EQ(still->blocks.size(), 4u);
   // The archive still takes writes: no transaction was left open.
-  insert_or_die(*archive_, make_clip("fresh", "y", make_skeleton(3)));
+  insert_or_die(*archive_, make_clip("fresh", "y", chain_skeleton(3)));
 
   if (GetParam()) {
     archive_.reset();
@@ -745,8 +724,8 @@ class ArchiveFile : public ::testing::Test {
     path_ = dir_ / "archive.db";
     archive_ = open_or_die(path_);
     ASSERT_TRUE(archive_);
-    id_ = insert_or_die(*archive_, make_clip("cmu", "07_01", make_skeleton(4)));
-    insert_or_die(*archive_, make_clip("cmu", "07_02", make_skeleton(4)));
+    id_ = insert_or_die(*archive_, make_clip("cmu", "07_01", chain_skeleton(4)));
+    insert_or_die(*archive_, make_clip("cmu", "07_02", chain_skeleton(4)));
   }
   // Problems whose place mentions `where`.
   std::vector<VerifyProblem> problems_at(const std::string& where) {
@@ -882,7 +861,7 @@ TEST_F(ArchiveFile, ReadersRunWhileAnotherConnectionWrites) {
   // And a second Archive on the same file sees the first one's commits.
   auto second = open_or_die(path_);
   ASSERT_TRUE(second);
-  insert_or_die(*archive_, make_clip("cmu", "07_03", make_skeleton(4)));
+  insert_or_die(*archive_, make_clip("cmu", "07_03", chain_skeleton(4)));
   auto seen = second->find_clip("cmu", "07_03");
   ASSERT_TRUE(seen.ok());
   EXPECT_TRUE(seen->has_value());
@@ -944,7 +923,7 @@ NewClip clip_with_models(const std::string& name, const Skeleton& skeleton,
 }
 
 TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
-  const Skeleton s = make_skeleton(5);
+  const Skeleton s = chain_skeleton(5);
   const std::int64_t a = insert_or_die(*archive_, clip_with_models("a", s, {1, 2}));
   const std::int64_t b = insert_or_die(*archive_, clip_with_models("b", s, {2}));
   auto models = archive_->list_models(10);
@@ -990,7 +969,7 @@ TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
 }
 
 TEST_P(ArchiveClips, ModelsAndSegmentsAreChecked) {
-  const Skeleton s = make_skeleton(5);
+  const Skeleton s = chain_skeleton(5);
   NewClip wrong_hash = clip_with_models("a", s, {1});
   wrong_hash.models[0].content_hash = std::string(32, '0');
   auto r = archive_->insert_clip(wrong_hash, false);
