@@ -16,6 +16,7 @@
 #include "math/pga.h"
 #include "math/pyramid.h"
 #include "math/so3.h"
+#include "motion/error_probe.h"
 #include "motion/euler.h"
 #include "motion/kinematics.h"
 
@@ -28,6 +29,8 @@ constexpr int kMaxPyramidLevels = 10;
 constexpr std::uint32_t kMaxBlockFrames = 4096;
 constexpr std::uint64_t kMaxSegments = 1u << 20;
 constexpr std::uint64_t kMaxHeaderModels = 1u << 16;
+// Rounds of per-joint step raising under a tolerance (each raises a step by 2^(1/4) at most).
+constexpr int kMaxRefinementPasses = 24;
 // Version 1: one segment, the model inside the header, one blob per stream and block.
 // Version 2: segments, models in blobs of their own, one blob per block holding every stream.
 constexpr std::uint16_t kFormatV1 = 1;
@@ -297,11 +300,16 @@ struct Assembler {
       const motion::RotationOrder order = skeleton.rotation_order(j);
       for (std::size_t i = 0; i < n; ++i) {
         Eigen::Quaterniond& q = clip.frame_rotations(first + i)[j];
-        double angles[3];
-        motion::quaternion_to_euler(order, q, angles);
-        q = motion::euler_to_quaternion(order, angles);
+        q = expressible(order, q);
       }
     }
+  }
+
+  static Eigen::Quaterniond expressible(const motion::RotationOrder& order,
+                                        const Eigen::Quaterniond& q) {
+    double angles[3];
+    motion::quaternion_to_euler(order, q, angles);
+    return motion::euler_to_quaternion(order, angles);
   }
 };
 
@@ -794,6 +802,8 @@ struct Source {
 struct Trial {
   std::vector<EncodedBlock> blocks;
   motion::Clip decoded;
+  // When asked for: every frame's local rotations before residuals (frame-major, per joint).
+  std::vector<Eigen::Quaterniond> base_rotations;
   motion::ErrorStats stats;
   std::size_t bytes = 0;
 };
@@ -834,7 +844,9 @@ class Encoder {
   void classify_slots(double threshold);
   Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                     double multiplier) const;
-  Trial trial(const Params& p, int zstd_level, bool want_blocks) const;
+  Trial trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base = false) const;
+  // Under a tolerance: raises rotation steps one joint at a time while every frame stays within.
+  void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
   std::size_t model_bytes(int k) const {
     return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
   }
@@ -1065,7 +1077,7 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
   return p;
 }
 
-Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
+Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base) const {
   Trial out;
   const SkeletonLayout& l = source_.layout;
   const motion::Skeleton& skeleton = source_.skeleton;
@@ -1130,6 +1142,11 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks) const {
       return out;
     }
     assembler.base(s, n, decoded, first);
+    if (keep_base) {
+      const std::size_t J = skeleton.joint_count();
+      out.base_rotations.insert(out.base_rotations.end(), decoded.frame_rotations(first),
+                                decoded.frame_rotations(first) + n * J);
+    }
     if (p.residuals && !l.governed.empty()) {
       Eigen::MatrixXd residual(3 * l.governed.size(), n);
       for (std::size_t i = 0; i < n; ++i) {
@@ -1201,6 +1218,96 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
     }
   }
   return std::make_pair(lo, std::move(*best));
+}
+
+// The bound's steps under one common multiplier leave slack: on most joints the actual error
+// falls well short of the share the bound gave it. Each rotation step (the root's and every
+// governed joint's residual step) is raised by 2^(1/4) at a time, one joint at a time in turns,
+// for as long as every frame stays within the tolerance; a joint that misses once keeps its
+// step. A joint's decoded rotations depend on its own step only (the residual pyramid codes
+// each component alone), so each try re-quantises one joint and measures only the points below
+// it (motion/error_probe.h).
+void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const {
+  if (target.kind != ErrorTargetKind::kTolerance || !p.residuals) return;
+  const Trial start = trial(p, 0, false, true);
+  if (!passes(start.stats, target)) return;
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const motion::Clip& original = source_.clip;
+  const SkeletonLayout& l = source_.layout;
+  const std::size_t F = p.frame_count;
+  const std::size_t J = skeleton.joint_count();
+  motion::ErrorProbe probe(skeleton, *source_.meter, start.decoded);
+  const bool root_subset =
+      std::find(l.subset_joints.begin(), l.subset_joints.end(), 0) != l.subset_joints.end();
+  std::vector<Eigen::Quaterniond> rotations(F);
+  // Joint `joint`'s decoded rotations at `step`; false if the pyramid fails.
+  auto decode_with = [&](int joint, double step) {
+    for (std::size_t first = 0; first < F; first += p.block_frames) {
+      const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
+      const math::PyramidQuantisation quantisation =
+          unit_quantisation(n, joint == 0 ? step : 1.0, p.dropped_levels);
+      math::QuantisedPyramid q;
+      if (joint == 0) {
+        std::vector<Eigen::Quaterniond> root;
+        if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
+                                      quantisation, &q, &root)) {
+          return false;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+          rotations[first + i] =
+              root_subset ? Assembler::expressible(skeleton.rotation_order(0), root[i]) : root[i];
+        }
+        continue;
+      }
+      Eigen::MatrixXd residual(3, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        residual.col(i) = math::so3_log_at(start.base_rotations[(first + i) * J + joint],
+                                           original.frame_rotations(first + i)[joint]);
+      }
+      const std::vector<double> steps(3, step);
+      Eigen::MatrixXd recon;
+      if (!math::encode_closed_loop(normalised(residual, steps), quantisation, &q, &recon)) {
+        return false;
+      }
+      denormalise(recon, steps);
+      const motion::RotationOrder order = skeleton.rotation_order(joint);
+      const bool subset = order.count == 1 || order.count == 2;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::Quaterniond r = start.base_rotations[(first + i) * J + joint] *
+                                     math::so3_exp(Eigen::Vector3d(recon.col(i)));
+        rotations[first + i] = subset ? Assembler::expressible(order, r) : r;
+      }
+    }
+    return true;
+  };
+  struct Tunable {
+    int joint;
+    double* step;
+  };
+  std::vector<Tunable> tunables;
+  if (skeleton.rotation_order(0).count > 0) tunables.push_back({0, &p.root_rotation_step});
+  for (std::size_t g = 0; g < l.governed.size(); ++g) {
+    const int j = l.governed[g];
+    if (rotation_scalable_[j]) tunables.push_back({j, &p.residual_steps[g]});
+  }
+  const double factor = std::pow(2.0, 0.25);
+  std::vector<bool> settled(tunables.size(), false);
+  for (int pass = 0; pass < kMaxRefinementPasses; ++pass) {
+    bool raised = false;
+    for (std::size_t t = 0; t < tunables.size(); ++t) {
+      if (settled[t]) continue;
+      const Tunable& u = tunables[t];
+      const double step = stored(*u.step * factor);
+      if (decode_with(u.joint, step) && probe.within(u.joint, rotations, target.value)) {
+        probe.set(u.joint, rotations);
+        *u.step = step;
+        raised = true;
+      } else {
+        settled[t] = true;
+      }
+    }
+    if (!raised) break;
+  }
 }
 
 Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
@@ -1277,7 +1384,8 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
   auto try_candidate = [&](const Candidate& c) {
     auto found = search(c.variant, c.k, c.residuals, target);
     if (!found) return false;
-    const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
+    Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
+    if (options_.refine_steps) refine_rotation_steps(p, target);
     const Trial sized = trial(p, options_.search_zstd_level, false);
     const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
     if (bytes >= best_bytes || !passes(sized.stats, target)) return false;

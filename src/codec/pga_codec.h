@@ -56,6 +56,9 @@ struct PgaOptions {
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
   double new_model_weight = 0.5;
+  // Under a tolerance, raise each joint's rotation step on its own while every frame stays
+  // within it (after the common multiplier's search).
+  bool refine_steps = true;
   // Cut long clips at behaviour changes (otherwise one segment per clip).
   bool segment = true;
   SegmentationOptions segmentation;

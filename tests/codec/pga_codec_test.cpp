@@ -317,3 +317,34 @@ TEST(PgaCodec, SegmentedClipDecodesSeamlesslyAcrossItsBoundary) {
 
 }  // namespace
 }  // namespace mocarc::codec
+
+namespace mocarc::codec {
+namespace {
+
+std::size_t total_bytes(const EncodedClip& e) {
+  std::size_t bytes = e.header.size();
+  for (const EncodedBlock& b : e.blocks) bytes += b.payload.size();
+  for (const EncodedModel& m : e.models) bytes += m.payload.size();
+  return bytes;
+}
+
+TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
+  PgaOptions plain;
+  plain.refine_steps = false;
+  const PgaCodec unrefined(plain);
+  const PgaCodec refined;  // the default raises steps joint by joint
+  for (const auto& [file, t] :
+       {std::pair{"02_01.bvh", 0.177}, std::pair{"dataset-1_walk_normal_002.bvh", 1.0}}) {
+    const io::MotionFile m = load(file);
+    const ErrorTarget target{ErrorTargetKind::kTolerance, t};
+    auto before = unrefined.encode(m.skeleton, m.clip, target);
+    auto after = refined.encode(m.skeleton, m.clip, target);
+    ASSERT_TRUE(before.ok() && after.ok()) << file;
+    EXPECT_LT(total_bytes(*after), total_bytes(*before)) << file;
+    const auto stats = motion::measure_error(m.skeleton, m.clip, decode_all(refined, m, *after));
+    EXPECT_LE(stats.max_err, t) << file;
+  }
+}
+
+}  // namespace
+}  // namespace mocarc::codec

@@ -1,0 +1,131 @@
+#include "motion/error_probe.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mocarc::motion {
+
+ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, const Clip& decoded)
+    : original_(original),
+      decoded_(decoded),
+      joints_(skeleton.joint_count()),
+      points_(original.point_count()) {
+  parent_.resize(joints_);
+  offset_.resize(joints_);
+  translated_slot_.assign(joints_, -1);
+  end_site_point_.assign(joints_, -1);
+  end_site_offset_.assign(joints_, Eigen::Vector3d::Zero());
+  int slot = 0, end_sites = 0;
+  for (int j = 0; j < joints_; ++j) {
+    parent_[j] = skeleton.joints[j].parent;
+    offset_[j] = skeleton.joints[j].offset;
+    if (skeleton.has_translation(j)) translated_slot_[j] = slot++;
+    if (skeleton.joints[j].end_site) {
+      end_site_point_[j] = joints_ + end_sites++;
+      end_site_offset_[j] = *skeleton.joints[j].end_site;
+    }
+  }
+  // Parents precede children, so one ascending pass finds every joint's descendants.
+  subtree_.assign(joints_, {});
+  in_subtree_.assign(joints_, std::vector<bool>(points_, false));
+  for (int d = 0; d < joints_; ++d) {
+    for (int a = d; a >= 0; a = parent_[a]) {
+      subtree_[a].push_back(d);
+      in_subtree_[a][d] = true;
+      if (end_site_point_[d] >= 0) in_subtree_[a][end_site_point_[d]] = true;
+    }
+  }
+  const std::size_t frames = std::min(original.frame_count(), decoded.frame_count);
+  decoded_.frame_count = frames;
+  global_rotation_.resize(frames * joints_);
+  global_position_.resize(frames * joints_);
+  point_max_.assign(points_, 0.0);
+  rotation_.resize(joints_);
+  position_.resize(joints_);
+  point_error_.resize(points_);
+  for (std::size_t f = 0; f < frames; ++f) {
+    for (int j = 0; j < joints_; ++j) {
+      if (parent_[j] < 0) subtree_frame(j, f, decoded_.frame_rotations(f)[j]);
+    }
+    std::copy(rotation_.begin(), rotation_.end(), global_rotation_.begin() + f * joints_);
+    std::copy(position_.begin(), position_.end(), global_position_.begin() + f * joints_);
+    for (int p = 0; p < points_; ++p) point_max_[p] = std::max(point_max_[p], point_error_[p]);
+  }
+}
+
+double ErrorProbe::max_err() const {
+  double m = 0.0;
+  for (double e : point_max_) m = std::max(m, e);
+  return m;
+}
+
+// The same operations in the same order as ForwardKinematics, so that the figures match
+// ErrorMeter's to the last bit.
+double ErrorProbe::subtree_frame(int joint, std::size_t f,
+                                 const Eigen::Quaterniond& rotation) const {
+  const Eigen::Quaterniond* local = decoded_.frame_rotations(f);
+  const Eigen::Vector3d* translations = decoded_.frame_translations(f);
+  const Eigen::Quaterniond* cached_rotation = global_rotation_.data() + f * joints_;
+  const Eigen::Vector3d* cached_position = global_position_.data() + f * joints_;
+  double worst = 0.0;
+  for (int d : subtree_[joint]) {
+    const Eigen::Vector3d& t =
+        translated_slot_[d] >= 0 ? translations[translated_slot_[d]] : offset_[d];
+    const Eigen::Quaterniond& r = d == joint ? rotation : local[d];
+    const int p = parent_[d];
+    if (p < 0) {
+      rotation_[d] = r;
+      position_[d] = t;
+    } else {
+      const bool fresh = d != joint;  // a parent inside the subtree was just recomputed
+      const Eigen::Quaterniond& parent_rotation = fresh ? rotation_[p] : cached_rotation[p];
+      const Eigen::Vector3d& parent_position = fresh ? position_[p] : cached_position[p];
+      rotation_[d] = parent_rotation * r;
+      position_[d] = parent_position + parent_rotation * t;
+    }
+    const double e = std::sqrt((original_.position(f, d) - position_[d]).squaredNorm());
+    point_error_[d] = e;
+    worst = std::max(worst, e);
+    if (const int s = end_site_point_[d]; s >= 0) {
+      const Eigen::Vector3d end = position_[d] + rotation_[d] * end_site_offset_[d];
+      const double es = std::sqrt((original_.position(f, s) - end).squaredNorm());
+      point_error_[s] = es;
+      worst = std::max(worst, es);
+    }
+  }
+  return worst;
+}
+
+bool ErrorProbe::within(int joint, std::span<const Eigen::Quaterniond> rotations,
+                        double limit) const {
+  if (joint < 0 || joint >= joints_ || rotations.size() < decoded_.frame_count) return false;
+  for (int p = 0; p < points_; ++p) {
+    if (!in_subtree_[joint][p] && point_max_[p] > limit) return false;
+  }
+  for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
+    if (!(subtree_frame(joint, f, rotations[f]) <= limit)) return false;
+  }
+  return true;
+}
+
+void ErrorProbe::set(int joint, std::span<const Eigen::Quaterniond> rotations) {
+  if (joint < 0 || joint >= joints_ || rotations.size() < decoded_.frame_count) return;
+  const std::vector<int>& subtree = subtree_[joint];
+  for (int p = 0; p < points_; ++p) {
+    if (in_subtree_[joint][p]) point_max_[p] = 0.0;
+  }
+  for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
+    decoded_.frame_rotations(f)[joint] = rotations[f];
+    subtree_frame(joint, f, rotations[f]);
+    for (int d : subtree) {
+      global_rotation_[f * joints_ + d] = rotation_[d];
+      global_position_[f * joints_ + d] = position_[d];
+    }
+    for (int p = 0; p < points_; ++p) {
+      if (!in_subtree_[joint][p]) continue;
+      point_max_[p] = std::max(point_max_[p], point_error_[p]);
+    }
+  }
+}
+
+}  // namespace mocarc::motion

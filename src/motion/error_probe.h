@@ -1,0 +1,58 @@
+// The max_err of a decoded clip when the local rotations of one joint change, computed over that
+// joint's subtree only: what lets an encoder raise each joint's quantisation step on its own
+// while every frame stays within a tolerance (codec/pga_codec.cpp, docs/codec.md).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "motion/clip.h"
+#include "motion/metrics.h"
+#include "motion/skeleton.h"
+
+namespace mocarc::motion {
+
+class ErrorProbe {
+ public:
+  // `original` measures the source; `decoded` (same skeleton and frame count) is the start.
+  ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, const Clip& decoded);
+
+  // Max over every point and frame of the distance from the original, as ErrorMeter measures it.
+  double max_err() const;
+  // Whether every point stays within `limit` on every frame when joint `joint` has `rotations`
+  // (one local rotation per frame) in place of its current ones. Stops at the first miss.
+  bool within(int joint, std::span<const Eigen::Quaterniond> rotations, double limit) const;
+  // Makes `rotations` joint `joint`'s current ones.
+  void set(int joint, std::span<const Eigen::Quaterniond> rotations);
+
+  const Clip& decoded() const { return decoded_; }
+
+ private:
+  // Recomputes the subtree of `joint` on frame f from the cached parent into `rotation_`,
+  // `position_`, `point_` scratch; returns the largest error of the subtree's points.
+  double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation) const;
+
+  const ErrorMeter& original_;
+  Clip decoded_;
+  int joints_ = 0;
+  int points_ = 0;
+  std::vector<int> parent_;
+  std::vector<Eigen::Vector3d> offset_;
+  std::vector<int> translated_slot_;
+  std::vector<int> end_site_point_;  // per joint: its End Site's point index, or -1
+  std::vector<Eigen::Vector3d> end_site_offset_;
+  std::vector<std::vector<int>> subtree_;      // per joint: itself and its descendants, ascending
+  std::vector<std::vector<bool>> in_subtree_;  // per joint, per point
+  std::vector<Eigen::Quaterniond> global_rotation_;  // frame-major, per joint
+  std::vector<Eigen::Vector3d> global_position_;     // frame-major, per joint
+  std::vector<double> point_max_;                    // per point: its largest error over frames
+  // Scratch for one frame.
+  mutable std::vector<Eigen::Quaterniond> rotation_;
+  mutable std::vector<Eigen::Vector3d> position_;
+  mutable std::vector<double> point_error_;
+};
+
+}  // namespace mocarc::motion
