@@ -29,11 +29,15 @@ constexpr int kMaxPyramidLevels = 10;
 constexpr std::uint32_t kMaxBlockFrames = 4096;
 constexpr std::uint64_t kMaxSegments = 1u << 20;
 constexpr std::uint64_t kMaxHeaderModels = 1u << 16;
-// Rounds of per-joint step raising under a tolerance (each raises a step by 2^(1/4) at most).
-constexpr int kMaxRefinementPasses = 24;
+// Rounds of step raising under a tolerance (each raises a step by an octave at most).
+constexpr int kMaxRefinementPasses = 32;
 // Version 1: one segment, the model inside the header, one blob per stream and block.
 // Version 2: segments, models in blobs of their own, one blob per block holding every stream.
+// Version 3: residual steps per joint axis, on a grid of quarter octaves (blocks as in 2).
 constexpr std::uint16_t kFormatV1 = 1;
+constexpr std::uint16_t kFormatV2 = 2;
+// Residual step exponents (quarter octaves above the segment's base step).
+constexpr std::uint64_t kMaxResidualExponent = 255;
 
 enum StreamId : std::uint8_t {
   kRoot = 0,
@@ -112,11 +116,51 @@ struct Params {
   std::vector<std::uint8_t> slot_is_offset;    // per constant slot: the skeleton's offset
   std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
   bool residuals = false;
-  std::vector<double> residual_steps;  // per governed joint
-  int dropped_levels = 0;              // finest pyramid levels omitted in every stream
+  // Per governed joint and axis (3 per joint). Format 3 stores them as
+  // residual_base * 2^(exponent / 4); formats 1 and 2 as one step per joint.
+  std::vector<double> residual_steps;
+  double residual_base = 0.0;
+  std::vector<int> residual_exponents;
+  int dropped_levels = 0;  // finest pyramid levels omitted in every stream
 
   int k() const { return model.component_count(); }
 };
+
+// Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
+double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
+
+// 2^(e/4), the same on every machine: a table of quarter octaves and an exact power of two.
+double quarter_octaves(int e) {
+  static constexpr double kQuarter[4] = {1.0, 1.1892071150027210667, 1.4142135623730950488,
+                                         1.6817928305074290861};
+  return std::ldexp(kQuarter[e & 3], e >> 2);
+}
+
+double residual_step(double base, int exponent) { return stored(base * quarter_octaves(exponent)); }
+
+// Residual steps from their format 3 form.
+void set_residual_grid(Params& p, double base, std::vector<int> exponents) {
+  p.residual_base = stored(base);
+  p.residual_exponents = std::move(exponents);
+  p.residual_steps.clear();
+  for (int e : p.residual_exponents) p.residual_steps.push_back(residual_step(p.residual_base, e));
+}
+
+// Per joint steps rounded down onto the grid of the smallest, for all three axes of each.
+void snap_residual_steps(Params& p, const std::vector<double>& joint_steps) {
+  double base = std::numeric_limits<double>::infinity();
+  for (double step : joint_steps) base = std::min(base, step);
+  if (!std::isfinite(base) || base <= 0.0) base = 1.0;
+  base = stored(base);
+  std::vector<int> exponents;
+  for (double step : joint_steps) {
+    const double e = std::isfinite(step) ? std::floor(4.0 * std::log2(step / base) + 1e-9) : 0.0;
+    const int clamped =
+        static_cast<int>(std::clamp(e, 0.0, static_cast<double>(kMaxResidualExponent)));
+    exponents.insert(exponents.end(), 3, clamped);
+  }
+  set_residual_grid(p, base, std::move(exponents));
+}
 
 void set_model(Params& p, QuantisedPoseModel q, const std::vector<int>& governed) {
   p.model = q.dequantise(governed);
@@ -331,9 +375,6 @@ struct Header {
   std::vector<int> components;  // per segment, format 2: how many of its model's it uses
 };
 
-// Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
-double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
-
 void write_hash(const std::string& hex, ByteWriter& w) {
   for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
     w.u8(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
@@ -373,7 +414,8 @@ void write_segment(const Params& p, ByteWriter& w) {
   }
   w.u8(p.residuals ? 1 : 0);
   if (p.residuals) {
-    for (double s : p.residual_steps) w.f32(static_cast<float>(s));
+    w.f32(static_cast<float>(p.residual_base));
+    for (int e : p.residual_exponents) w.varint(static_cast<std::uint64_t>(e));
   }
 }
 
@@ -394,8 +436,9 @@ Bytes write_header(const Header& h) {
   return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
 }
 
-Status read_segment(ByteReader& r, const SkeletonLayout& l, const motion::Skeleton& skeleton,
-                    std::size_t model_count, Params& p, std::uint64_t& k) {
+Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& l,
+                    const motion::Skeleton& skeleton, std::size_t model_count, Params& p,
+                    std::uint64_t& k) {
   const std::string where = "segment at frame " + std::to_string(p.first_frame);
   std::uint64_t frames = 0, model = 0, block = 0, slots = 0;
   std::uint8_t variant = 0, dropped = 0, residuals = 0;
@@ -464,13 +507,28 @@ Status read_segment(ByteReader& r, const SkeletonLayout& l, const motion::Skelet
   if (!r.u8(residuals) || residuals > 1)
     return residuals > 1 ? corrupt(where + ": bad residual flag") : r.error();
   p.residuals = residuals == 1;
-  if (p.residuals) {
-    p.residual_steps.resize(l.governed.size());
-    for (double& s : p.residual_steps) {
+  if (p.residuals && version == kFormatV2) {
+    for (std::size_t g = 0; g < l.governed.size(); ++g) {
       float v = 0;
       if (!r.f32(v)) return r.error();
       if (!positive_finite(v)) return corrupt(where + ": bad residual step");
-      s = v;
+      p.residual_steps.insert(p.residual_steps.end(), 3, v);
+    }
+  } else if (p.residuals) {
+    float base = 0;
+    if (!r.f32(base)) return r.error();
+    if (!positive_finite(base)) return corrupt(where + ": bad residual base step");
+    std::vector<int> exponents(3 * l.governed.size());
+    for (int& e : exponents) {
+      std::uint64_t v = 0;
+      if (!r.varint(v)) return r.error();
+      if (v > kMaxResidualExponent)
+        return corrupt(where + ": residual step exponent " + std::to_string(v) + " out of range");
+      e = static_cast<int>(v);
+    }
+    set_residual_grid(p, base, std::move(exponents));
+    for (double step : p.residual_steps) {
+      if (!positive_finite(step)) return corrupt(where + ": bad residual step");
     }
   }
   return Status::success();
@@ -542,10 +600,11 @@ Result<Header> read_header_v1(ByteReader& r, const SkeletonLayout& l) {
     return residuals > 1 ? corrupt("bad residual flag") : r.error();
   p.residuals = residuals == 1;
   if (p.residuals) {
-    p.residual_steps.resize(governed);
-    for (double& s : p.residual_steps) {
-      if (!r.f64(s)) return r.error();
-      if (!positive_finite(s)) return corrupt("bad residual step");
+    for (std::size_t g = 0; g < governed; ++g) {
+      double v = 0;
+      if (!r.f64(v)) return r.error();
+      if (!positive_finite(v)) return corrupt("bad residual step");
+      p.residual_steps.insert(p.residual_steps.end(), 3, v);
     }
   }
   std::uint8_t dropped = 0;
@@ -559,11 +618,11 @@ Result<Header> read_header_v1(ByteReader& r, const SkeletonLayout& l) {
   return h;
 }
 
-// Format 2; the models are attached by attach_models.
-Result<Header> read_header_v2(ByteReader& r, const SkeletonLayout& l,
+// Formats 2 and 3; the models are attached by attach_models.
+Result<Header> read_header_v2(std::uint16_t version, ByteReader& r, const SkeletonLayout& l,
                               const motion::Skeleton& skeleton) {
   Header h;
-  h.version = kPgaFormatVersion;
+  h.version = version;
   std::uint64_t frames = 0, models = 0, segments = 0;
   if (!r.varint(frames) || !r.f64(h.frame_time_s) || !r.varint(models)) return r.error();
   if (frames > std::numeric_limits<std::uint32_t>::max())
@@ -585,7 +644,7 @@ Result<Header> read_header_v2(ByteReader& r, const SkeletonLayout& l,
     p.first_frame = static_cast<std::uint32_t>(next);
     p.frame_time_s = h.frame_time_s;
     std::uint64_t k = 0;
-    MOCARC_RETURN_IF_ERROR(read_segment(r, l, skeleton, models, p, k));
+    MOCARC_RETURN_IF_ERROR(read_segment(version, r, l, skeleton, models, p, k));
     next += p.frame_count;
     if (next > frames)
       return corrupt("segments run past the clip's " + std::to_string(frames) + " frames");
@@ -640,8 +699,9 @@ Result<Header> read_header(ByteView blob, std::span<const ModelRef> models,
   auto opened = open_blob(blob, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
   if (!opened) return opened.error();
   ByteReader r(opened->payload, "pga header");
-  Result<Header> h =
-      opened->format_version == kFormatV1 ? read_header_v1(r, l) : read_header_v2(r, l, skeleton);
+  Result<Header> h = opened->format_version == kFormatV1
+                         ? read_header_v1(r, l)
+                         : read_header_v2(opened->format_version, r, l, skeleton);
   if (!h) return h;
   if (h->frame_count != total_frames)
     return corrupt("header holds " + std::to_string(h->frame_count) + " frames, the clip " +
@@ -770,12 +830,6 @@ void denormalise(Eigen::MatrixXd& m, const std::vector<double>& row_steps) {
   for (Eigen::Index r = 0; r < m.rows(); ++r) m.row(r) *= row_steps[r];
 }
 
-std::vector<double> residual_row_steps(const Params& p) {
-  std::vector<double> steps;
-  for (double s : p.residual_steps) steps.insert(steps.end(), 3, s);
-  return steps;
-}
-
 // Decodes a vector pyramid of `rows` components at unit step and scales rows back.
 Status decode_rows(const math::QuantisedPyramid& q, const std::vector<double>& row_steps,
                    Eigen::MatrixXd& out) {
@@ -838,6 +892,10 @@ class Encoder {
   // `reference_spread`: under a distortion target, the RMS spread the target is relative to
   // (the whole clip's), so that segments meeting it make the clip meet it.
   Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
+  // Under a tolerance, `e` (from run) with its rotation steps raised joint by joint, when that
+  // is smaller and still meets the target; otherwise `e` itself. Done once per segment, on the
+  // encoding kept, since it costs more than the search.
+  SegmentEncoding refined(SegmentEncoding e, const ErrorTarget& target) const;
 
  private:
   Status prepare();
@@ -1033,10 +1091,11 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
     p.translation_step = e;
     p.target_step = e;
     p.residuals = n > 0;
-    p.residual_steps.clear();
-    for (int j : source_.layout.governed) p.residual_steps.push_back(rotation_step(j));
+    std::vector<double> joint_steps;
+    for (int j : source_.layout.governed) joint_steps.push_back(rotation_step(j));
+    snap_residual_steps(p, joint_steps);
     double smallest = std::numeric_limits<double>::infinity();
-    for (double step : p.residual_steps) smallest = std::min(smallest, step);
+    for (double step : joint_steps) smallest = std::min(smallest, step);
     p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
   } else if (target.kind == ErrorTargetKind::kDistortion) {
     // d is an RMS error relative to the motion's RMS spread: steps start at that error.
@@ -1047,7 +1106,7 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
     p.target_step = e;
     p.translation_step = e;
     p.residuals = false;
-    p.residual_steps.clear();
+    set_residual_grid(p, 1.0, {});
   } else {
     // A tolerance: the reference codec's bound (step_allocation.h) in tangent form, computed
     // once per encode in run().
@@ -1058,13 +1117,14 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
         multiplier;
     p.translation_step = min_position_step_ * multiplier;
     p.residuals = n > 0;
-    p.residual_steps.clear();
+    std::vector<double> joint_steps;
     double smallest = std::numeric_limits<double>::infinity();
     for (int j : source_.layout.governed) {
-      p.residual_steps.push_back(rotation_scalable_[j] ? rotation_step_[j] * multiplier
-                                                       : rotation_step_[j]);
-      smallest = std::min(smallest, p.residual_steps.back());
+      joint_steps.push_back(rotation_scalable_[j] ? rotation_step_[j] * multiplier
+                                                  : rotation_step_[j]);
+      smallest = std::min(smallest, joint_steps.back());
     }
+    snap_residual_steps(p, joint_steps);
     // The base only predicts; residuals carry the precision. A coarse base costs little.
     p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
     p.target_step = 4.0 * p.root_position_step;
@@ -1073,7 +1133,6 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
                     &p.target_step, &p.translation_step}) {
     *s = stored(*s);
   }
-  for (double& s : p.residual_steps) s = stored(s);
   return p;
 }
 
@@ -1094,7 +1153,7 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
   const std::vector<double> target_steps(3 * l.targets.size(), p.target_step);
   const std::vector<double> translation_steps(source_.translations.rows(), p.translation_step);
   const std::vector<double> position_steps(3, p.root_position_step);
-  const std::vector<double> residual_steps = residual_row_steps(p);
+  const std::vector<double>& residual_steps = p.residual_steps;
 
   for (std::size_t first = 0; first < F; first += p.block_frames) {
     const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
@@ -1221,12 +1280,13 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
 }
 
 // The bound's steps under one common multiplier leave slack: on most joints the actual error
-// falls well short of the share the bound gave it. Each rotation step (the root's and every
-// governed joint's residual step) is raised by 2^(1/4) at a time, one joint at a time in turns,
-// for as long as every frame stays within the tolerance; a joint that misses once keeps its
-// step. A joint's decoded rotations depend on its own step only (the residual pyramid codes
-// each component alone), so each try re-quantises one joint and measures only the points below
-// it (motion/error_probe.h).
+// falls well short of the share the bound gave it, and a rotation about a bone's own axis
+// moves the points below it less than one across it. Each rotation step (the root's, and each
+// axis of every governed joint's residual) is raised a quarter octave at a time, one in turn,
+// for as long as every frame stays within the tolerance; a step that misses once stays. A
+// joint's decoded rotations depend on its own steps only (the residual pyramid codes each
+// component alone), so each try re-quantises one joint and measures only the points below it
+// (motion/error_probe.h).
 void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const {
   if (target.kind != ErrorTargetKind::kTolerance || !p.residuals) return;
   const Trial start = trial(p, 0, false, true);
@@ -1240,38 +1300,65 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
   const bool root_subset =
       std::find(l.subset_joints.begin(), l.subset_joints.end(), 0) != l.subset_joints.end();
   std::vector<Eigen::Quaterniond> rotations(F);
-  // Joint `joint`'s decoded rotations at `step`; false if the pyramid fails.
-  auto decode_with = [&](int joint, double step) {
+  // Whether component c of a pyramid (every component when c < 0) has only zero symbols.
+  auto silent = [](const math::QuantisedPyramid& q, int c) {
+    auto zero = [&](const std::vector<std::int32_t>& symbols) {
+      for (std::size_t i = 0; i < symbols.size(); ++i) {
+        if (symbols[i] != 0 && (c < 0 || static_cast<int>(i) % q.dimension == c)) return false;
+      }
+      return true;
+    };
+    if (!zero(q.coarse_symbols)) return false;
+    for (const auto& level : q.detail_symbols) {
+      if (!zero(level)) return false;
+    }
+    return true;
+  };
+  // Set by the decode_ functions: whether the raised axis now codes only zeros (raising it
+  // further saves nothing).
+  bool raised_axis_silent = true;
+  // The root's decoded rotations with its orientation pyramid at `step`.
+  auto decode_root = [&](double step) {
     for (std::size_t first = 0; first < F; first += p.block_frames) {
       const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
-      const math::PyramidQuantisation quantisation =
-          unit_quantisation(n, joint == 0 ? step : 1.0, p.dropped_levels);
       math::QuantisedPyramid q;
-      if (joint == 0) {
-        std::vector<Eigen::Quaterniond> root;
-        if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
-                                      quantisation, &q, &root)) {
-          return false;
-        }
-        for (std::size_t i = 0; i < n; ++i) {
-          rotations[first + i] =
-              root_subset ? Assembler::expressible(skeleton.rotation_order(0), root[i]) : root[i];
-        }
-        continue;
-      }
-      Eigen::MatrixXd residual(3, n);
-      for (std::size_t i = 0; i < n; ++i) {
-        residual.col(i) = math::so3_log_at(start.base_rotations[(first + i) * J + joint],
-                                           original.frame_rotations(first + i)[joint]);
-      }
-      const std::vector<double> steps(3, step);
-      Eigen::MatrixXd recon;
-      if (!math::encode_closed_loop(normalised(residual, steps), quantisation, &q, &recon)) {
+      std::vector<Eigen::Quaterniond> root;
+      if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
+                                    unit_quantisation(n, step, p.dropped_levels), &q, &root)) {
         return false;
       }
+      raised_axis_silent = raised_axis_silent && silent(q, -1);
+      for (std::size_t i = 0; i < n; ++i) {
+        rotations[first + i] =
+            root_subset ? Assembler::expressible(skeleton.rotation_order(0), root[i]) : root[i];
+      }
+    }
+    return true;
+  };
+  // Every governed joint's residuals about the base, as trial() computes them.
+  Eigen::MatrixXd residuals(3 * l.governed.size(), F);
+  for (std::size_t f = 0; f < F; ++f) {
+    for (std::size_t g = 0; g < l.governed.size(); ++g) {
+      const int j = l.governed[g];
+      residuals.block<3, 1>(3 * g, f) =
+          math::so3_log_at(start.base_rotations[f * J + j], original.frame_rotations(f)[j]);
+    }
+  }
+  // Governed joint g's decoded rotations with its residual axes at `steps`.
+  auto decode_joint = [&](std::size_t g, const std::vector<double>& steps, int axis) {
+    const int joint = l.governed[g];
+    const motion::RotationOrder order = skeleton.rotation_order(joint);
+    const bool subset = order.count == 1 || order.count == 2;
+    for (std::size_t first = 0; first < F; first += p.block_frames) {
+      const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
+      math::QuantisedPyramid q;
+      Eigen::MatrixXd recon;
+      if (!math::encode_closed_loop(normalised(residuals.block(3 * g, first, 3, n), steps),
+                                    unit_quantisation(n, 1.0, p.dropped_levels), &q, &recon)) {
+        return false;
+      }
+      raised_axis_silent = raised_axis_silent && silent(q, axis);
       denormalise(recon, steps);
-      const motion::RotationOrder order = skeleton.rotation_order(joint);
-      const bool subset = order.count == 1 || order.count == 2;
       for (std::size_t i = 0; i < n; ++i) {
         const Eigen::Quaterniond r = start.base_rotations[(first + i) * J + joint] *
                                      math::so3_exp(Eigen::Vector3d(recon.col(i)));
@@ -1280,33 +1367,50 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
     }
     return true;
   };
-  struct Tunable {
-    int joint;
-    double* step;
-  };
-  std::vector<Tunable> tunables;
-  if (skeleton.rotation_order(0).count > 0) tunables.push_back({0, &p.root_rotation_step});
+  // Tunable -1 is the root's orientation step; tunable 3g + a is axis a of governed joint g.
+  std::vector<int> tunables;
+  if (skeleton.rotation_order(0).count > 0) tunables.push_back(-1);
   for (std::size_t g = 0; g < l.governed.size(); ++g) {
-    const int j = l.governed[g];
-    if (rotation_scalable_[j]) tunables.push_back({j, &p.residual_steps[g]});
+    if (!rotation_scalable_[l.governed[g]]) continue;
+    for (int a = 0; a < 3; ++a) tunables.push_back(static_cast<int>(3 * g) + a);
   }
-  const double factor = std::pow(2.0, 0.25);
-  std::vector<bool> settled(tunables.size(), false);
+  // Raises of an octave first, then halved on each miss down to a quarter octave.
+  std::vector<int> raise(tunables.size(), 4);
+  std::vector<double> steps(3);
   for (int pass = 0; pass < kMaxRefinementPasses; ++pass) {
-    bool raised = false;
+    bool tried = false;
     for (std::size_t t = 0; t < tunables.size(); ++t) {
-      if (settled[t]) continue;
-      const Tunable& u = tunables[t];
-      const double step = stored(*u.step * factor);
-      if (decode_with(u.joint, step) && probe.within(u.joint, rotations, target.value)) {
-        probe.set(u.joint, rotations);
-        *u.step = step;
-        raised = true;
+      if (raise[t] == 0) continue;
+      tried = true;
+      const int u = tunables[t];
+      bool within = false;
+      raised_axis_silent = true;
+      if (u < 0) {
+        const double step = stored(p.root_rotation_step * quarter_octaves(raise[t]));
+        within = decode_root(step) && probe.within(0, rotations, target.value);
+        if (within) p.root_rotation_step = step;
       } else {
-        settled[t] = true;
+        const std::size_t g = static_cast<std::size_t>(u) / 3;
+        const int exponent = p.residual_exponents[u] + raise[t];
+        if (exponent <= static_cast<int>(kMaxResidualExponent)) {
+          for (int a = 0; a < 3; ++a) steps[a] = p.residual_steps[3 * g + a];
+          steps[u % 3] = residual_step(p.residual_base, exponent);
+          within =
+              decode_joint(g, steps, u % 3) && probe.within(l.governed[g], rotations, target.value);
+          if (within) {
+            p.residual_exponents[u] = exponent;
+            p.residual_steps[u] = steps[u % 3];
+          }
+        }
+      }
+      if (within) {
+        probe.set(u < 0 ? 0 : l.governed[static_cast<std::size_t>(u) / 3], rotations);
+        if (raised_axis_silent) raise[t] = 0;
+      } else {
+        raise[t] /= 2;
       }
     }
-    if (!raised) break;
+    if (!tried) break;
   }
 }
 
@@ -1384,8 +1488,7 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
   auto try_candidate = [&](const Candidate& c) {
     auto found = search(c.variant, c.k, c.residuals, target);
     if (!found) return false;
-    Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
-    if (options_.refine_steps) refine_rotation_steps(p, target);
+    const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
     const Trial sized = trial(p, options_.search_zstd_level, false);
     const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
     if (bytes >= best_bytes || !passes(sized.stats, target)) return false;
@@ -1423,6 +1526,22 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
   out.bytes = final_trial.bytes + segment_bytes(*chosen) + out.model_bytes;
   out.variant = describe_variant(*chosen);
   return out;
+}
+
+SegmentEncoding Encoder::refined(SegmentEncoding e, const ErrorTarget& target) const {
+  if (!options_.refine_steps || target.kind != ErrorTargetKind::kTolerance) return e;
+  Params p = e.params;
+  refine_rotation_steps(p, target);
+  Trial t = trial(p, options_.zstd_level, true);
+  // The probe measures as the meter does; should the two still disagree, `e` stands.
+  const std::size_t bytes = t.bytes + segment_bytes(p) + e.model_bytes;
+  if (!passes(t.stats, target) || bytes >= e.bytes) return e;
+  p.model_index = e.params.model_index;
+  e.params = std::move(p);
+  e.blocks = std::move(t.blocks);
+  e.decoded = std::move(t.decoded);
+  e.bytes = bytes;
+  return e;
 }
 
 // Mean squared tangent-space distance of the poses from the model's subspace (a sample of
@@ -1484,7 +1603,7 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
   const std::vector<double> target_steps(3 * l.targets.size(), p.target_step);
   const std::vector<double> translation_steps(3 * moving_count(p), p.translation_step);
   const std::vector<double> position_steps(3, p.root_position_step);
-  const std::vector<double> residual_steps = residual_row_steps(p);
+  const std::vector<double>& residual_steps = p.residual_steps;
   std::vector<std::vector<std::int32_t>> symbols;
   for (std::size_t bf = block_first; bf < block_end; bf += p.block_frames) {
     const std::size_t n = std::min<std::size_t>(p.block_frames, p.frame_count - bf);
@@ -1607,9 +1726,10 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
       }
     }
     std::optional<Result<SegmentEncoding>> shared;
+    std::optional<Encoder> shared_encoder;
     if (best) {
-      Encoder shared_encoder(skeleton, segment, options_, &best->quantised, at);
-      shared = shared_encoder.run(target, reference_spread);
+      shared_encoder.emplace(skeleton, segment, options_, &best->quantised, at);
+      shared = shared_encoder->run(target, reference_spread);
     }
     // A new model will be offered to later segments too: it is charged at a weight.
     const auto own_cost = [&] {
@@ -1619,7 +1739,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
     const bool use_shared =
         shared && *shared && (!own || static_cast<double>((*shared)->bytes) <= own_cost());
     if (!use_shared && !own) return own.error();
-    SegmentEncoding& chosen = use_shared ? **shared : *own;
+    SegmentEncoding chosen = use_shared ? shared_encoder->refined(std::move(**shared), target)
+                                        : own_encoder.refined(std::move(*own), target);
     int index = -1;
     if (use_shared) {
       const bool made_here =

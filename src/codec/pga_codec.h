@@ -29,7 +29,7 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 2;
+inline constexpr std::uint16_t kPgaFormatVersion = 3;
 // The stream name of format 2 block rows (their sections are told apart by block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";
 

@@ -5,6 +5,14 @@
 
 namespace mocarc::motion {
 
+namespace {
+
+// Rounding allowance on the rigid-motion bound of within(): far above the few ulps that
+// separate it from the exact figure, far below anything a step change moves.
+constexpr double kBoundMargin = 1e-9;
+
+}  // namespace
+
 ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, const Clip& decoded)
     : original_(original),
       decoded_(decoded),
@@ -25,31 +33,61 @@ ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, con
       end_site_offset_[j] = *skeleton.joints[j].end_site;
     }
   }
-  // Parents precede children, so one ascending pass finds every joint's descendants.
-  subtree_.assign(joints_, {});
-  in_subtree_.assign(joints_, std::vector<bool>(points_, false));
-  for (int d = 0; d < joints_; ++d) {
-    for (int a = d; a >= 0; a = parent_[a]) {
-      subtree_[a].push_back(d);
-      in_subtree_[a][d] = true;
-      if (end_site_point_[d] >= 0) in_subtree_[a][end_site_point_[d]] = true;
-    }
-  }
   const std::size_t frames = std::min(original.frame_count(), decoded.frame_count);
   decoded_.frame_count = frames;
+  // The longest local translation of each joint over the frames.
+  std::vector<double> bone(joints_, 0.0);
+  for (int j = 0; j < joints_; ++j) {
+    bone[j] = offset_[j].norm();
+    if (translated_slot_[j] < 0) continue;
+    for (std::size_t f = 0; f < frames; ++f) {
+      bone[j] = std::max(bone[j], decoded_.frame_translations(f)[translated_slot_[j]].norm());
+    }
+  }
+  // Parents precede children, so one ascending pass finds every joint's descendants, and the
+  // chain length from each ancestor.
+  subtree_.assign(joints_, {});
+  subtree_points_.assign(joints_, {});
+  in_subtree_.assign(joints_, std::vector<bool>(points_, false));
+  reach_.assign(joints_, 0.0);
+  std::vector<double> chain(joints_, 0.0);  // from the current ancestor, per descendant
+  for (int a = 0; a < joints_; ++a) {
+    for (int d = a; d < joints_; ++d) {
+      bool below = false;
+      for (int x = d; x >= 0; x = parent_[x]) below = below || x == a;
+      if (!below) continue;
+      chain[d] = d == a ? 0.0 : chain[parent_[d]] + bone[d];
+      subtree_[a].push_back(d);
+      subtree_points_[a].push_back(d);
+      in_subtree_[a][d] = true;
+      reach_[a] = std::max(reach_[a], chain[d]);
+      if (const int s = end_site_point_[d]; s >= 0) {
+        subtree_points_[a].push_back(s);
+        in_subtree_[a][s] = true;
+        reach_[a] = std::max(reach_[a], chain[d] + end_site_offset_[d].norm());
+      }
+    }
+  }
   global_rotation_.resize(frames * joints_);
   global_position_.resize(frames * joints_);
+  error_.assign(frames * points_, 0.0);
+  frame_max_.assign(frames, 0.0);
   point_max_.assign(points_, 0.0);
   rotation_.resize(joints_);
   position_.resize(joints_);
   point_error_.resize(points_);
+  miss_frame_.assign(joints_, 0);
   for (std::size_t f = 0; f < frames; ++f) {
     for (int j = 0; j < joints_; ++j) {
       if (parent_[j] < 0) subtree_frame(j, f, decoded_.frame_rotations(f)[j]);
     }
     std::copy(rotation_.begin(), rotation_.end(), global_rotation_.begin() + f * joints_);
     std::copy(position_.begin(), position_.end(), global_position_.begin() + f * joints_);
-    for (int p = 0; p < points_; ++p) point_max_[p] = std::max(point_max_[p], point_error_[p]);
+    std::copy(point_error_.begin(), point_error_.end(), error_.begin() + f * points_);
+    for (int p = 0; p < points_; ++p) {
+      point_max_[p] = std::max(point_max_[p], point_error_[p]);
+      frame_max_[f] = std::max(frame_max_[f], point_error_[p]);
+    }
   }
 }
 
@@ -61,8 +99,8 @@ double ErrorProbe::max_err() const {
 
 // The same operations in the same order as ForwardKinematics, so that the figures match
 // ErrorMeter's to the last bit.
-double ErrorProbe::subtree_frame(int joint, std::size_t f,
-                                 const Eigen::Quaterniond& rotation) const {
+double ErrorProbe::subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                                 double stop_above) const {
   const Eigen::Quaterniond* local = decoded_.frame_rotations(f);
   const Eigen::Vector3d* translations = decoded_.frame_translations(f);
   const Eigen::Quaterniond* cached_rotation = global_rotation_.data() + f * joints_;
@@ -92,7 +130,14 @@ double ErrorProbe::subtree_frame(int joint, std::size_t f,
       point_error_[s] = es;
       worst = std::max(worst, es);
     }
+    if (worst > stop_above) return worst;
   }
+  return worst;
+}
+
+double ErrorProbe::subtree_error(int joint, std::size_t f) const {
+  double worst = 0.0;
+  for (int p : subtree_points_[joint]) worst = std::max(worst, error_[f * points_ + p]);
   return worst;
 }
 
@@ -102,29 +147,42 @@ bool ErrorProbe::within(int joint, std::span<const Eigen::Quaterniond> rotations
   for (int p = 0; p < points_; ++p) {
     if (!in_subtree_[joint][p] && point_max_[p] > limit) return false;
   }
-  for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
-    if (!(subtree_frame(joint, f, rotations[f]) <= limit)) return false;
+  // From the frame where this joint's last miss was: misses tend to recur there.
+  const std::size_t frames = decoded_.frame_count;
+  const std::size_t start = miss_frame_[joint];
+  for (std::size_t i = 0; i < frames; ++i) {
+    const std::size_t f = start + i < frames ? start + i : start + i - frames;
+    // The change turns the subtree rigidly about the joint by the rotation r' r^-1, which
+    // moves a point at distance x from the joint by at most 2 |vec(r' r^-1)| x (the chord):
+    // where the frame's errors plus that stay within, no forward kinematics is needed.
+    const Eigen::Quaterniond change = rotations[f] * decoded_.frame_rotations(f)[joint].conjugate();
+    const double moved = 2.0 * change.vec().norm() * reach_[joint] * (1.0 + kBoundMargin);
+    const double room = limit * (1.0 - kBoundMargin);
+    if (frame_max_[f] + moved <= room || subtree_error(joint, f) + moved <= room) continue;
+    if (!(subtree_frame(joint, f, rotations[f], limit) <= limit)) {
+      miss_frame_[joint] = f;
+      return false;
+    }
   }
   return true;
 }
 
 void ErrorProbe::set(int joint, std::span<const Eigen::Quaterniond> rotations) {
   if (joint < 0 || joint >= joints_ || rotations.size() < decoded_.frame_count) return;
-  const std::vector<int>& subtree = subtree_[joint];
-  for (int p = 0; p < points_; ++p) {
-    if (in_subtree_[joint][p]) point_max_[p] = 0.0;
-  }
+  for (int p : subtree_points_[joint]) point_max_[p] = 0.0;
   for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
     decoded_.frame_rotations(f)[joint] = rotations[f];
     subtree_frame(joint, f, rotations[f]);
-    for (int d : subtree) {
+    for (int d : subtree_[joint]) {
       global_rotation_[f * joints_ + d] = rotation_[d];
       global_position_[f * joints_ + d] = position_[d];
     }
-    for (int p = 0; p < points_; ++p) {
-      if (!in_subtree_[joint][p]) continue;
-      point_max_[p] = std::max(point_max_[p], point_error_[p]);
+    double* errors = error_.data() + f * points_;
+    for (int p : subtree_points_[joint]) {
+      errors[p] = point_error_[p];
+      point_max_[p] = std::max(point_max_[p], errors[p]);
     }
+    frame_max_[f] = *std::max_element(errors, errors + points_);
   }
 }
 

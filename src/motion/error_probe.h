@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -31,9 +32,13 @@ class ErrorProbe {
   const Clip& decoded() const { return decoded_; }
 
  private:
-  // Recomputes the subtree of `joint` on frame f from the cached parent into `rotation_`,
-  // `position_`, `point_` scratch; returns the largest error of the subtree's points.
-  double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation) const;
+  // Recomputes the subtree of `joint` on frame f from the cached parent into the scratch
+  // arrays; returns the largest error of the subtree's points, or, as soon as one exceeds
+  // `stop_above`, that error (the scratch then holds part of the frame).
+  double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                       double stop_above = std::numeric_limits<double>::infinity()) const;
+  // Largest current error on frame f among the points of joint's subtree.
+  double subtree_error(int joint, std::size_t f) const;
 
   const ErrorMeter& original_;
   Clip decoded_;
@@ -44,15 +49,22 @@ class ErrorProbe {
   std::vector<int> translated_slot_;
   std::vector<int> end_site_point_;  // per joint: its End Site's point index, or -1
   std::vector<Eigen::Vector3d> end_site_offset_;
-  std::vector<std::vector<int>> subtree_;      // per joint: itself and its descendants, ascending
-  std::vector<std::vector<bool>> in_subtree_;  // per joint, per point
+  std::vector<std::vector<int>> subtree_;  // per joint: itself and its descendants, ascending
+  std::vector<std::vector<int>> subtree_points_;  // per joint: the points those move
+  std::vector<std::vector<bool>> in_subtree_;     // per joint, per point
+  // Per joint: an upper bound on the distance from the joint to any point below it on any
+  // frame (bone lengths summed along each chain, with the longest decoded translations).
+  std::vector<double> reach_;
   std::vector<Eigen::Quaterniond> global_rotation_;  // frame-major, per joint
   std::vector<Eigen::Vector3d> global_position_;     // frame-major, per joint
+  std::vector<double> error_;                        // frame-major, per point
+  std::vector<double> frame_max_;                    // per frame: its largest error
   std::vector<double> point_max_;                    // per point: its largest error over frames
   // Scratch for one frame.
   mutable std::vector<Eigen::Quaterniond> rotation_;
   mutable std::vector<Eigen::Vector3d> position_;
   mutable std::vector<double> point_error_;
+  mutable std::vector<std::size_t> miss_frame_;  // per joint: the frame of within()'s last miss
 };
 
 }  // namespace mocarc::motion

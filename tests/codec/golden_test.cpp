@@ -132,7 +132,8 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
 
 INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
                          ::testing::Values(GoldenCase{"reference", 1, true},
-                                           GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, true}),
+                                           GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, false},
+                                           GoldenCase{"pga", 3, true}),
                          [](const auto& info) {
                            return std::string(info.param.codec) + "_v" +
                                   std::to_string(info.param.version);

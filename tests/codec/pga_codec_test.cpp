@@ -1,5 +1,6 @@
 #include "codec/pga_codec.h"
 #include "codec/pose_model.h"
+#include "core/blob.h"
 
 #include <gtest/gtest.h>
 
@@ -344,6 +345,59 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
     const auto stats = motion::measure_error(m.skeleton, m.clip, decode_all(refined, m, *after));
     EXPECT_LE(stats.max_err, t) << file;
   }
+}
+
+}  // namespace
+}  // namespace mocarc::codec
+
+namespace mocarc::codec {
+namespace {
+
+// Format 3 stores each residual axis step as a quarter-octave exponent over a base step; the
+// header's last bytes are the last segment's exponents.
+TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("02_01.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  auto opened = open_blob(e->header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
+  ASSERT_TRUE(opened.ok());
+  EXPECT_EQ(opened->format_version, 3);
+  const Bytes payload(opened->payload.begin(), opened->payload.end());
+  // The exponents, read back from the end: a varint ends on a byte below 0x80.
+  std::size_t governed = 0;
+  for (int j = 1; j < m.skeleton.joint_count(); ++j) {
+    if (m.skeleton.rotation_order(j).count > 0) ++governed;
+  }
+  std::vector<std::uint64_t> exponents;
+  std::size_t end = payload.size();
+  while (exponents.size() < 3 * governed) {
+    ASSERT_GT(end, 0u);
+    std::size_t begin = end - 1;
+    while (begin > 0 && payload[begin - 1] >= 0x80) --begin;
+    std::uint64_t v = 0;
+    for (std::size_t i = end; i-- > begin;) v = (v << 7) | (payload[i] & 0x7f);
+    exponents.push_back(v);
+    end = begin;
+  }
+  // Not every joint ends with one step on all three axes.
+  bool differ = false;
+  for (std::size_t i = 0; i < exponents.size(); i += 3) {
+    differ = differ || exponents[i] != exponents[i + 1] || exponents[i] != exponents[i + 2];
+  }
+  EXPECT_TRUE(differ);
+  // An exponent past 255 (here 257, two varint bytes) is refused with a message, not used.
+  std::size_t last = payload.size() - 1;
+  while (last > 0 && payload[last - 1] >= 0x80) --last;
+  Bytes bad(payload.begin(), payload.begin() + static_cast<std::ptrdiff_t>(last));
+  bad.push_back(0x81);
+  bad.push_back(0x02);
+  const Bytes header = frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, ByteView(bad));
+  const std::size_t frames = m.clip.frame_count;
+  auto r = codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(r.error().message.find("exponent 257"), std::string::npos) << r.error().message;
 }
 
 }  // namespace
