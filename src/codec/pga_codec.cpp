@@ -33,10 +33,10 @@ constexpr std::uint64_t kMaxHeaderModels = 1u << 16;
 constexpr int kMaxRefinementPasses = 32;
 // Version 1: one segment, the model inside the header, one blob per stream and block.
 // Version 2: segments, models in blobs of their own, one blob per block holding every stream.
-// Version 3: residual steps per joint axis, on a grid of quarter octaves (blocks as in 2).
+// Version 3: residual steps per joint axis, on a grid of eighth octaves (blocks as in 2).
 constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
-// Residual step exponents (quarter octaves above the segment's base step).
+// Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
 enum StreamId : std::uint8_t {
@@ -117,7 +117,7 @@ struct Params {
   std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
   bool residuals = false;
   // Per governed joint and axis (3 per joint). Format 3 stores them as
-  // residual_base * 2^(exponent / 4); formats 1 and 2 as one step per joint.
+  // residual_base * 2^(exponent / 8); formats 1 and 2 as one step per joint.
   std::vector<double> residual_steps;
   double residual_base = 0.0;
   std::vector<int> residual_exponents;
@@ -129,14 +129,20 @@ struct Params {
 // Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
 double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
 
-// 2^(e/4), the same on every machine: a table of quarter octaves and an exact power of two.
-double quarter_octaves(int e) {
-  static constexpr double kQuarter[4] = {1.0, 1.1892071150027210667, 1.4142135623730950488,
-                                         1.6817928305074290861};
-  return std::ldexp(kQuarter[e & 3], e >> 2);
+// 2^(e/8), the same on every machine: a table of eighth octaves and an exact power of two.
+double eighth_octaves(int e) {
+  static constexpr double kEighth[8] = {1.0,
+                                        1.0905077326652576592,
+                                        1.1892071150027210667,
+                                        1.2968395546510096659,
+                                        1.4142135623730950488,
+                                        1.5422108254079408236,
+                                        1.6817928305074290861,
+                                        1.8340080864093424635};
+  return std::ldexp(kEighth[e & 7], e >> 3);
 }
 
-double residual_step(double base, int exponent) { return stored(base * quarter_octaves(exponent)); }
+double residual_step(double base, int exponent) { return stored(base * eighth_octaves(exponent)); }
 
 // Residual steps from their format 3 form.
 void set_residual_grid(Params& p, double base, std::vector<int> exponents) {
@@ -154,7 +160,7 @@ void snap_residual_steps(Params& p, const std::vector<double>& joint_steps) {
   base = stored(base);
   std::vector<int> exponents;
   for (double step : joint_steps) {
-    const double e = std::isfinite(step) ? std::floor(4.0 * std::log2(step / base) + 1e-9) : 0.0;
+    const double e = std::isfinite(step) ? std::floor(8.0 * std::log2(step / base) + 1e-9) : 0.0;
     const int clamped =
         static_cast<int>(std::clamp(e, 0.0, static_cast<double>(kMaxResidualExponent)));
     exponents.insert(exponents.end(), 3, clamped);
@@ -903,7 +909,8 @@ class Encoder {
   Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                     double multiplier) const;
   Trial trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base = false) const;
-  // Under a tolerance: raises rotation steps one joint at a time while every frame stays within.
+  // Under a tolerance: raises the rotation steps one joint axis at a time while every frame
+  // stays within.
   void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
   std::size_t model_bytes(int k) const {
     return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
@@ -1282,8 +1289,9 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
 // The bound's steps under one common multiplier leave slack: on most joints the actual error
 // falls well short of the share the bound gave it, and a rotation about a bone's own axis
 // moves the points below it less than one across it. Each rotation step (the root's, and each
-// axis of every governed joint's residual) is raised a quarter octave at a time, one in turn,
-// for as long as every frame stays within the tolerance; a step that misses once stays. A
+// axis of every governed joint's residual) is raised in turns, by an octave, then by half as
+// much after each miss down to an eighth of an octave, for as long as every frame stays within
+// the tolerance and its axis still codes some non-zero symbol. A
 // joint's decoded rotations depend on its own steps only (the residual pyramid codes each
 // component alone), so each try re-quantises one joint and measures only the points below it
 // (motion/error_probe.h).
@@ -1374,8 +1382,8 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
     if (!rotation_scalable_[l.governed[g]]) continue;
     for (int a = 0; a < 3; ++a) tunables.push_back(static_cast<int>(3 * g) + a);
   }
-  // Raises of an octave first, then halved on each miss down to a quarter octave.
-  std::vector<int> raise(tunables.size(), 4);
+  // Raises of an octave first, then halved on each miss down to an eighth of an octave.
+  std::vector<int> raise(tunables.size(), 8);
   std::vector<double> steps(3);
   for (int pass = 0; pass < kMaxRefinementPasses; ++pass) {
     bool tried = false;
@@ -1386,7 +1394,7 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
       bool within = false;
       raised_axis_silent = true;
       if (u < 0) {
-        const double step = stored(p.root_rotation_step * quarter_octaves(raise[t]));
+        const double step = stored(p.root_rotation_step * eighth_octaves(raise[t]));
         within = decode_root(step) && probe.within(0, rotations, target.value);
         if (within) p.root_rotation_step = step;
       } else {
