@@ -126,7 +126,8 @@ struct Params {
   int k() const { return model.component_count(); }
 };
 
-// Steps and constants are stored as f32 in format 2; the encoder works with the stored values.
+// Steps and constants are stored as f32 in formats 2 and 3; the encoder works with the stored
+// values.
 double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
 
 // 2^(e/8), the same on every machine: a table of eighth octaves and an exact power of two.
@@ -898,8 +899,8 @@ class Encoder {
   // `reference_spread`: under a distortion target, the RMS spread the target is relative to
   // (the whole clip's), so that segments meeting it make the clip meet it.
   Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
-  // Under a tolerance, `e` (from run) with its rotation steps raised joint by joint, when that
-  // is smaller and still meets the target; otherwise `e` itself. Done once per segment, on the
+  // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, when that is
+  // smaller and still meets the target; otherwise `e` itself. Done once per segment, on the
   // encoding kept, since it costs more than the search.
   SegmentEncoding refined(SegmentEncoding e, const ErrorTarget& target) const;
 
@@ -1291,10 +1292,9 @@ std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int 
 // moves the points below it less than one across it. Each rotation step (the root's, and each
 // axis of every governed joint's residual) is raised in turns, by an octave, then by half as
 // much after each miss down to an eighth of an octave, for as long as every frame stays within
-// the tolerance and its axis still codes some non-zero symbol. A
-// joint's decoded rotations depend on its own steps only (the residual pyramid codes each
-// component alone), so each try re-quantises one joint and measures only the points below it
-// (motion/error_probe.h).
+// the tolerance and its axis still codes some non-zero symbol. A joint's decoded rotations
+// depend on its own steps only (the residual pyramid codes each component alone), so each try
+// re-quantises one joint and measures only the points below it (motion/error_probe.h).
 void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const {
   if (target.kind != ErrorTargetKind::kTolerance || !p.residuals) return;
   const Trial start = trial(p, 0, false, true);

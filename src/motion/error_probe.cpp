@@ -44,28 +44,26 @@ ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, con
       bone[j] = std::max(bone[j], decoded_.frame_translations(f)[translated_slot_[j]].norm());
     }
   }
-  // Parents precede children, so one ascending pass finds every joint's descendants, and the
-  // chain length from each ancestor.
+  // Parents precede children, so one ascending pass finds every joint's descendants. The chain
+  // length from an ancestor a to d is cum(d) - cum(a), cum being the length from the root.
   subtree_.assign(joints_, {});
   subtree_points_.assign(joints_, {});
   in_subtree_.assign(joints_, std::vector<bool>(points_, false));
   reach_.assign(joints_, 0.0);
-  std::vector<double> chain(joints_, 0.0);  // from the current ancestor, per descendant
-  for (int a = 0; a < joints_; ++a) {
-    for (int d = a; d < joints_; ++d) {
-      bool below = false;
-      for (int x = d; x >= 0; x = parent_[x]) below = below || x == a;
-      if (!below) continue;
-      chain[d] = d == a ? 0.0 : chain[parent_[d]] + bone[d];
+  std::vector<double> cum(joints_, 0.0);
+  for (int d = 0; d < joints_; ++d) {
+    if (parent_[d] >= 0) cum[d] = cum[parent_[d]] + bone[d];
+    const int s = end_site_point_[d];
+    const double tip = s >= 0 ? end_site_offset_[d].norm() : 0.0;
+    for (int a = d; a >= 0; a = parent_[a]) {
       subtree_[a].push_back(d);
       subtree_points_[a].push_back(d);
       in_subtree_[a][d] = true;
-      reach_[a] = std::max(reach_[a], chain[d]);
-      if (const int s = end_site_point_[d]; s >= 0) {
+      if (s >= 0) {
         subtree_points_[a].push_back(s);
         in_subtree_[a][s] = true;
-        reach_[a] = std::max(reach_[a], chain[d] + end_site_offset_[d].norm());
       }
+      reach_[a] = std::max(reach_[a], cum[d] - cum[a] + tip);
     }
   }
   global_rotation_.resize(frames * joints_);

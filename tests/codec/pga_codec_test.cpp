@@ -347,13 +347,7 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
   }
 }
 
-}  // namespace
-}  // namespace mocarc::codec
-
-namespace mocarc::codec {
-namespace {
-
-// Format 3 stores each residual axis step as a quarter-octave exponent over a base step; the
+// Format 3 stores each residual axis step as an eighth-octave exponent over a base step; the
 // header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
