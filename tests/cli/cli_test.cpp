@@ -107,7 +107,7 @@ TEST_F(CliTest, IngestListExtractReportVerify) {
 
 TEST_F(CliTest, FullExtractReproducesTheSourceWithinTolerance) {
   ASSERT_EQ(ingest({"--tolerance", "0.01"}).status, 0);
-  for (const std::string& name : {"cmu/02_01", "dash", "mixamo"}) {
+  for (const std::string name : {"cmu/02_01", "dash", "mixamo"}) {
     const fs::path out = dir / "out.bvh";
     const CliRun ex = mocarc({"extract", "--db", db, name, "-o", out.string()});
     ASSERT_EQ(ex.status, 0) << ex.err;

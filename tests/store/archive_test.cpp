@@ -166,6 +166,28 @@ TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
   }
 }
 
+TEST(ArchiveOpen, NewFileGetsSmallPagesAndAnExistingFileKeepsItsOwn) {
+  test::TempDir dir;
+  const std::string fresh = dir / "fresh.db";
+  { ASSERT_TRUE(open_or_die(fresh)); }
+  EXPECT_EQ(RawDb(fresh).integer("PRAGMA page_size"), kNewArchivePageSize);
+  // A file that already has pages (here an empty archive of 4 kB pages that no migration has
+  // touched yet) keeps its page size: the pragma only applies before the first page is written.
+  const std::string existing = dir / "existing.db";
+  {
+    RawDb raw(existing);
+    raw.exec("PRAGMA page_size = 4096; PRAGMA application_id = " + std::to_string(kApplicationId));
+  }
+  {
+    auto archive = open_or_die(existing);
+    ASSERT_TRUE(archive);
+    insert_or_die(*archive, make_clip("cmu", "07_01", chain_skeleton(4)));
+  }
+  RawDb raw(existing);
+  EXPECT_EQ(raw.integer("PRAGMA page_size"), 4096);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), newest_version());
+}
+
 TEST(ArchiveOpen, ReopenIsIdempotentAndKeepsData) {
   test::TempDir dir;
   const std::string path = dir / "archive.db";
