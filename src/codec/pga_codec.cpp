@@ -1382,8 +1382,12 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
     if (!rotation_scalable_[l.governed[g]]) continue;
     for (int a = 0; a < 3; ++a) tunables.push_back(static_cast<int>(3 * g) + a);
   }
-  // Raises of an octave first, then halved on each miss down to an eighth of an octave.
+  // Raises of an octave first, then halved on each miss down to an eighth of an octave. When
+  // every step has missed, each one not yet silent gets one more round of eighths: the others'
+  // raises since its last miss moved where the errors are.
   std::vector<int> raise(tunables.size(), 8);
+  std::vector<bool> silent_axis(tunables.size(), false);
+  bool last_round = false;
   std::vector<double> steps(3);
   for (int pass = 0; pass < kMaxRefinementPasses; ++pass) {
     bool tried = false;
@@ -1413,12 +1417,19 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
       }
       if (within) {
         probe.set(u < 0 ? 0 : l.governed[static_cast<std::size_t>(u) / 3], rotations);
-        if (raised_axis_silent) raise[t] = 0;
+        if (raised_axis_silent) {
+          raise[t] = 0;
+          silent_axis[t] = true;
+        }
       } else {
         raise[t] /= 2;
       }
     }
-    if (!tried) break;
+    if (!tried) {
+      if (last_round) break;
+      last_round = true;
+      for (std::size_t t = 0; t < tunables.size(); ++t) raise[t] = silent_axis[t] ? 0 : 1;
+    }
   }
 }
 
