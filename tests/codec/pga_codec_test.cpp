@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "support/test_support.h"
@@ -392,6 +394,91 @@ TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
   EXPECT_NE(r.error().message.find("exponent 257"), std::string::npos) << r.error().message;
+}
+
+}  // namespace
+}  // namespace mocarc::codec
+
+namespace mocarc::codec {
+namespace {
+
+// The checksum turns away a flipped byte before the parser sees it; here every mutation is
+// framed again with a good checksum, so the header parser itself meets hostile bytes. Each
+// decode must end in frames or a corrupt error, never a crash or a hang.
+TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
+  const PgaCodec codec;
+  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  auto opened = open_blob(e->header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
+  ASSERT_TRUE(opened.ok());
+  const Bytes payload(opened->payload.begin(), opened->payload.end());
+  const std::size_t frames = m.clip.frame_count;
+  std::mt19937 rng(7);
+  int refused = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Bytes bad = payload;
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int i = 0; i < edits; ++i) {
+      const std::size_t at = rng() % bad.size();
+      switch (rng() % 3) {
+        case 0:
+          bad[at] = static_cast<std::uint8_t>(rng());
+          break;
+        case 1:
+          bad.resize(at);
+          break;
+        default:
+          bad.insert(bad.begin() + static_cast<std::ptrdiff_t>(at),
+                     static_cast<std::uint8_t>(rng()));
+      }
+      if (bad.empty()) bad.push_back(0);
+    }
+    const Bytes header = frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, ByteView(bad));
+    auto r = codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames);
+    if (!r.ok()) {
+      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
+      ++refused;
+    } else {
+      EXPECT_EQ(r->frame_count, frames);
+    }
+  }
+  EXPECT_GT(refused, 300);  // most mutations break the layout
+}
+
+// The same for the block parser: every block's payload mutated and framed again.
+TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
+  PgaOptions options;
+  options.block_seconds = 0.5;  // several blocks
+  const PgaCodec codec(options);
+  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  const std::size_t frames = m.clip.frame_count;
+  std::mt19937 rng(11);
+  int refused = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    EncodedClip bad = *e;
+    EncodedBlock& block = bad.blocks[rng() % bad.blocks.size()];
+    auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
+    ASSERT_TRUE(opened.ok());
+    Bytes body(opened->payload.begin(), opened->payload.end());
+    const std::size_t at = rng() % body.size();
+    if (rng() % 2 == 0) {
+      body[at] = static_cast<std::uint8_t>(rng());
+    } else {
+      body.resize(at);
+    }
+    block.payload = frame_blob(BlobKind::kPgaBlock, opened->format_version, ByteView(body));
+    auto r = codec.decode(m.skeleton, bad.header, model_refs(bad), refs_of(bad), frames, 0, frames);
+    if (!r.ok()) {
+      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
+      ++refused;
+    } else {
+      EXPECT_EQ(r->frame_count, frames);
+    }
+  }
+  EXPECT_GT(refused, 100);
 }
 
 }  // namespace
