@@ -349,6 +349,16 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
   }
 }
 
+// The payload of a clip's header blob, which must be of the current format (3).
+Bytes header_payload(const EncodedClip& e) {
+  static_assert(kPgaFormatVersion == 3);
+  auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
+  EXPECT_TRUE(opened.ok());
+  if (!opened) return {};
+  EXPECT_EQ(opened->format_version, kPgaFormatVersion);
+  return Bytes(opened->payload.begin(), opened->payload.end());
+}
+
 // Format 3 stores each residual axis step as an eighth-octave exponent over a base step; the
 // header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
@@ -356,10 +366,8 @@ TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const io::MotionFile m = load("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
   ASSERT_TRUE(e.ok()) << e.error().message;
-  auto opened = open_blob(e->header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
-  ASSERT_TRUE(opened.ok());
-  EXPECT_EQ(opened->format_version, 3);
-  const Bytes payload(opened->payload.begin(), opened->payload.end());
+  const Bytes payload = header_payload(*e);
+  ASSERT_FALSE(payload.empty());
   // The exponents, read back from the end: a varint ends on a byte below 0x80.
   std::size_t governed = 0;
   for (int j = 1; j < m.skeleton.joint_count(); ++j) {
@@ -396,11 +404,15 @@ TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   EXPECT_NE(r.error().message.find("exponent 257"), std::string::npos) << r.error().message;
 }
 
-}  // namespace
-}  // namespace mocarc::codec
-
-namespace mocarc::codec {
-namespace {
+// A decode of hostile bytes ends in every frame or in a corrupt error; true for the error.
+bool refused_as_corrupt(const Result<motion::Clip>& r, std::size_t frames) {
+  if (r.ok()) {
+    EXPECT_EQ(r->frame_count, frames);
+    return false;
+  }
+  EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
+  return true;
+}
 
 // The checksum turns away a flipped byte before the parser sees it; here every mutation is
 // framed again with a good checksum, so the header parser itself meets hostile bytes. Each
@@ -410,9 +422,8 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
   const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok()) << e.error().message;
-  auto opened = open_blob(e->header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
-  ASSERT_TRUE(opened.ok());
-  const Bytes payload(opened->payload.begin(), opened->payload.end());
+  const Bytes payload = header_payload(*e);
+  ASSERT_FALSE(payload.empty());
   const std::size_t frames = m.clip.frame_count;
   std::mt19937 rng(7);
   int refused = 0;
@@ -435,13 +446,8 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
       if (bad.empty()) bad.push_back(0);
     }
     const Bytes header = frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, ByteView(bad));
-    auto r = codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames);
-    if (!r.ok()) {
-      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
-      ++refused;
-    } else {
-      EXPECT_EQ(r->frame_count, frames);
-    }
+    refused += refused_as_corrupt(
+        codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames), frames);
   }
   EXPECT_GT(refused, 300);  // most mutations break the layout
 }
@@ -470,13 +476,9 @@ TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
       body.resize(at);
     }
     block.payload = frame_blob(BlobKind::kPgaBlock, opened->format_version, ByteView(body));
-    auto r = codec.decode(m.skeleton, bad.header, model_refs(bad), refs_of(bad), frames, 0, frames);
-    if (!r.ok()) {
-      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
-      ++refused;
-    } else {
-      EXPECT_EQ(r->frame_count, frames);
-    }
+    refused += refused_as_corrupt(
+        codec.decode(m.skeleton, bad.header, model_refs(bad), refs_of(bad), frames, 0, frames),
+        frames);
   }
   EXPECT_GT(refused, 100);
 }
