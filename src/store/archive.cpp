@@ -13,6 +13,7 @@
 
 #include "core/blob.h"
 #include "core/hash.h"
+#include "store/block_rows.h"
 #include "store/migrations.h"
 #include "store/statement.h"
 
@@ -485,6 +486,21 @@ Status scan_rows(const Connection& c, std::string_view sql, std::string_view wha
 
 }  // namespace
 
+Result<StoredBlock> read_block_row(const Statement& q, const std::string& where) {
+  StoredBlock block;
+  block.stream = q.column_text(1);
+  block.first_frame = q.column_int64(2);
+  block.frame_count = q.column_int64(3);
+  const ByteView blob = q.column_blob(5);
+  if (checksum64(blob) != from_sql_bits(q.column_int64(4))) {
+    return corrupt(where + " block " + std::to_string(q.column_int64(0)) + " (stream '" +
+                   block.stream + "', frame " + std::to_string(block.first_frame) +
+                   "): stored checksum mismatch");
+  }
+  block.payload.assign(blob.begin(), blob.end());
+  return block;
+}
+
 Archive::Archive(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
 
 Archive::~Archive() { sqlite3_close_v2(db_); }
@@ -874,10 +890,6 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
     }
   }
   if (count == 0) return payload;
-  // [first, end) with end saturated, so that "to the end" may be passed as a huge count.
-  const std::int64_t end = count > std::numeric_limits<std::int64_t>::max() - first
-                               ? std::numeric_limits<std::int64_t>::max()
-                               : first + count;
   auto q = Statement::prepare(
       c,
       "SELECT id, stream, first_frame, frame_count, checksum, payload FROM blocks"
@@ -885,23 +897,14 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
       " ORDER BY stream, first_frame",
       doing);
   if (!q) return q.error();
-  q->bind(1, clip_id).bind(2, end).bind(3, first);
+  q->bind(1, clip_id).bind(2, saturated_end(first, count)).bind(3, first);
   while (true) {
     auto row = q->step();
     if (!row) return row.error();
     if (!*row) break;
-    StoredBlock block;
-    block.stream = q->column_text(1);
-    block.first_frame = q->column_int64(2);
-    block.frame_count = q->column_int64(3);
-    const ByteView blob = q->column_blob(5);
-    if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
-      return corrupt(where + " block " + std::to_string(q->column_int64(0)) + " (stream '" +
-                     block.stream + "', frame " + std::to_string(block.first_frame) +
-                     "): stored checksum mismatch");
-    }
-    block.payload.assign(blob.begin(), blob.end());
-    payload.blocks.push_back(std::move(block));
+    auto block = read_block_row(*q, where);
+    if (!block) return block.error();
+    payload.blocks.push_back(std::move(*block));
   }
   return payload;
 }

@@ -2,11 +2,10 @@
 // /clips) and block loads for callers that keep a clip's header and skeleton cached.
 #include <sqlite3.h>
 
-#include <limits>
 #include <unordered_set>
 
-#include "core/hash.h"
 #include "store/archive.h"
+#include "store/block_rows.h"
 #include "store/statement.h"
 
 namespace mocarc::store {
@@ -169,9 +168,6 @@ Result<std::vector<StoredBlock>> Archive::load_blocks(std::int64_t clip_id, std:
   }
   std::vector<StoredBlock> blocks;
   if (count == 0) return blocks;
-  const std::int64_t end = count > std::numeric_limits<std::int64_t>::max() - first
-                               ? std::numeric_limits<std::int64_t>::max()
-                               : first + count;
   // One statement, so one snapshot: the clip's row and all of its blocks, or nothing.
   auto q = Statement::prepare(
       c,
@@ -181,7 +177,7 @@ Result<std::vector<StoredBlock>> Archive::load_blocks(std::int64_t clip_id, std:
       " WHERE c.id = ?1 ORDER BY b.stream, b.first_frame",
       "loading the blocks of " + where);
   if (!q) return q.error();
-  q->bind(1, clip_id).bind(2, end).bind(3, first);
+  q->bind(1, clip_id).bind(2, saturated_end(first, count)).bind(3, first);
   bool clip_found = false;
   while (true) {
     auto row = q->step();
@@ -189,19 +185,9 @@ Result<std::vector<StoredBlock>> Archive::load_blocks(std::int64_t clip_id, std:
     if (!*row) break;
     clip_found = true;
     if (q->column_is_null(0)) continue;  // the clip, without a block in the range
-    StoredBlock block;
-    block.stream = q->column_text(1);
-    block.first_frame = q->column_int64(2);
-    block.frame_count = q->column_int64(3);
-    const ByteView blob = q->column_blob(5);
-    if (checksum64(blob) != from_sql_bits(q->column_int64(4))) {
-      return make_error(ErrorCode::kCorrupt,
-                        where + " block " + std::to_string(q->column_int64(0)) + " (stream '" +
-                            block.stream + "', frame " + std::to_string(block.first_frame) +
-                            "): stored checksum mismatch");
-    }
-    block.payload.assign(blob.begin(), blob.end());
-    blocks.push_back(std::move(block));
+    auto block = read_block_row(*q, where);
+    if (!block) return block.error();
+    blocks.push_back(std::move(*block));
   }
   if (!clip_found)
     return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));

@@ -6,18 +6,11 @@
 
 #include <random>
 
-#include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "support/test_support.h"
 
 namespace mocarc::codec {
 namespace {
-
-io::MotionFile load(const std::string& name) {
-  auto m = io::read_bvh_file(test::data_file(name).string());
-  EXPECT_TRUE(m.ok()) << (m.ok() ? "" : m.error().message);
-  return std::move(*m);
-}
 
 std::vector<BlockRef> refs_of(const EncodedClip& e) { return block_refs(e); }
 
@@ -31,7 +24,7 @@ motion::Clip decode_all(const Codec& codec, const io::MotionFile& m, const Encod
 TEST(PgaCodec, MeetsToleranceOnEveryFrame) {
   const PgaCodec codec;
   for (const char* file : {"02_01.bvh", "dataset-1_walk_normal_002.bvh"}) {
-    const io::MotionFile m = load(file);
+    const io::MotionFile m = test::load_data_bvh(file);
     for (double t : {0.05, 0.5}) {
       auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, t});
       ASSERT_TRUE(e.ok()) << e.error().message;
@@ -45,7 +38,7 @@ TEST(PgaCodec, MeetsToleranceOnEveryFrame) {
 TEST(PgaCodec, MeetsDistortionTargetAndBeatsTheReferenceThere) {
   const PgaCodec pga;
   const auto reference = make_codec("reference");
-  const io::MotionFile m = load("05_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("05_01.bvh");
   const ErrorTarget target{ErrorTargetKind::kDistortion, 5.0};
   auto e = pga.encode(m.skeleton, m.clip, target);
   ASSERT_TRUE(e.ok()) << e.error().message;
@@ -67,7 +60,7 @@ TEST(PgaCodec, IkVariantDecodesByInverseKinematics) {
   options.forced_variant = PgaVariant::kIk;
   options.candidate_components = {8};
   const PgaCodec codec(options);
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kDistortion, 5.0});
   ASSERT_TRUE(e.ok()) << e.error().message;
   auto stats = PgaCodec::inspect(e->header);
@@ -87,7 +80,7 @@ TEST(PgaCodec, IkVariantDecodesByInverseKinematics) {
 
 TEST(PgaCodec, RangeEqualsSliceOfFullDecode) {
   const PgaCodec codec;
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.1});
   ASSERT_TRUE(e.ok());
   const motion::Clip full = decode_all(codec, m, *e);
@@ -116,7 +109,7 @@ TEST(PgaCodec, RangeEqualsSliceOfFullDecode) {
 
 TEST(PgaCodec, DecodingIsDeterministic) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto a = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kDistortion, 3.0});
   auto b = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kDistortion, 3.0});
   ASSERT_TRUE(a.ok() && b.ok());
@@ -130,7 +123,7 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
   PgaOptions options;
   options.block_seconds = 0.5;  // several blocks
   const PgaCodec codec(options);
-  io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok());
   const std::size_t frames = m.clip.frame_count;
@@ -168,7 +161,7 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
 
 TEST(PgaCodec, EmptyAndSingleFrameClips) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   for (std::size_t frames : {std::size_t{0}, std::size_t{1}, std::size_t{2}}) {
     const motion::Clip clip = m.clip.slice(0, frames);
     auto e = codec.encode(m.skeleton, clip, {ErrorTargetKind::kTolerance, 0.1});
@@ -190,7 +183,7 @@ namespace {
 // overflow, which must end in a clear error, not a crash.
 TEST(PgaCodec, DistortionTargetOnAStillClipFailsCleanly) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   const motion::Clip still = m.clip.slice(3, 1);
   auto e = codec.encode(m.skeleton, still, {ErrorTargetKind::kDistortion, 5.0});
   if (e.ok()) {
@@ -203,7 +196,7 @@ TEST(PgaCodec, DistortionTargetOnAStillClipFailsCleanly) {
 
 TEST(PgaCodec, HugeFrameCountWithoutItsBlocksIsCorruptNotAnAllocation) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok());
   auto r = codec.decode(m.skeleton, e->header, model_refs(*e), refs_of(*e), std::size_t{1} << 40, 0,
@@ -227,7 +220,7 @@ std::shared_ptr<const SharedPoseModel> offered_model(const EncodedClip& e) {
 
 TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_walk_normal_002.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
   const std::size_t F = m.clip.frame_count;
   const motion::Clip first = m.clip.slice(0, F - 20);
   const motion::Clip later = m.clip.slice(20, F - 20);
@@ -259,8 +252,8 @@ TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
 
 TEST(PgaCodec, ModelsOfAnotherTopologyAreNotOffered) {
   const PgaCodec codec;
-  const io::MotionFile bandai = load("dataset-1_walk_normal_002.bvh");
-  const io::MotionFile cmu = load("02_01.bvh");
+  const io::MotionFile bandai = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
+  const io::MotionFile cmu = test::load_data_bvh("02_01.bvh");
   auto a = codec.encode(bandai.skeleton, bandai.clip, {ErrorTargetKind::kDistortion, 5.0});
   ASSERT_TRUE(a.ok());
   auto b = codec.encode(cmu.skeleton, cmu.clip, {ErrorTargetKind::kDistortion, 5.0},
@@ -274,7 +267,7 @@ TEST(PgaCodec, ModelsOfAnotherTopologyAreNotOffered) {
 
 TEST(PgaCodec, MissingOrAlteredModelsAreCorrupt) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok());
   const std::size_t F = m.clip.frame_count;
@@ -294,7 +287,7 @@ TEST(PgaCodec, SegmentedClipDecodesSeamlesslyAcrossItsBoundary) {
   options.segmentation.min_seconds = 1.0;
   options.segmentation.max_seconds = 1.5;  // forces a cut in a 2.9 s clip
   const PgaCodec codec(options);
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   const ErrorTarget target{ErrorTargetKind::kTolerance, 0.1};
   auto e = codec.encode(m.skeleton, m.clip, target);
   ASSERT_TRUE(e.ok()) << e.error().message;
@@ -338,7 +331,7 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
   const PgaCodec refined;  // the default raises steps joint by joint
   for (const auto& [file, t] :
        {std::pair{"02_01.bvh", 0.177}, std::pair{"dataset-1_walk_normal_002.bvh", 1.0}}) {
-    const io::MotionFile m = load(file);
+    const io::MotionFile m = test::load_data_bvh(file);
     const ErrorTarget target{ErrorTargetKind::kTolerance, t};
     auto before = unrefined.encode(m.skeleton, m.clip, target);
     auto after = refined.encode(m.skeleton, m.clip, target);
@@ -363,7 +356,7 @@ Bytes header_payload(const EncodedClip& e) {
 // header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
   ASSERT_TRUE(e.ok()) << e.error().message;
   const Bytes payload = header_payload(*e);
@@ -419,7 +412,7 @@ bool refused_as_corrupt(const Result<motion::Clip>& r, std::size_t frames) {
 // decode must end in frames or a corrupt error, never a crash or a hang.
 TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
   const PgaCodec codec;
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok()) << e.error().message;
   const Bytes payload = header_payload(*e);
@@ -457,7 +450,7 @@ TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
   PgaOptions options;
   options.block_seconds = 0.5;  // several blocks
   const PgaCodec codec(options);
-  const io::MotionFile m = load("dataset-1_dash_normal_001.bvh");
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
   ASSERT_TRUE(e.ok()) << e.error().message;
   const std::size_t frames = m.clip.frame_count;

@@ -4,17 +4,10 @@
 
 #include <cmath>
 
-#include "io/bvh_reader.h"
 #include "support/test_support.h"
 
 namespace mocarc::codec {
 namespace {
-
-io::MotionFile load(const std::string& name) {
-  auto m = io::read_bvh_file(test::data_file(name).string());
-  EXPECT_TRUE(m.ok()) << (m.ok() ? "" : m.error().message);
-  return std::move(*m);
-}
 
 // Frames [0, n) swing one set of joints, frames [n, 2n) another, about the first frame's pose.
 motion::Clip two_behaviours(const io::MotionFile& m, std::size_t n, std::vector<int> first_joints,
@@ -51,8 +44,8 @@ void expect_partition(const std::vector<FrameSpan>& spans, std::size_t frames) {
 }
 
 TEST(Segmentation, FindsTheBoundaryBetweenTwoMotions) {
-  const io::MotionFile m = load("02_01.bvh");  // 120 fps
-  const std::size_t n = 20 * 120;              // 20 s of each
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");  // 120 fps
+  const std::size_t n = 20 * 120;                             // 20 s of each
   const motion::Clip clip = two_behaviours(m, n, {2, 3, 4}, {12, 13, 14, 18, 19});
   SegmentationOptions options;
   const std::vector<FrameSpan> spans = segment_motion(m.skeleton, clip, options);
@@ -63,7 +56,7 @@ TEST(Segmentation, FindsTheBoundaryBetweenTwoMotions) {
 }
 
 TEST(Segmentation, OneBehaviourStaysOneSegment) {
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   const std::size_t n = 20 * 120;
   const motion::Clip clip = two_behaviours(m, n, {2, 3, 4}, {2, 3, 4});
   const std::vector<FrameSpan> spans = segment_motion(m.skeleton, clip, SegmentationOptions{});
@@ -72,7 +65,7 @@ TEST(Segmentation, OneBehaviourStaysOneSegment) {
 }
 
 TEST(Segmentation, RespectsMinimumAndMaximumLengths) {
-  const io::MotionFile m = load("02_01.bvh");
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   const std::size_t n = 20 * 120;
   const motion::Clip clip = two_behaviours(m, n, {2, 3, 4}, {2, 3, 4});
   SegmentationOptions options;

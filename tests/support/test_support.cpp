@@ -6,7 +6,16 @@
 #include <fstream>
 #include <sstream>
 
+#include "io/bvh_reader.h"
+
 namespace mocarc::test {
+
+io::MotionFile load_data_bvh(const std::string& name) {
+  auto m = io::read_bvh_file(data_file(name).string());
+  EXPECT_TRUE(m.ok()) << name << ": " << (m.ok() ? "" : m.error().message);
+  if (!m) return {};
+  return std::move(*m);
+}
 
 TempDir::TempDir() {
   static std::atomic<int> counter{0};

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <string>
 
+#include "io/motion_file.h"
+
 namespace mocarc::test {
 
 // tests/data in the source tree.
@@ -31,6 +33,8 @@ class TempDir {
 };
 
 std::string read_text(const std::filesystem::path& path);
+// A BVH file of tests/data, parsed; a test failure (and an empty file) if it does not parse.
+io::MotionFile load_data_bvh(const std::string& name);
 void write_text(const std::filesystem::path& path, const std::string& text);
 
 // Angle between two rotations, in radians (q and -q are the same rotation).
