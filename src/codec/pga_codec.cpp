@@ -953,8 +953,10 @@ Status Encoder::prepare() {
   base_.frame_time_s = clip.frame_time_s;
   // Blocks of about block_seconds, a power of two frames.
   const double frames_per_block = options_.block_seconds / std::max(clip.frame_time_s, 1e-6);
+  const std::uint32_t max_block =
+      std::clamp<std::uint32_t>(options_.max_block_frames, 16, kMaxBlockFrames);
   std::uint32_t block = 16;
-  while (block < kMaxBlockFrames && block * 1.5 < frames_per_block) block *= 2;
+  while (block < max_block && block * 1.5 < frames_per_block) block *= 2;
   base_.block_frames = block;
 
   source_.meter.emplace(skeleton, clip);

@@ -7,8 +7,8 @@
 // skeleton of the same topology, whichever costs fewer bytes at the target.
 // Header (format 3): the models named by content hash, and per segment its frame count, model,
 // variant, k, steps (residual steps per joint axis) and constant translations.
-// Per block of about two seconds of a segment, independently decodable, one blob holding a
-// section per stream:
+// Per block of about eight seconds (at most 512 frames) of a segment, independently decodable, one
+// blob holding a section per stream:
 //   "root"         root position (R^3 pyramid) and orientation (SO(3) pyramid)
 //   "coefficients" variant kCoefficients: the k PGA coordinates t (R^k pyramid)
 //   "end_joints"   variant kIk: global positions of the extremities (R^3m pyramid); the decoder
@@ -31,7 +31,8 @@
 namespace mocarc::codec {
 
 inline constexpr std::uint16_t kPgaFormatVersion = 3;
-// The stream name of format 2 and 3 block rows (their sections are told apart by block_stream_bytes).
+// The stream name of format 2 and 3 block rows (their sections are told apart by
+// block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";
 
 enum class PgaVariant : std::uint8_t {
@@ -53,7 +54,10 @@ struct PgaOptions {
   int max_dropped_levels = 3;
   int zstd_level = 19;
   int search_zstd_level = 3;
-  double block_seconds = 2.0;
+  // Blocks of about block_seconds (a power of two frames, at most max_block_frames): a range
+  // decodes whole blocks, and every block restarts its pyramids and costs a row.
+  double block_seconds = 8.0;
+  std::uint32_t max_block_frames = 512;
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
   double new_model_weight = 0.5;
