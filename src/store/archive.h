@@ -20,7 +20,7 @@ namespace mocarc::store {
 
 inline constexpr std::int32_t kApplicationId = 0x4d434152;  // "MCAR"
 // Page size of archives created by this build (an existing file keeps the one it has).
-inline constexpr int kNewArchivePageSize = 1024;
+inline constexpr int kNewArchivePageSize = 512;
 
 struct ClipRecord {
   std::int64_t id = 0;
