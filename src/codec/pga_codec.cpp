@@ -1733,34 +1733,42 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
     const auto at = static_cast<std::uint32_t>(span.first);
     Encoder own_encoder(skeleton, segment, options_, nullptr, at);
     Result<SegmentEncoding> own = own_encoder.run(target, reference_spread);
-    // The stored model that best explains the segment, encoded with; kept if it costs less
-    // than the segment's own model with it.
-    std::shared_ptr<const SharedPoseModel> best;
-    double best_fit = std::numeric_limits<double>::infinity();
+    // The stored models that best explain the segment with as many components as its own
+    // encoding uses, each encoded with; the cheapest is kept if it costs less than the
+    // segment's own model with it.
+    std::vector<std::pair<double, std::shared_ptr<const SharedPoseModel>>> ranked;
     if (!l.governed.empty()) {
+      const int k_own = own ? own->params.k() : 0;
       for (const auto& m : offered) {
-        const double fit = fit_error(m->quantised.dequantise(l.governed), segment);
-        if (fit < best_fit) {
-          best_fit = fit;
-          best = m;
-        }
+        const int k = std::min(k_own, m->quantised.component_count());
+        ranked.emplace_back(fit_error(m->quantised.truncated(k).dequantise(l.governed), segment),
+                            m);
       }
+      const std::size_t keep = std::min<std::size_t>(ranked.size(), options_.shared_model_trials);
+      std::partial_sort(ranked.begin(), ranked.begin() + keep, ranked.end(),
+                        [](const auto& a, const auto& b) { return a.first < b.first; });
+      ranked.resize(keep);
     }
-    std::optional<Result<SegmentEncoding>> shared;
+    std::shared_ptr<const SharedPoseModel> best;
+    std::optional<SegmentEncoding> shared;
     std::optional<Encoder> shared_encoder;
-    if (best) {
-      shared_encoder.emplace(skeleton, segment, options_, &best->quantised, at);
-      shared = shared_encoder->run(target, reference_spread);
+    for (const auto& [fit, m] : ranked) {
+      Encoder candidate(skeleton, segment, options_, &m->quantised, at);
+      Result<SegmentEncoding> e = candidate.run(target, reference_spread);
+      if (e && (!shared || e->bytes < shared->bytes)) {
+        shared = std::move(*e);
+        shared_encoder.emplace(std::move(candidate));
+        best = m;
+      }
     }
     // A new model will be offered to later segments too: it is charged at a weight.
     const auto own_cost = [&] {
       return static_cast<double>(own->bytes) -
              (1.0 - options_.new_model_weight) * static_cast<double>(own->model_bytes);
     };
-    const bool use_shared =
-        shared && *shared && (!own || static_cast<double>((*shared)->bytes) <= own_cost());
+    const bool use_shared = shared && (!own || static_cast<double>(shared->bytes) <= own_cost());
     if (!use_shared && !own) return own.error();
-    SegmentEncoding chosen = use_shared ? shared_encoder->refined(std::move(**shared), target)
+    SegmentEncoding chosen = use_shared ? shared_encoder->refined(std::move(*shared), target)
                                         : own_encoder.refined(std::move(*own), target);
     int index = -1;
     if (use_shared) {

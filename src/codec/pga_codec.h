@@ -46,12 +46,12 @@ struct PgaOptions {
   bool try_ik = false;
   // Numbers of principal geodesics the rate search tries (capped by the data), for a distortion
   // target and for a tolerance (where residuals carry the precision and the model predicts).
-  std::vector<int> candidate_components = {3, 5, 8, 12, 16};
+  std::vector<int> candidate_components = {1, 2, 3, 5, 8, 12, 16};
   // Under a tolerance, k = 0 (residuals about the mean pose) won 318 of 320 segments of the
   // corpus at 1 cm when 3 and 6 were tried too (docs/benchmarks.md), at three times the time.
   std::vector<int> tolerance_components = {0};
   // Under a distortion target, how many of the finest pyramid levels the search may omit.
-  int max_dropped_levels = 3;
+  int max_dropped_levels = 5;
   int zstd_level = 19;
   int search_zstd_level = 3;
   // Blocks of about block_seconds (a power of two frames, at most max_block_frames): a range
@@ -61,6 +61,8 @@ struct PgaOptions {
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
   double new_model_weight = 0.5;
+  // How many offered models (those that fit the segment best) are tried.
+  std::size_t shared_model_trials = 3;
   // Under a tolerance, raise each joint's rotation step on its own while every frame stays
   // within it (after the common multiplier's search).
   bool refine_steps = true;

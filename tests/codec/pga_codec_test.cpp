@@ -250,6 +250,46 @@ TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
   EXPECT_LE(motion::measure_error(m.skeleton, later, *d).d, 5.0);
 }
 
+// Every offered model the encoder tries competes on bytes: offered together, the cheaper one is
+// kept; with no trials allowed, the segment keeps a model of its own.
+TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
+  const io::MotionFile walk = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
+  const io::MotionFile dash = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
+  const std::size_t F = walk.clip.frame_count;
+  const motion::Clip first = walk.clip.slice(0, F - 20);
+  const motion::Clip later = walk.clip.slice(20, F - 20);
+  const ErrorTarget target{ErrorTargetKind::kDistortion, 5.0};
+  const PgaCodec codec;
+  auto near = codec.encode(walk.skeleton, first, target);
+  auto other = codec.encode(dash.skeleton, dash.clip, target);
+  ASSERT_TRUE(near.ok() && other.ok());
+  const auto near_model = offered_model(*near), other_model = offered_model(*other);
+  auto stored = [](const EncodedClip& e) {
+    std::size_t n = e.header.size();
+    for (const auto& b : e.blocks) n += b.payload.size();
+    return n;
+  };
+  auto with_near = codec.encode(walk.skeleton, later, target, EncodeContext{{near_model}});
+  auto with_other = codec.encode(walk.skeleton, later, target, EncodeContext{{other_model}});
+  auto with_both =
+      codec.encode(walk.skeleton, later, target, EncodeContext{{other_model, near_model}});
+  ASSERT_TRUE(with_near.ok() && with_other.ok() && with_both.ok());
+  ASSERT_EQ(with_other->models.size(), 1u);
+  EXPECT_TRUE(with_other->models[0].reused);  // the same topology: the dash model is tried too
+  EXPECT_NE(stored(*with_near), stored(*with_other));
+  ASSERT_EQ(with_both->models.size(), 1u);
+  EXPECT_TRUE(with_both->models[0].reused);
+  EXPECT_EQ(stored(*with_both), std::min(stored(*with_near), stored(*with_other)));
+
+  PgaOptions none;
+  none.shared_model_trials = 0;
+  auto own = PgaCodec(none).encode(walk.skeleton, later, target,
+                                   EncodeContext{{other_model, near_model}});
+  ASSERT_TRUE(own.ok());
+  ASSERT_EQ(own->models.size(), 1u);
+  EXPECT_FALSE(own->models[0].reused);
+}
+
 TEST(PgaCodec, ModelsOfAnotherTopologyAreNotOffered) {
   const PgaCodec codec;
   const io::MotionFile bandai = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
