@@ -52,7 +52,8 @@ QuantisedPoseModel quantise(const math::PgaModel& model) {
   const int n = model.joint_count();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d v = math::so3_log(model.mean[i]);
-    for (int a = 0; a < 3; ++a) q.mean_rotvec.push_back(static_cast<float>(v[a]));
+    for (int a = 0; a < 3; ++a)
+      q.mean_rotvec.push_back(static_cast<float>(std::nearbyint(v[a] / kMeanStep) * kMeanStep));
   }
   for (int c = 0; c < model.component_count(); ++c) {
     for (int r = 0; r < 3 * n; ++r) {
@@ -68,7 +69,10 @@ Bytes write_pose_model(const QuantisedPoseModel& model) {
   ByteWriter w;
   w.varint(model.joint_count());
   w.varint(model.component_count());
-  for (float v : model.mean_rotvec) w.f32(v);
+  std::vector<std::int32_t> mean_symbols;
+  for (float v : model.mean_rotvec)
+    mean_symbols.push_back(static_cast<std::int32_t>(std::nearbyint(v / kMeanStep)));
+  write_symbols(mean_symbols, 19, w);
   write_symbols(model.direction_symbols, 19, w);
   for (float v : model.variances) w.f32(v);
   return frame_blob(BlobKind::kPoseModel, kPoseModelFormatVersion, w.buffer());
@@ -89,9 +93,21 @@ Result<QuantisedPoseModel> read_pose_model(ByteView blob, std::string_view what)
     return corrupt("impossible component count " + std::to_string(k));
   QuantisedPoseModel q;
   q.mean_rotvec.resize(3 * joints);
-  for (float& v : q.mean_rotvec) {
-    if (!r.f32(v)) return r.error();
-    if (!std::isfinite(v)) return corrupt("non-finite mean");
+  if (opened->format_version == 1) {
+    for (float& v : q.mean_rotvec) {
+      if (!r.f32(v)) return r.error();
+      if (!std::isfinite(v)) return corrupt("non-finite mean");
+    }
+  } else {
+    std::vector<std::int32_t> mean_symbols;
+    if (Status st = read_symbols(r, 3 * joints, mean_symbols, where + " mean"); !st)
+      return st.error();
+    for (std::size_t i = 0; i < mean_symbols.size(); ++i) {
+      // A rotation vector longer than pi is never written; one far past it is corrupt.
+      if (std::abs(static_cast<double>(mean_symbols[i]) * kMeanStep) > 4.0)
+        return corrupt("mean rotation out of range");
+      q.mean_rotvec[i] = static_cast<float>(mean_symbols[i] * kMeanStep);
+    }
   }
   if (Status st = read_symbols(r, 3 * joints * k, q.direction_symbols, where + " directions"); !st)
     return st.error();

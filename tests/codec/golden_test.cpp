@@ -96,14 +96,15 @@ std::string frames_text(const motion::Clip& c) {
 struct GoldenCase {
   const char* codec;
   int version;
-  bool current;  // written by this build (MOCARC_WRITE_GOLDEN)
+  bool current;             // written by this build (MOCARC_WRITE_GOLDEN)
+  const char* suffix = "";  // told apart by what else changed (the pose model format)
 };
 
 class Golden : public ::testing::TestWithParam<GoldenCase> {};
 
 TEST_P(Golden, DecodesToTheRecordedFrames) {
   const std::string codec_name = GetParam().codec;
-  const std::string version = "_v" + std::to_string(GetParam().version);
+  const std::string version = "_v" + std::to_string(GetParam().version) + GetParam().suffix;
   const bool write = GetParam().current && std::getenv("MOCARC_WRITE_GOLDEN");
   const auto codec = make_codec(codec_name);
   auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
@@ -133,10 +134,11 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
 INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
                          ::testing::Values(GoldenCase{"reference", 1, true},
                                            GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, false},
-                                           GoldenCase{"pga", 3, true}),
+                                           GoldenCase{"pga", 3, false},  // pose models v1
+                                           GoldenCase{"pga", 3, true, "_models_v2"}),
                          [](const auto& info) {
                            return std::string(info.param.codec) + "_v" +
-                                  std::to_string(info.param.version);
+                                  std::to_string(info.param.version) + info.param.suffix;
                          });
 
 }  // namespace

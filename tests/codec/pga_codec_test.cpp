@@ -283,8 +283,8 @@ TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
 
   PgaOptions none;
   none.shared_model_trials = 0;
-  auto own = PgaCodec(none).encode(walk.skeleton, later, target,
-                                   EncodeContext{{other_model, near_model}});
+  auto own =
+      PgaCodec(none).encode(walk.skeleton, later, target, EncodeContext{{other_model, near_model}});
   ASSERT_TRUE(own.ok());
   ASSERT_EQ(own->models.size(), 1u);
   EXPECT_FALSE(own->models[0].reused);

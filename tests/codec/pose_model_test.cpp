@@ -4,6 +4,7 @@
 
 #include "core/hash.h"
 #include "io/bvh_reader.h"
+#include "math/so3.h"
 #include "support/test_support.h"
 
 namespace mocarc::codec {
@@ -36,6 +37,31 @@ TEST(PoseModel, BlobRoundTripsAndDequantisesAlike) {
   auto shared = make_shared_pose_model(blob, "topology");
   ASSERT_TRUE(shared.ok());
   EXPECT_EQ((*shared)->content_hash, content_hash_hex(blob));
+}
+
+TEST(PoseModel, TheMeanIsStoredOnItsGridWithinHalfAStep) {
+  auto m = io::read_bvh_file(test::data_file("02_01.bvh").string());
+  ASSERT_TRUE(m.ok());
+  std::vector<int> governed;
+  for (int j = 1; j < m->skeleton.joint_count(); ++j) {
+    if (m->skeleton.rotation_order(j).count > 0) governed.push_back(j);
+  }
+  math::PgaSettings settings;
+  settings.max_components = 4;
+  auto pga = math::build_pga(m->clip.rotations.data(), m->clip.frame_count,
+                             m->skeleton.joint_count(), governed, settings);
+  ASSERT_TRUE(pga.ok());
+  const QuantisedPoseModel q = quantise(*pga);
+  ASSERT_EQ(q.mean_rotvec.size(), 3 * governed.size());
+  for (std::size_t i = 0; i < q.mean_rotvec.size(); ++i) {
+    const double symbol = q.mean_rotvec[i] / kMeanStep;
+    EXPECT_EQ(symbol, std::nearbyint(symbol)) << i;
+    const double exact = math::so3_log(pga->mean[i / 3])[static_cast<int>(i % 3)];
+    EXPECT_LE(std::abs(q.mean_rotvec[i] - exact), 0.5 * kMeanStep + 1e-9) << i;
+  }
+  auto back = read_pose_model(write_pose_model(q), "model");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->mean_rotvec, q.mean_rotvec);
 }
 
 TEST(PoseModel, CorruptOrTruncatedBlobsAreRejected) {
