@@ -46,7 +46,7 @@ struct EncodedSegment {
 
 struct EncodedClip {
   std::string codec;    // the codec's name
-  std::string variant;  // what the encoder chose, for reports ("coefficients k=3"); may be empty
+  std::string variant;  // what the encoder chose, for reports ("k=3 -2 levels"); may be empty
   Bytes header;         // a framed blob: whatever the whole clip shares
   std::vector<EncodedBlock> blocks;  // ascending first_frame, covering every frame once per stream
   std::vector<EncodedModel> models;

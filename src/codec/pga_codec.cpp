@@ -880,9 +880,11 @@ struct SegmentEncoding {
   std::string variant;
 };
 
+// "k=3 -2 levels", "k=0 +residuals", "ik k=8": the coefficients variant is the one unnamed (every
+// clip row and segment row holds this text).
 std::string describe_variant(const Params& p) {
-  return std::string(p.variant == PgaVariant::kIk ? "ik" : "coefficients") +
-         " k=" + std::to_string(p.k()) + (p.residuals ? " +residuals" : "") +
+  return std::string(p.variant == PgaVariant::kIk ? "ik " : "") + "k=" + std::to_string(p.k()) +
+         (p.residuals ? " +residuals" : "") +
          (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
 }
 

@@ -15,27 +15,17 @@
 #include "core/hash.h"
 #include "store/block_rows.h"
 #include "store/migrations.h"
+#include "store/record_bytes.h"
 #include "store/statement.h"
 
 namespace mocarc::store {
 
 namespace {
 
-// How a clip's metadata share is estimated (it is part of stored_bytes): the byte length of the
-// clip row's text columns plus 8 bytes per numeric column, and the same for each of its block
-// rows without the payload (counted on its own). SQLite's record headers, page slack and index
-// entries are not counted; db_file_bytes in the report shows the real file size.
-constexpr std::int64_t kNumericColumnBytes = 8;
-// id, collection_id, skeleton_id, source_bytes, frames, frame_time_s, channels, raw_f32_bytes,
-// error_target, max_err, mean_err, distortion, header_format_version, header_checksum,
-// metadata_bytes, stored_bytes.
-constexpr std::int64_t kClipNumericColumns = 16;
-// id, clip_id, segment_id, first_frame, frame_count, format_version, checksum.
-constexpr std::int64_t kBlockNumericColumns = 7;
-// strftime('%Y-%m-%dT%H:%M:%SZ') is always this long.
-constexpr std::int64_t kTimestampBytes = 20;
-
 constexpr int kBusyTimeoutMs = 5000;
+// Rounds of measure_metadata: each can change a stored number's size only when it crosses a
+// power of 2^8, so two suffice; more means a defect.
+constexpr int kMetadataRounds = 6;
 
 std::string hex64(std::uint64_t v) {
   char text[19];
@@ -77,22 +67,31 @@ Result<Framing> check_framing(ByteView blob, const std::string& what) {
   return framing;
 }
 
-std::int64_t clip_row_metadata_bytes(const ClipRecord& r) {
-  const std::int64_t text = static_cast<std::int64_t>(
-      r.name.size() + r.source_path.size() + r.source_format.size() + r.source_hash.size() +
-      r.units.size() + r.codec.size() + r.error_target_kind.size());
-  return text + kTimestampBytes + kClipNumericColumns * kNumericColumnBytes;
-}
-
-std::int64_t block_row_metadata_bytes(const NewBlock& b) {
-  return static_cast<std::int64_t>(b.stream.size()) + kBlockNumericColumns * kNumericColumnBytes;
-}
-
-// id, clip_id, first_frame, frame_count, model_id.
-constexpr std::int64_t kSegmentNumericColumns = 5;
-
-std::int64_t segment_row_metadata_bytes(const NewSegment& g) {
-  return static_cast<std::int64_t>(g.variant.size()) + kSegmentNumericColumns * kNumericColumnBytes;
+// Sets the clip's metadata_bytes to its rows' measured size (schema/004_exact_metadata.sql) and
+// stored_bytes to `payload_bytes` plus that. The row holds both numbers, so its size depends on
+// them: repeated until it no longer changes.
+Status measure_metadata(const Connection& c, std::int64_t clip_id, std::int64_t payload_bytes,
+                        const std::string& doing) {
+  auto measure = Statement::prepare(
+      c, "SELECT metadata_bytes FROM clip_metadata_bytes WHERE clip_id = ?1", doing);
+  if (!measure) return measure.error();
+  auto update = Statement::prepare(
+      c, "UPDATE clips SET metadata_bytes = ?2, stored_bytes = ?3 WHERE id = ?1", doing);
+  if (!update) return update.error();
+  std::int64_t recorded = 0;  // what the row holds now
+  for (int round = 0; round < kMetadataRounds; ++round) {
+    measure->reset();
+    measure->bind(1, clip_id);
+    MOCARC_RETURN_IF_ERROR(measure->step_row());
+    const std::int64_t measured = measure->column_int64(0);
+    measure->reset();  // done reading before the row changes
+    if (measured == recorded) return Status::success();
+    update->reset();
+    update->bind(1, clip_id).bind(2, measured).bind(3, payload_bytes + measured);
+    MOCARC_RETURN_IF_ERROR(update->run());
+    recorded = measured;
+  }
+  return make_error(ErrorCode::kIo, doing + ": its metadata size did not settle");
 }
 
 // Rank `rank` (0-based, by clip id) of `sharers` clips using one shared row of `total` bytes
@@ -225,6 +224,8 @@ int newest_schema_version() {
 Result<int> prepare_archive(const Connection& c, bool in_memory) {
   sqlite3_busy_timeout(c.db, kBusyTimeoutMs);
   sqlite3_extended_result_codes(c.db, 1);
+  // Before the migrations: schema version 4 measures metadata with it.
+  MOCARC_RETURN_IF_ERROR(register_record_bytes(c.db));
   const std::string path(c.path);
 
   // The first read of the file: a file that is not SQLite fails here with SQLITE_NOTADB.
@@ -622,14 +623,11 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
   auto skeleton_framing = check_framing(definition, label + ": skeleton definition");
   if (!skeleton_framing) return skeleton_framing.error();
 
-  std::int64_t metadata_bytes = clip_row_metadata_bytes(r);
-  std::int64_t stored_bytes = static_cast<std::int64_t>(clip.header.size());
-  for (const NewBlock& b : clip.blocks) {
-    metadata_bytes += block_row_metadata_bytes(b);
-    stored_bytes += static_cast<std::int64_t>(b.payload.size());
-  }
-  for (const NewSegment& g : clip.segments) metadata_bytes += segment_row_metadata_bytes(g);
-  stored_bytes += metadata_bytes;
+  // Header and block payloads; metadata_bytes (the rows' exact size) is added once every row of
+  // the clip is in.
+  std::int64_t payload_bytes = static_cast<std::int64_t>(clip.header.size());
+  for (const NewBlock& b : clip.blocks)
+    payload_bytes += static_cast<std::int64_t>(b.payload.size());
 
   const std::string doing = "inserting clip " + label;
   // Everything below is one transaction: the guard rolls back on any early return, so a failure
@@ -745,8 +743,8 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         .bind_blob(19, clip.header)
         .bind(20, static_cast<std::int64_t>(header_framing->format_version))
         .bind(21, to_sql_bits(checksum64(clip.header)))
-        .bind(22, metadata_bytes)
-        .bind(23, stored_bytes)
+        .bind(22, std::int64_t{0})
+        .bind(23, payload_bytes)
         .bind(24, r.codec_variant);
     MOCARC_RETURN_IF_ERROR(insert->run());
     clip_id = sqlite3_last_insert_rowid(db_);
@@ -817,6 +815,7 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
     }
   }
 
+  MOCARC_RETURN_IF_ERROR(measure_metadata(c, clip_id, payload_bytes, doing));
   // What the replaced clip alone used (the new clip may share its skeleton: then it stays).
   MOCARC_RETURN_IF_ERROR(delete_orphans(c, old_skeletons, old_models, std::nullopt));
   MOCARC_RETURN_IF_ERROR(tx->commit());

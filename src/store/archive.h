@@ -38,7 +38,7 @@ struct ClipRecord {
   std::int64_t raw_f32_bytes = 0;
   std::string units;  // "" when not declared
   std::string codec;
-  std::string codec_variant;  // what the codec chose ("coefficients k=3"), "" if it has no variants
+  std::string codec_variant;  // what the codec chose ("k=3 -2 levels"), "" if it has none
   std::string error_target_kind;  // "tolerance" or "distortion"
   double error_target = 0.0;
   double max_err = 0.0;
@@ -139,7 +139,7 @@ struct CollectionUsage {
   std::int64_t source_bytes = 0;
 };
 
-// Clips by what their codec chose ("pga coefficients k=0 +residuals", "reference").
+// Clips by what their codec chose ("pga k=0 +residuals", "reference").
 struct VariantUsage {
   std::string variant;
   std::int64_t clips = 0;
@@ -285,14 +285,14 @@ struct StorageReport {
   std::int64_t skeletons = 0;
   std::int64_t skeleton_bytes = 0;
   std::int64_t header_bytes = 0;
-  std::int64_t metadata_bytes = 0;  // clip rows, estimated from their column sizes
+  std::int64_t metadata_bytes = 0;  // the clips' rows as stored, less their blobs
   std::vector<StreamUsage> streams;
   std::vector<CollectionUsage> collections;
   std::vector<VariantUsage> variants;
   // Added for collection-scale accounting (archive_report.cpp).
   std::int64_t model_bytes = 0;  // payloads of the models table
-  // db_file_bytes minus streams, headers, skeletons, metadata and models: page slack, record
-  // and index overhead, free pages and the WAL. 0 for :memory:.
+  // db_file_bytes minus streams, headers, skeletons, metadata and models: page slack, cell and
+  // index overhead, the other tables' rows, free pages and the WAL. 0 for :memory:.
   std::int64_t sqlite_overhead_bytes = 0;
   std::vector<SkeletonUsage> skeleton_usage;  // by skeleton id
   std::vector<ClipRecord> top_clips;          // by stored bytes, at most ReportOptions::top

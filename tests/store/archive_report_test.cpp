@@ -301,6 +301,35 @@ TEST_F(ArchiveReport, TopAndWorstClipsAndErrorDistributions) {
   EXPECT_TRUE(none.worst_clips.empty());
 }
 
+// metadata_bytes is measured: the records of the clips, segments and blocks tables, as dbstat
+// counts them, are the headers, the block payloads and every clip's metadata to the byte, with
+// clip ids, names and texts of different sizes (and 300 clips, so that ids pass 255).
+TEST_F(ArchiveReport, MetadataIsTheRecordBytesOfEachClipsRows) {
+  const Skeleton s = chain_skeleton(6);
+  const NewModel walk = model(300, 1);
+  for (int i = 0; i < 300; ++i) {
+    NewClip c = clip_of(i % 2 ? "cmu" : "bandai",
+                        "clip_" + std::string(i % 7, 'x') + std::to_string(i), s, 20 + i % 50);
+    c.record.max_err = 0.001 * i;  // reals with and without a fractional part
+    c.record.error_target = i % 3 ? 0.5 : 1.0;
+    if (i % 4 == 0) {
+      c.models = {walk};
+      c.segments = {{0, 10, 0, "coefficients k=4"}, {10, c.record.frames - 10, -1, "k=0"}};
+    }
+    insert_or_die(*archive_, c);
+  }
+  reopen();
+  const StorageReport r = report_or_die(*archive_);
+  ASSERT_TRUE(r.sqlite.dbstat) << "this SQLite has no dbstat table";
+  std::map<std::string, std::int64_t> records;
+  for (const SqliteBtreeUsage& b : r.sqlite.btrees) records[b.name] = b.payload_bytes;
+  std::int64_t block_bytes = 0;
+  for (const StreamUsage& st : r.streams) block_bytes += st.bytes;
+  EXPECT_GT(records["segments"], 0);
+  EXPECT_EQ(records["clips"] + records["segments"] + records["blocks"],
+            r.header_bytes + block_bytes + r.metadata_bytes);
+}
+
 // Clips whose NewClip names the same model content share one stored model.
 TEST_F(ArchiveReport, ModelSharingFiguresAndAClipsDetail) {
   const Skeleton s = chain_skeleton(6);

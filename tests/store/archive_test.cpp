@@ -644,9 +644,17 @@ TEST_P(ArchiveClips, ReportTotalsAddUp) {
   const ClipRecord& cb = (*clips)[2];
   ASSERT_EQ(ca.name, "a");
   ASSERT_EQ(cb.name, "b");
-  EXPECT_LE(std::abs(ca.stored_bytes - cb.stored_bytes), 1);
-  // Without the share, a and b would have equal stored bytes: the shares sum to the definition.
-  const std::int64_t own_bytes = ca.stored_bytes + cb.stored_bytes - shared_bytes;
+  // Less their metadata (whose size depends on the ids their rows hold), a and b differ by at
+  // most the rounding of the share; the shares sum to the definition.
+  auto payloads = [&](const ClipRecord& c) {
+    ReportOptions options;
+    options.clip_id = c.id;
+    auto detail = archive_->report(options);
+    EXPECT_TRUE(detail.ok() && detail->clip);
+    return detail.ok() && detail->clip ? c.stored_bytes - detail->clip->metadata_bytes : 0;
+  };
+  EXPECT_LE(std::abs(payloads(ca) - payloads(cb)), 1);
+  const std::int64_t own_bytes = payloads(ca) + payloads(cb) - shared_bytes;
   EXPECT_EQ(own_bytes % 2, 0);
 
   // Per collection, ordered by name.
@@ -921,6 +929,43 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
       1);
 }
 
+// An archive of schema version 3 held estimated metadata_bytes: version 4 shortens the default
+// variant's name and measures them, and each clip's stored_bytes moves by the same amount.
+TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
+  test::TempDir dir;
+  const std::string path = (dir / "v3.db").string();
+  std::int64_t id = 0, measured = 0, stored = 0;
+  {
+    auto archive = Archive::open(path);
+    ASSERT_TRUE(archive.ok()) << archive.error().message;
+    NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
+    clip.record.codec_variant = "k=3";
+    id = insert_or_die(**archive, clip);
+  }
+  {
+    RawDb raw(path);
+    measured = raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id));
+    stored = raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id));
+    EXPECT_GT(measured, 0);
+    // As a version 3 build left it: an estimate, the variant's long name, and no view.
+    raw.exec(
+        "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
+        " stored_bytes = stored_bytes + 999 - " +
+        std::to_string(measured));
+    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+  }
+  {
+    auto archive = Archive::open(path);
+    ASSERT_TRUE(archive.ok()) << archive.error().message;
+  }
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
+  EXPECT_EQ(raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id)),
+            measured);
+  EXPECT_EQ(raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id)), stored);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM clips WHERE codec_variant = 'k=3'"), 1);
+}
+
 }  // namespace
 }  // namespace mocarc::store
 
@@ -969,10 +1014,13 @@ TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
   };
   const std::int64_t a0 = insert_or_die(*without, bare(clip_with_models("a", s, {1, 2})));
   const std::int64_t b0 = insert_or_die(*without, bare(clip_with_models("b", s, {2})));
+  // A clip's stored bytes less its metadata (whose size depends on the values its rows hold).
   auto stored = [](Archive& archive, std::int64_t id) {
-    auto r = archive.resolve_clip(std::to_string(id));
-    EXPECT_TRUE(r.ok());
-    return r.ok() ? r->stored_bytes : 0;
+    ReportOptions options;
+    options.clip_id = id;
+    auto r = archive.report(options);
+    EXPECT_TRUE(r.ok() && r->clip);
+    return r.ok() && r->clip ? r->clip->record.stored_bytes - r->clip->metadata_bytes : 0;
   };
   std::int64_t model_bytes = 0;
   for (const auto& m : *models) model_bytes += static_cast<std::int64_t>(m.payload.size());

@@ -1,0 +1,23 @@
+// The SQL function mocarc_record_bytes(v1, ..., vn): the bytes SQLite's record format takes for
+// a row of those values (file format 4: a header of varints, its own length and one serial type
+// per column, then the values), which is what dbstat counts as payload. Schema version 4 uses
+// it for each clip's metadata_bytes (view clip_metadata_bytes), so that the metadata a clip
+// stores is measured, not estimated.
+#pragma once
+
+#include <cstdint>
+
+#include "core/error.h"
+
+struct sqlite3;
+
+namespace mocarc::store {
+
+// Bytes of an integer column's value; a REAL column stores integral values this way too.
+int record_integer_bytes(std::int64_t v);
+
+// Registers mocarc_record_bytes on a connection. A REAL value with no fractional part (below
+// 2^47 in magnitude) is counted as SQLite stores it in a REAL column: as an integer.
+Status register_record_bytes(sqlite3* db);
+
+}  // namespace mocarc::store
