@@ -4,8 +4,9 @@
 // The accounting: stored payloads (block payloads by stream, model payloads, clip headers,
 // skeleton definitions and the clips' measured metadata: their rows' records less the blobs)
 // plus sqlite_overhead_bytes make up db_file_bytes exactly; the overhead is what SQLite itself
-// spends (cell headers and pointers, index b-trees, free space in pages, free pages, the WAL until a checkpoint). The dbstat
-// virtual table, where this SQLite has it, breaks the file down by b-tree. Blocks that hold
+// spends (cell headers and pointers, index b-trees, free space in pages, free pages, the WAL
+// until a checkpoint). The dbstat virtual table, where this SQLite has it, breaks the file down
+// by b-tree. Blocks that hold
 // several streams in one blob are split by the caller's splitter (ReportOptions::split_streams).
 #include <sqlite3.h>
 
