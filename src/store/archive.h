@@ -38,7 +38,7 @@ struct ClipRecord {
   std::int64_t raw_f32_bytes = 0;
   std::string units;  // "" when not declared
   std::string codec;
-  std::string codec_variant;  // what the codec chose ("k=3 -2 levels"), "" if it has none
+  std::string codec_variant;      // what the codec chose ("k=3 -2 levels"), "" if it has none
   std::string error_target_kind;  // "tolerance" or "distortion"
   double error_target = 0.0;
   double max_err = 0.0;
