@@ -36,6 +36,7 @@ constexpr int kMaxRefinementPasses = 32;
 // Version 3: residual steps per joint axis, on a grid of eighth octaves (blocks as in 2).
 constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
+constexpr std::uint16_t kFormatV3 = 3;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
@@ -404,21 +405,31 @@ void write_segment(const Params& p, ByteWriter& w) {
   w.u8(static_cast<std::uint8_t>(p.variant));
   w.varint(p.k());
   w.u8(static_cast<std::uint8_t>(p.dropped_levels));
-  for (double s : {p.root_position_step, p.root_rotation_step, p.coefficient_step, p.target_step,
-                   p.translation_step}) {
-    w.f32(static_cast<float>(s));
-  }
+  // Format 4: only the steps of streams the segment has (the translation step after the slots).
+  w.f32(static_cast<float>(p.root_position_step));
+  w.f32(static_cast<float>(p.root_rotation_step));
+  if (p.k() > 0 && p.variant == PgaVariant::kCoefficients)
+    w.f32(static_cast<float>(p.coefficient_step));
+  if (p.k() > 0 && p.variant == PgaVariant::kIk) w.f32(static_cast<float>(p.target_step));
+  // Format 4: the slots that are not the skeleton's offset (most are not animated), by index.
   w.varint(p.slot_moving.size());
+  std::vector<std::size_t> listed;
   for (std::size_t o = 0; o < p.slot_moving.size(); ++o) {
+    if (p.slot_moving[o] || !p.slot_is_offset[o]) listed.push_back(o);
+  }
+  w.varint(listed.size());
+  std::size_t next = 0;
+  for (std::size_t o : listed) {
+    w.varint(o - next);  // slots skipped since the last one listed
+    next = o + 1;
     if (p.slot_moving[o]) {
       w.u8(kSlotMoving);
-    } else if (p.slot_is_offset[o]) {
-      w.u8(kSlotOffset);
     } else {
       w.u8(kSlotConstant);
       for (int a = 0; a < 3; ++a) w.f32(static_cast<float>(p.slot_constant[o][a]));
     }
   }
+  if (moving_count(p) > 0) w.f32(static_cast<float>(p.translation_step));
   w.u8(p.residuals ? 1 : 0);
   if (p.residuals) {
     w.f32(static_cast<float>(p.residual_base));
@@ -471,46 +482,75 @@ Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& 
   p.block_frames = static_cast<std::uint32_t>(block);
   p.variant = static_cast<PgaVariant>(variant);
   p.dropped_levels = dropped;
-  float steps[5];
-  for (float& s : steps) {
-    if (!r.f32(s)) return r.error();
-    if (!positive_finite(s)) return corrupt(where + ": bad quantisation step");
-  }
-  p.root_position_step = steps[0];
-  p.root_rotation_step = steps[1];
-  p.coefficient_step = steps[2];
-  p.target_step = steps[3];
-  p.translation_step = steps[4];
+  auto step = [&](double& out) -> Status {
+    float v = 0;
+    if (!r.f32(v)) return r.error();
+    if (!positive_finite(v)) return corrupt(where + ": bad quantisation step");
+    out = v;
+    return Status::success();
+  };
+  // Up to format 3 every step is stored; format 4 stores those its streams use (the others are
+  // never read: 1 stands in).
+  const bool all_steps = version <= kFormatV3;
+  p.coefficient_step = p.target_step = p.translation_step = 1.0;
+  MOCARC_RETURN_IF_ERROR(step(p.root_position_step));
+  MOCARC_RETURN_IF_ERROR(step(p.root_rotation_step));
+  if (all_steps || (k > 0 && p.variant == PgaVariant::kCoefficients))
+    MOCARC_RETURN_IF_ERROR(step(p.coefficient_step));
+  if (all_steps || (k > 0 && p.variant == PgaVariant::kIk))
+    MOCARC_RETURN_IF_ERROR(step(p.target_step));
+  if (all_steps) MOCARC_RETURN_IF_ERROR(step(p.translation_step));
   if (!r.varint(slots)) return r.error();
   if (slots != l.other_slots.size())
     return corrupt(where + ": translation slots do not match the skeleton");
   p.slot_moving.assign(slots, 0);
-  p.slot_is_offset.assign(slots, 0);
+  p.slot_is_offset.assign(slots, 1);
   p.slot_constant.assign(slots, Eigen::Vector3d::Zero());
-  for (std::size_t o = 0; o < slots; ++o) {
+  for (std::size_t o = 0; o < slots; ++o)
+    p.slot_constant[o] = skeleton.joints[l.slot_joint[l.other_slots[o]]].offset;
+  auto read_constant = [&](std::size_t o) -> Status {
+    for (int a = 0; a < 3; ++a) {
+      float v = 0;
+      if (!r.f32(v)) return r.error();
+      if (!std::isfinite(v)) return corrupt(where + ": non-finite constant translation");
+      p.slot_constant[o][a] = v;
+    }
+    p.slot_is_offset[o] = 0;
+    return Status::success();
+  };
+  auto read_kind = [&](std::size_t o, bool offset_allowed) -> Status {
     std::uint8_t kind = 0;
     if (!r.u8(kind)) return r.error();
-    const int joint = l.slot_joint[l.other_slots[o]];
-    switch (kind) {
-      case kSlotMoving:
-        p.slot_moving[o] = 1;
-        break;
-      case kSlotOffset:
-        p.slot_is_offset[o] = 1;
-        p.slot_constant[o] = skeleton.joints[joint].offset;
-        break;
-      case kSlotConstant:
-        for (int a = 0; a < 3; ++a) {
-          float v = 0;
-          if (!r.f32(v)) return r.error();
-          if (!std::isfinite(v)) return corrupt(where + ": non-finite constant translation");
-          p.slot_constant[o][a] = v;
-        }
-        break;
-      default:
-        return corrupt(where + ": bad slot kind " + std::to_string(kind));
+    if (kind == kSlotMoving) {
+      p.slot_moving[o] = 1;
+      p.slot_is_offset[o] = 0;
+      return Status::success();
+    }
+    if (kind == kSlotConstant) return read_constant(o);
+    if (kind == kSlotOffset && offset_allowed) return Status::success();
+    return corrupt(where + ": bad slot kind " + std::to_string(kind));
+  };
+  if (all_steps) {
+    for (std::size_t o = 0; o < slots; ++o) MOCARC_RETURN_IF_ERROR(read_kind(o, true));
+  } else {
+    std::uint64_t listed = 0;
+    if (!r.varint(listed)) return r.error();
+    if (listed > slots) return corrupt(where + ": " + std::to_string(listed) + " slots listed");
+    std::size_t next = 0;
+    for (std::uint64_t i = 0; i < listed; ++i) {
+      std::uint64_t skip = 0;
+      if (!r.varint(skip)) return r.error();
+      if (skip >= slots - next) return corrupt(where + ": slot index out of range");
+      next += static_cast<std::size_t>(skip);
+      MOCARC_RETURN_IF_ERROR(read_kind(next, false));
+      ++next;
+    }
+    if (moving_count(p) > 0) {
+      // The translation step follows the slots it quantises.
+      MOCARC_RETURN_IF_ERROR(step(p.translation_step));
     }
   }
+
   if (!r.u8(residuals) || residuals > 1)
     return residuals > 1 ? corrupt(where + ": bad residual flag") : r.error();
   p.residuals = residuals == 1;

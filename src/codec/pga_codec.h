@@ -5,8 +5,9 @@
 // A clip is cut into segments (codec/segmentation.h); each segment is coded with a pose model
 // (mu, v_1..v_k, variances; codec/pose_model.h) that is its own or one already stored for a
 // skeleton of the same topology, whichever costs fewer bytes at the target.
-// Header (format 3): the models named by content hash, and per segment its frame count, model,
-// variant, k, steps (residual steps per joint axis) and constant translations.
+// Header (format 4): the models named by content hash, and per segment its frame count, model,
+// variant, k, the steps of its streams (residual steps per joint axis) and the translation slots
+// that are not the skeleton's offsets.
 // Per block of about eight seconds (at most 512 frames) of a segment, independently decodable, one
 // blob holding a section per stream:
 //   "root"         root position (R^3 pyramid) and orientation (SO(3) pyramid)
@@ -16,9 +17,9 @@
 //   "translations" animated translations of non-root joints (R^3m pyramid), when they vary
 //   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), under a
 //                  tolerance and where a distortion target is met more cheaply with them
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 3.
-// Formats 1 (one segment, the model inside the header, one blob per stream) and 2 (one residual
-// step per joint) still decode.
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 4.
+// Formats 1 (one segment, the model inside the header, one blob per stream), 2 (one residual
+// step per joint) and 3 (every step and every slot's kind stored) still decode.
 #pragma once
 
 #include <cstdint>
@@ -30,7 +31,7 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 3;
+inline constexpr std::uint16_t kPgaFormatVersion = 4;
 // The stream name of format 2 and 3 block rows (their sections are told apart by
 // block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";

@@ -131,11 +131,23 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
   EXPECT_EQ(frames_text(*decoded), test::read_text(frames_file));
 }
 
+// Format 4 lists only the translation slots that are not the skeleton's offset, and stores only
+// the steps of the streams a segment has: the Bandai clip's 21 translation slots, one animated,
+// took a byte each in format 3.
+TEST(GoldenPga, FormatFourHeadersAreSmallerThanFormatThreesForTheSameClip) {
+  const fs::path v3 = golden("pga_v3_models_v2.bin"), v4 = golden("pga_v4.bin");
+  ASSERT_TRUE(fs::exists(v3) && fs::exists(v4));
+  const Unpacked old_clip = unpack(test::read_text(v3)), new_clip = unpack(test::read_text(v4));
+  EXPECT_LE(new_clip.header.size() + 17, old_clip.header.size())
+      << new_clip.header.size() << " against " << old_clip.header.size();
+}
+
 INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
                          ::testing::Values(GoldenCase{"reference", 1, true},
                                            GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, false},
                                            GoldenCase{"pga", 3, false},  // pose models v1
-                                           GoldenCase{"pga", 3, true, "_models_v2"}),
+                                           GoldenCase{"pga", 3, false, "_models_v2"},
+                                           GoldenCase{"pga", 4, true}),
                          [](const auto& info) {
                            return std::string(info.param.codec) + "_v" +
                                   std::to_string(info.param.version) + info.param.suffix;

@@ -382,9 +382,9 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
   }
 }
 
-// The payload of a clip's header blob, which must be of the current format (3).
+// The payload of a clip's header blob, which must be of the current format (4).
 Bytes header_payload(const EncodedClip& e) {
-  static_assert(kPgaFormatVersion == 3);
+  static_assert(kPgaFormatVersion == 4);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
   EXPECT_TRUE(opened.ok());
   if (!opened) return {};
@@ -392,8 +392,8 @@ Bytes header_payload(const EncodedClip& e) {
   return Bytes(opened->payload.begin(), opened->payload.end());
 }
 
-// Format 3 stores each residual axis step as an eighth-octave exponent over a base step; the
-// header's last bytes are the last segment's exponents.
+// Formats 3 and 4 store each residual axis step as an eighth-octave exponent over a base step;
+// the header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
   const io::MotionFile m = test::load_data_bvh("02_01.bvh");
