@@ -29,8 +29,9 @@ SELECT c.id AS clip_id,
                    FROM blocks b WHERE b.clip_id = c.id), 0) AS metadata_bytes
 FROM clips c;
 
--- metadata_bytes is in the clip's own row, so its size depends on its value: three rounds reach
--- the fixed point (a round can change a value's size only when it crosses a power of 2^8).
+-- metadata_bytes and stored_bytes are in the clip's own row, so its size depends on their values:
+-- three rounds reach the fixed point (a round changes the row's size only when one of them
+-- crosses a size step of the record format: 2^7, 2^15, 2^23, ...).
 UPDATE clips SET
   stored_bytes = stored_bytes - metadata_bytes
                  + (SELECT m.metadata_bytes FROM clip_metadata_bytes m WHERE m.clip_id = clips.id),

@@ -23,8 +23,9 @@ namespace mocarc::store {
 namespace {
 
 constexpr int kBusyTimeoutMs = 5000;
-// Rounds of measure_metadata: each can change a stored number's size only when it crosses a
-// power of 2^8, so two suffice; more means a defect.
+// Rounds of measure_metadata: a round changes the row's size only when one of its two numbers
+// crosses a size step of the record format (2^7, 2^15, 2^23, ...), so three suffice; more
+// means a defect.
 constexpr int kMetadataRounds = 6;
 
 std::string hex64(std::uint64_t v) {
