@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include "core/blob.h"
 #include "core/hash.h"
 #include "io/bvh_reader.h"
 #include "math/so3.h"
@@ -77,6 +80,42 @@ TEST(PoseModel, CorruptOrTruncatedBlobsAreRejected) {
   auto r = read_pose_model(flipped, "model");
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("model"), std::string::npos) << r.error().message;
+}
+
+// Hostile payloads under a good checksum (a framing that passes): every parse is a model or a
+// corrupt error naming the model, and a parsed model is one the reader's caps allow.
+TEST(PoseModel, ParserSurvivesMutatedPayloadsUnderAGoodChecksum) {
+  const Bytes blob = write_pose_model(model_of("02_01.bvh", 3));
+  auto opened = open_blob(blob, BlobKind::kPoseModel, kPoseModelFormatVersion, "model");
+  ASSERT_TRUE(opened.ok());
+  const Bytes payload(opened->payload.begin(), opened->payload.end());
+  std::mt19937 rng(11);
+  int refused = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Bytes bad = payload;
+    const std::size_t at = rng() % bad.size();
+    switch (rng() % 3) {
+      case 0:
+        bad[at] = static_cast<std::uint8_t>(rng());
+        break;
+      case 1:
+        bad.resize(at);
+        break;
+      default:
+        bad.insert(bad.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng()));
+    }
+    auto r =
+        read_pose_model(frame_blob(BlobKind::kPoseModel, kPoseModelFormatVersion, bad), "model");
+    if (r.ok()) {
+      EXPECT_EQ(r->mean_rotvec.size() * r->component_count(), r->direction_symbols.size());
+      for (float v : r->mean_rotvec) EXPECT_LE(std::abs(v), 4.0f);
+    } else {
+      EXPECT_EQ(r.error().code, ErrorCode::kCorrupt) << r.error().message;
+      EXPECT_NE(r.error().message.find("model"), std::string::npos) << r.error().message;
+      ++refused;
+    }
+  }
+  EXPECT_GT(refused, 200);  // most mutations break the layout
 }
 
 TEST(PoseModel, TopologyIgnoresOffsetsButNotNamesOrChannels) {
