@@ -34,6 +34,8 @@ constexpr int kMaxRefinementPasses = 32;
 // Version 1: one segment, the model inside the header, one blob per stream and block.
 // Version 2: segments, models in blobs of their own, one blob per block holding every stream.
 // Version 3: residual steps per joint axis, on a grid of eighth octaves (blocks as in 2).
+// Version 4: a segment stores only the steps its streams use and lists only the translation
+// slots that are not the skeleton's offset (blocks as in 2).
 constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
 constexpr std::uint16_t kFormatV3 = 3;

@@ -32,7 +32,7 @@
 namespace mocarc::codec {
 
 inline constexpr std::uint16_t kPgaFormatVersion = 4;
-// The stream name of format 2 and 3 block rows (their sections are told apart by
+// The stream name of format 2 to 4 block rows (their sections are told apart by
 // block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";
 

@@ -20,13 +20,14 @@ namespace mocarc::codec {
 inline constexpr std::uint16_t kPoseModelFormatVersion = 2;
 // Quantisation of the unit principal directions.
 inline constexpr double kDirectionStep = 1.0 / 4096;
-// Quantisation of the mean's rotation vectors, in radians: 2^-14 rad moves a point 1 m away by
-// 0.03 mm at most, and residuals are coded about the dequantised mean.
+// Quantisation of the mean's rotation vectors, in radians: rounding each axis to 2^-14 rad turns
+// a joint by at most 5.3e-5 rad (0.05 mm at 1 m), and residuals are coded about the dequantised
+// mean.
 inline constexpr double kMeanStep = 1.0 / 16384;
 
 // The model as stored: what encoder and decoder both dequantise.
 struct QuantisedPoseModel {
-  std::vector<float> mean_rotvec;  // 3n: log of each joint's mean rotation (in kMeanStep)
+  std::vector<float> mean_rotvec;  // 3n: log of each joint's mean rotation, multiples of kMeanStep
   std::vector<std::int32_t> direction_symbols;  // 3n x K, column-major, in kDirectionStep
   std::vector<float> variances;                 // K
 
