@@ -463,21 +463,7 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
   for (int trial = 0; trial < 400; ++trial) {
     Bytes bad = payload;
     const int edits = 1 + static_cast<int>(rng() % 3);
-    for (int i = 0; i < edits; ++i) {
-      const std::size_t at = rng() % bad.size();
-      switch (rng() % 3) {
-        case 0:
-          bad[at] = static_cast<std::uint8_t>(rng());
-          break;
-        case 1:
-          bad.resize(at);
-          break;
-        default:
-          bad.insert(bad.begin() + static_cast<std::ptrdiff_t>(at),
-                     static_cast<std::uint8_t>(rng()));
-      }
-      if (bad.empty()) bad.push_back(0);
-    }
+    for (int i = 0; i < edits; ++i) test::mutate_bytes(bad, rng);
     const Bytes header = frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, ByteView(bad));
     refused += refused_as_corrupt(
         codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames), frames);

@@ -93,17 +93,7 @@ TEST(PoseModel, ParserSurvivesMutatedPayloadsUnderAGoodChecksum) {
   int refused = 0;
   for (int trial = 0; trial < 400; ++trial) {
     Bytes bad = payload;
-    const std::size_t at = rng() % bad.size();
-    switch (rng() % 3) {
-      case 0:
-        bad[at] = static_cast<std::uint8_t>(rng());
-        break;
-      case 1:
-        bad.resize(at);
-        break;
-      default:
-        bad.insert(bad.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng()));
-    }
+    test::mutate_bytes(bad, rng);
     auto r =
         read_pose_model(frame_blob(BlobKind::kPoseModel, kPoseModelFormatVersion, bad), "model");
     if (r.ok()) {

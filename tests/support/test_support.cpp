@@ -49,4 +49,24 @@ double rotation_distance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& 
   return 2.0 * std::atan2(r.vec().norm(), std::abs(r.w()));
 }
 
+void mutate_bytes(std::vector<std::uint8_t>& bytes, std::mt19937& rng) {
+  if (bytes.empty()) {
+    bytes.push_back(static_cast<std::uint8_t>(rng()));
+    return;
+  }
+  const std::size_t at = rng() % bytes.size();
+  switch (rng() % 3) {
+    case 0:
+      bytes[at] = static_cast<std::uint8_t>(rng());
+      break;
+    case 1:
+      bytes.resize(at);
+      break;
+    default:
+      bytes.insert(bytes.begin() + static_cast<std::ptrdiff_t>(at),
+                   static_cast<std::uint8_t>(rng()));
+  }
+  if (bytes.empty()) bytes.push_back(0);
+}
+
 }  // namespace mocarc::test

@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <filesystem>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "io/motion_file.h"
 
@@ -36,6 +39,10 @@ std::string read_text(const std::filesystem::path& path);
 // A BVH file of tests/data, parsed; a test failure (and an empty file) if it does not parse.
 io::MotionFile load_data_bvh(const std::string& name);
 void write_text(const std::filesystem::path& path, const std::string& text);
+
+// One random edit of `bytes`: a byte replaced, the tail cut, or a byte inserted (never empty
+// after it). For parsers meeting hostile input under a good checksum.
+void mutate_bytes(std::vector<std::uint8_t>& bytes, std::mt19937& rng);
 
 // Angle between two rotations, in radians (q and -q are the same rotation).
 double rotation_distance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
