@@ -1057,6 +1057,28 @@ Result<std::vector<VerifyProblem>> Archive::verify_storage() {
                              std::to_string(q.column_int64(5)) + ": " + problems[i].what;
         }
       }));
+  // The accounting: a clip's metadata_bytes is what its rows measure, and its stored_bytes its
+  // header, its blocks' payloads and that (the report adds its shares of shared rows).
+  MOCARC_RETURN_IF_ERROR(scan_rows(
+      c,
+      "SELECT c.id, col.name, c.name, c.metadata_bytes, m.metadata_bytes, c.stored_bytes,"
+      " length(c.header) + COALESCE((SELECT SUM(length(b.payload)) FROM blocks b"
+      " WHERE b.clip_id = c.id), 0) + m.metadata_bytes"
+      " FROM clips c JOIN clip_metadata_bytes m ON m.clip_id = c.id"
+      " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
+      "verifying stored bytes", problems, [&](Statement& q) {
+        const std::string where = "clip " + std::to_string(q.column_int64(0)) + " (" +
+                                  clip_label(q.column_text(1), q.column_text(2)) + ")";
+        if (q.column_int64(3) != q.column_int64(4)) {
+          problems.push_back({where, "metadata_bytes says " + std::to_string(q.column_int64(3)) +
+                                         ", its rows measure " +
+                                         std::to_string(q.column_int64(4))});
+        } else if (q.column_int64(5) != q.column_int64(6)) {
+          problems.push_back({where, "stored_bytes says " + std::to_string(q.column_int64(5)) +
+                                         ", its header, blocks and metadata are " +
+                                         std::to_string(q.column_int64(6))});
+        }
+      }));
   MOCARC_RETURN_IF_ERROR(scan_rows(c,
                                    "SELECT id, format_version, checksum, payload FROM models"
                                    " ORDER BY id",

@@ -12,6 +12,7 @@
 #include "core/blob.h"
 #include "core/hash.h"
 #include "store/migrations.h"
+#include "store/record_bytes.h"
 #include "store/store_fixtures.h"
 #include "support/test_support.h"
 
@@ -82,6 +83,7 @@ class RawDb {
   explicit RawDb(const std::string& path) {
     EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
     sqlite3_busy_timeout(db_, 5000);
+    EXPECT_TRUE(register_record_bytes(db_).ok());  // for the view clip_metadata_bytes
   }
   ~RawDb() { sqlite3_close(db_); }
   void exec(const std::string& sql) {
@@ -816,6 +818,30 @@ TEST_F(ArchiveFile, VerifyFindsAWrongChecksumColumn) {
   EXPECT_NE(problems[0].what.find("stored checksum"), std::string::npos) << problems[0].what;
 }
 
+// verify checks the accounting too: metadata_bytes against what the clip's rows measure, and
+// stored_bytes against its header, its block payloads and its metadata.
+TEST_F(ArchiveFile, VerifyFindsStoredBytesThatDoNotAddUp) {
+  const std::string clip = "clip " + std::to_string(id_) + " (cmu/07_01)";
+  const std::string set = "UPDATE clips SET ";
+  const std::string of_clip = " WHERE id = " + std::to_string(id_);
+  EXPECT_TRUE(problems_at(clip).empty());
+  {
+    RawDb raw(path_);
+    raw.exec(set + "stored_bytes = stored_bytes + 3" + of_clip);
+  }
+  auto problems = problems_at(clip);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].what.find("stored_bytes says"), std::string::npos) << problems[0].what;
+  {
+    RawDb raw(path_);
+    raw.exec(set + "stored_bytes = stored_bytes - 3, metadata_bytes = metadata_bytes + 1" +
+             of_clip);
+  }
+  problems = problems_at(clip);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].what.find("metadata_bytes says"), std::string::npos) << problems[0].what;
+}
+
 TEST_F(ArchiveFile, VerifyFindsADamagedHeaderAndSkeleton) {
   {
     RawDb raw(path_);
@@ -860,6 +886,11 @@ TEST_F(ArchiveFile, RemoveDeletesModelsAndSegmentsOnlyItUsed) {
         "INSERT INTO segments(clip_id, first_frame, frame_count, model_id)"
         " VALUES (" +
         std::to_string(id_) + ", 0, 25, 1)");
+    // The clip has one row more: measured as the writer would.
+    raw.exec(
+        "UPDATE clips SET stored_bytes = stored_bytes - metadata_bytes + m.n, metadata_bytes = m.n"
+        " FROM (SELECT clip_id, metadata_bytes AS n FROM clip_metadata_bytes) m"
+        " WHERE m.clip_id = clips.id");
   }
   auto healthy = archive_->verify_storage();
   ASSERT_TRUE(healthy.ok());
