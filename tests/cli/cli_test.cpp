@@ -61,8 +61,7 @@ TEST_F(CliTest, IngestListExtractReportVerify) {
     EXPECT_LT(c["stored_bytes"].get<std::int64_t>(), c["raw_f32_bytes"].get<std::int64_t>());
     EXPECT_LE(c["max_err"].get<double>(), 0.01);
     EXPECT_EQ(c["codec"], "pga");
-    EXPECT_EQ(c["codec_variant"].get<std::string>().rfind("k=", 0), 0u)
-        << c["codec_variant"];
+    EXPECT_EQ(c["codec_variant"].get<std::string>().rfind("k=", 0), 0u) << c["codec_variant"];
   }
   EXPECT_EQ(names, (std::set<std::string>{"cmu/02_01", "dash", "mixamo"}));
 
