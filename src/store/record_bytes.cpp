@@ -14,6 +14,18 @@ int varint_bytes(std::uint64_t v) {
   return n;
 }
 
+// Bytes of an integer value in a record (a REAL column stores integral values this way too).
+int integer_bytes(std::int64_t v) {
+  const std::uint64_t magnitude =
+      v < 0 ? ~static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
+  if (magnitude < (1u << 7)) return 1;
+  if (magnitude < (1u << 15)) return 2;
+  if (magnitude < (1u << 23)) return 3;
+  if (magnitude < (1ull << 31)) return 4;
+  if (magnitude < (1ull << 47)) return 6;
+  return 8;
+}
+
 // Serial type and value bytes of one value (https://www.sqlite.org/fileformat.html, 2.1).
 struct Column {
   std::uint64_t serial_type;
@@ -22,7 +34,7 @@ struct Column {
 
 Column integer_column(std::int64_t v) {
   if (v == 0 || v == 1) return {static_cast<std::uint64_t>(8 + v), 0};
-  const int bytes = record_integer_bytes(v);
+  const int bytes = integer_bytes(v);
   const std::uint64_t type = bytes <= 4 ? static_cast<std::uint64_t>(bytes) : bytes == 6 ? 5 : 6;
   return {type, bytes};
 }
@@ -66,17 +78,6 @@ void record_bytes(sqlite3_context* context, int argc, sqlite3_value** argv) {
 }
 
 }  // namespace
-
-int record_integer_bytes(std::int64_t v) {
-  const std::uint64_t magnitude =
-      v < 0 ? ~static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
-  if (magnitude < (1u << 7)) return 1;
-  if (magnitude < (1u << 15)) return 2;
-  if (magnitude < (1u << 23)) return 3;
-  if (magnitude < (1ull << 31)) return 4;
-  if (magnitude < (1ull << 47)) return 6;
-  return 8;
-}
 
 Status register_record_bytes(sqlite3* db) {
   const int rc =

@@ -5,16 +5,11 @@
 // stores is measured, not estimated.
 #pragma once
 
-#include <cstdint>
-
 #include "core/error.h"
 
 struct sqlite3;
 
 namespace mocarc::store {
-
-// Bytes of an integer column's value; a REAL column stores integral values this way too.
-int record_integer_bytes(std::int64_t v);
 
 // Registers mocarc_record_bytes on a connection. A REAL value with no fractional part (below
 // 2^47 in magnitude) is counted as SQLite stores it in a REAL column: as an integer.
