@@ -930,6 +930,16 @@ std::string describe_variant(const Params& p) {
          (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
 }
 
+// The residual symbols of a trial's finest `levels`, chosen frame by frame in decoding order:
+// `probe` starts with the decoded segment as rounded and follows the choices, and a frame's
+// symbols move towards 0 where its points stay within `tolerance`.
+struct DetailChoice {
+  motion::ErrorProbe probe;
+  double tolerance = 0.0;
+  int levels = 0;
+  std::vector<Eigen::Quaterniond> rotations;  // scratch: one per governed joint
+};
+
 // Encodes one segment (a clip of its own) with a model of its own or a given one.
 class Encoder {
  public:
@@ -943,9 +953,9 @@ class Encoder {
   // `reference_spread`: under a distortion target, the RMS spread the target is relative to
   // (the whole clip's), so that segments meeting it make the clip meet it.
   Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
-  // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, when that is
-  // smaller and still meets the target; otherwise `e` itself. Done once per segment, on the
-  // encoding kept, since it costs more than the search.
+  // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, then its
+  // finest residual symbols chosen frame by frame, each kept when smaller and still meeting the
+  // target. Done once per segment, on the encoding kept, since it costs more than the search.
   SegmentEncoding refined(SegmentEncoding e, const ErrorTarget& target) const;
 
  private:
@@ -953,7 +963,19 @@ class Encoder {
   void classify_slots(double threshold);
   Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                     double multiplier) const;
-  Trial trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base = false) const;
+  // With `choice`, the residual symbols of the finest levels are chosen frame by frame (see
+  // choose_details).
+  Trial trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base = false,
+              DetailChoice* choice = nullptr) const;
+  // Under a tolerance: `e` with the residual symbols of the finest pyramid levels moved towards
+  // 0 wherever every point of their frame stays within, when that is smaller; otherwise `e`.
+  SegmentEncoding choose_details(SegmentEncoding e, const ErrorTarget& target) const;
+  // One frame f of those levels: `symbols` (rounded, 3 per governed joint), `prediction` and
+  // `value` (in steps) as the pyramid gives them; `decoded` holds the frame's base rotations.
+  void choose_frame_details(DetailChoice& choice, const std::vector<double>& steps, std::size_t f,
+                            const Eigen::VectorXd& prediction,
+                            Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
+                            std::span<std::int32_t> symbols) const;
   // Under a tolerance: raises the rotation steps one joint axis at a time while every frame
   // stays within.
   void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
@@ -1190,7 +1212,8 @@ Params Encoder::params_for(PgaVariant variant, int k, bool residuals, const Erro
   return p;
 }
 
-Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base) const {
+Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool keep_base,
+                     DetailChoice* choice) const {
   Trial out;
   const SkeletonLayout& l = source_.layout;
   const motion::Skeleton& skeleton = source_.skeleton;
@@ -1217,11 +1240,12 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
     // A step so small that a symbol leaves int32 fails the pyramid: the trial then fails.
     bool failed = false;
     auto code_rows = [&](StreamId id, const Eigen::MatrixXd& samples,
-                         const std::vector<double>& steps, Eigen::MatrixXd& recon) {
+                         const std::vector<double>& steps, Eigen::MatrixXd& recon,
+                         const math::DetailChooser& choose = {}) {
       math::QuantisedPyramid q;
       Eigen::MatrixXd r;
       if (!math::encode_closed_loop(normalised(samples, steps),
-                                    unit_quantisation(n, 1.0, p.dropped_levels), &q, &r)) {
+                                    unit_quantisation(n, 1.0, p.dropped_levels), choose, &q, &r)) {
         failed = true;
         r = Eigen::MatrixXd::Zero(samples.rows(), samples.cols());
       }
@@ -1270,7 +1294,18 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
           residual.block<3, 1>(3 * g, i) = math::so3_log_at(base[j], original[j]);
         }
       }
-      code_rows(kResiduals, residual, residual_steps, s.residuals);
+      math::DetailChooser choose;
+      if (choice) {
+        choose = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
+                            Eigen::Ref<const Eigen::VectorXd> value,
+                            std::span<std::int32_t> symbols) {
+          if (level <= choice->levels) {
+            choose_frame_details(*choice, residual_steps, first + i, prediction, value, decoded,
+                                 symbols);
+          }
+        };
+      }
+      code_rows(kResiduals, residual, residual_steps, s.residuals, choose);
       if (failed) {
         out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
         return out;
@@ -1594,19 +1629,123 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
 }
 
 SegmentEncoding Encoder::refined(SegmentEncoding e, const ErrorTarget& target) const {
-  if (!options_.refine_steps || target.kind != ErrorTargetKind::kTolerance) return e;
-  Params p = e.params;
-  refine_rotation_steps(p, target);
-  Trial t = trial(p, options_.zstd_level, true);
-  // The probe measures as the meter does; should the two still disagree, `e` stands.
-  const std::size_t bytes = t.bytes + segment_bytes(p) + e.model_bytes;
+  if (target.kind != ErrorTargetKind::kTolerance) return e;
+  if (options_.refine_steps) {
+    Params p = e.params;
+    refine_rotation_steps(p, target);
+    Trial t = trial(p, options_.zstd_level, true);
+    // The probe measures as the meter does; should the two still disagree, `e` stands.
+    const std::size_t bytes = t.bytes + segment_bytes(p) + e.model_bytes;
+    if (passes(t.stats, target) && bytes < e.bytes) {
+      p.model_index = e.params.model_index;
+      e.params = std::move(p);
+      e.blocks = std::move(t.blocks);
+      e.decoded = std::move(t.decoded);
+      e.bytes = bytes;
+    }
+  }
+  return choose_details(std::move(e), target);
+}
+
+SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& target) const {
+  if (target.kind != ErrorTargetKind::kTolerance || !e.params.residuals ||
+      options_.chosen_detail_levels <= 0) {
+    return e;
+  }
+  DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
+                      target.value,
+                      options_.chosen_detail_levels,
+                      {}};
+  Trial t = trial(e.params, options_.zstd_level, true, false, &choice);
+  // The meter has the last word: should it disagree with the probe, `e` stands.
+  const std::size_t bytes = t.bytes + segment_bytes(e.params) + e.model_bytes;
   if (!passes(t.stats, target) || bytes >= e.bytes) return e;
-  p.model_index = e.params.model_index;
-  e.params = std::move(p);
   e.blocks = std::move(t.blocks);
   e.decoded = std::move(t.decoded);
   e.bytes = bytes;
   return e;
+}
+
+void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<double>& steps,
+                                   std::size_t f, const Eigen::VectorXd& prediction,
+                                   Eigen::Ref<const Eigen::VectorXd> value,
+                                   const motion::Clip& decoded,
+                                   std::span<std::int32_t> symbols) const {
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const std::vector<int>& governed = source_.layout.governed;
+  const Eigen::Quaterniond* base = decoded.frame_rotations(f);
+  // Joint j's rotation with residual symbols v, as trial() assembles it.
+  auto rotation_with = [&](std::size_t g, const std::int32_t* v) {
+    Eigen::Vector3d r;
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t c = 3 * g + a;
+      r[a] = (prediction[static_cast<Eigen::Index>(c)] + v[a] * 1.0) * steps[c];
+    }
+    const int j = governed[g];
+    const Eigen::Quaterniond q = base[j] * math::so3_exp(r);
+    const motion::RotationOrder order = skeleton.rotation_order(j);
+    return order.count == 1 || order.count == 2 ? Assembler::expressible(order, q) : q;
+  };
+  motion::ErrorProbe& probe = choice.probe;
+  const double limit = choice.tolerance;
+  // The frame as rounded. Choices on coarser levels moved its prediction, so the probe learns
+  // it, and where it now misses the limit the symbol that helps most moves to its other
+  // neighbour of the exact value, one at a time.
+  choice.rotations.resize(governed.size());
+  for (std::size_t g = 0; g < governed.size(); ++g)
+    choice.rotations[g] = rotation_with(g, symbols.data() + 3 * g);
+  double error = probe.set_frame_rotations(f, governed, choice.rotations);
+  for (std::size_t round = 0; error > limit && round < symbols.size(); ++round) {
+    double best = error;
+    std::size_t best_c = symbols.size();
+    std::int32_t best_symbol = 0;
+    for (std::size_t c = 0; c < symbols.size(); ++c) {
+      const std::size_t g = c / 3;
+      const double exact =
+          value[static_cast<Eigen::Index>(c)] - prediction[static_cast<Eigen::Index>(c)];
+      std::int32_t w[3] = {symbols[3 * g], symbols[3 * g + 1], symbols[3 * g + 2]};
+      w[c % 3] += exact > w[c % 3] ? 1 : -1;
+      const double e = probe.frame_error(governed[g], f, rotation_with(g, w));
+      if (e < best) {
+        best = e;
+        best_c = c;
+        best_symbol = w[c % 3];
+      }
+    }
+    if (best_c == symbols.size()) break;
+    symbols[best_c] = best_symbol;
+    const std::size_t g = best_c / 3;
+    probe.set_frame(governed[g], f, rotation_with(g, symbols.data() + 3 * g));
+    error = best;
+  }
+  // Leaves first: a joint near the end of a chain moves the fewest points.
+  for (std::size_t g = governed.size(); g-- > 0;) {
+    std::int32_t* v = symbols.data() + 3 * g;
+    if (v[0] == 0 && v[1] == 0 && v[2] == 0) continue;
+    const int j = governed[g];
+    const std::int32_t none[3] = {0, 0, 0};
+    if (const Eigen::Quaterniond q = rotation_with(g, none); probe.frame_within(j, f, q, limit)) {
+      probe.set_frame(j, f, q);
+      v[0] = v[1] = v[2] = 0;
+      continue;
+    }
+    // Else axis by axis, smallest symbol first: 0, or else one step nearer 0.
+    int axes[3] = {0, 1, 2};
+    std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
+    for (int a : axes) {
+      const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
+      for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
+        if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
+        std::int32_t w[3] = {v[0], v[1], v[2]};
+        w[a] = candidate;
+        if (const Eigen::Quaterniond q = rotation_with(g, w); probe.frame_within(j, f, q, limit)) {
+          probe.set_frame(j, f, q);
+          v[a] = candidate;
+          break;
+        }
+      }
+    }
+  }
 }
 
 // Mean squared tangent-space distance of the poses from the model's subspace (a sample of

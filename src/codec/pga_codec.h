@@ -67,6 +67,11 @@ struct PgaOptions {
   // Under a tolerance, raise each joint's rotation step on its own while every frame stays
   // within it (after the common multiplier's search).
   bool refine_steps = true;
+  // Under a tolerance, then choose the residual symbols of this many of the finest pyramid
+  // levels frame by frame: 0, or one step nearer 0, wherever every point of the frame stays
+  // within the tolerance (0: every symbol stays rounded). 3 measured smallest
+  // (docs/benchmarks.md section 11).
+  int chosen_detail_levels = 3;
   // Cut long clips at behaviour changes (otherwise one segment per clip).
   bool segment = true;
   SegmentationOptions segmentation;

@@ -197,6 +197,12 @@ void drop_finest_levels(VectorPyramid& pyramid, int count) {
 Status encode_closed_loop(Eigen::Ref<const Eigen::MatrixXd> samples,
                           const PyramidQuantisation& quantisation, QuantisedPyramid* quantised,
                           Eigen::MatrixXd* reconstruction) {
+  return encode_closed_loop(samples, quantisation, DetailChooser{}, quantised, reconstruction);
+}
+
+Status encode_closed_loop(Eigen::Ref<const Eigen::MatrixXd> samples,
+                          const PyramidQuantisation& quantisation, const DetailChooser& choose,
+                          QuantisedPyramid* quantised, Eigen::MatrixXd* reconstruction) {
   MOCARC_RETURN_IF_ERROR(quantisation.validate());
   if (!samples.allFinite())
     return make_error(ErrorCode::kInvalidInput, "pyramid: samples are not all finite");
@@ -246,8 +252,13 @@ Status encode_closed_loop(Eigen::Ref<const Eigen::MatrixXd> samples,
                             if (status.ok()) status = symbol_range_error("detail", i, detail, step);
                             symbols[c] = 0;
                           }
-                          recon(c, i) = prediction[c] + symbols[c] * step;
                         }
+                        if (choose) {
+                          choose(level, i, prediction, samples.col(i),
+                                 std::span(symbols, static_cast<std::size_t>(d)));
+                        }
+                        for (Eigen::Index c = 0; c < d; ++c)
+                          recon(c, i) = prediction[c] + symbols[c] * step;
                       });
   MOCARC_RETURN_IF_ERROR(status);
   *quantised = std::move(qp);

@@ -25,6 +25,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -93,6 +94,19 @@ struct QuantisedPyramid {
 Status encode_closed_loop(Eigen::Ref<const Eigen::MatrixXd> samples,
                           const PyramidQuantisation& quantisation, QuantisedPyramid* quantised,
                           Eigen::MatrixXd* reconstruction = nullptr);
+
+// Called for each odd sample, in decoding order, once its symbols are rounded and before it is
+// reconstructed (as prediction + symbol * step): an encoder may replace symbols, for example with
+// 0 where its own error target still holds. `index` is the sample's index, `prediction` its
+// prediction from the samples already reconstructed, `value` the sample itself.
+using DetailChooser =
+    std::function<void(int level, std::size_t index, const Eigen::VectorXd& prediction,
+                       Eigen::Ref<const Eigen::VectorXd> value, std::span<std::int32_t> symbols)>;
+// As above, with `choose` deciding each detail's symbols. Only the error bound changes: a sample
+// whose symbols were replaced errs by what the chooser allowed.
+Status encode_closed_loop(Eigen::Ref<const Eigen::MatrixXd> samples,
+                          const PyramidQuantisation& quantisation, const DetailChooser& choose,
+                          QuantisedPyramid* quantised, Eigen::MatrixXd* reconstruction);
 // SO(3): the quantised quantities are tangent vectors, so the geodesic error of a sample is at
 // most sqrt(3) step / 2.
 Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,

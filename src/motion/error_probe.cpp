@@ -139,6 +139,17 @@ double ErrorProbe::subtree_error(int joint, std::size_t f) const {
   return worst;
 }
 
+bool ErrorProbe::surely_within(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                               double limit) const {
+  // The change turns the subtree rigidly about the joint by the rotation r' r^-1, which moves a
+  // point at distance x from the joint by at most 2 |vec(r' r^-1)| x (the chord): where the
+  // frame's errors plus that stay within, no forward kinematics is needed.
+  const Eigen::Quaterniond change = rotation * decoded_.frame_rotations(f)[joint].conjugate();
+  const double moved = 2.0 * change.vec().norm() * reach_[joint] * (1.0 + kBoundMargin);
+  const double room = limit * (1.0 - kBoundMargin);
+  return frame_max_[f] + moved <= room || subtree_error(joint, f) + moved <= room;
+}
+
 bool ErrorProbe::within(int joint, std::span<const Eigen::Quaterniond> rotations,
                         double limit) const {
   if (joint < 0 || joint >= joints_ || rotations.size() < decoded_.frame_count) return false;
@@ -150,13 +161,7 @@ bool ErrorProbe::within(int joint, std::span<const Eigen::Quaterniond> rotations
   const std::size_t start = miss_frame_[joint];
   for (std::size_t i = 0; i < frames; ++i) {
     const std::size_t f = start + i < frames ? start + i : start + i - frames;
-    // The change turns the subtree rigidly about the joint by the rotation r' r^-1, which
-    // moves a point at distance x from the joint by at most 2 |vec(r' r^-1)| x (the chord):
-    // where the frame's errors plus that stay within, no forward kinematics is needed.
-    const Eigen::Quaterniond change = rotations[f] * decoded_.frame_rotations(f)[joint].conjugate();
-    const double moved = 2.0 * change.vec().norm() * reach_[joint] * (1.0 + kBoundMargin);
-    const double room = limit * (1.0 - kBoundMargin);
-    if (frame_max_[f] + moved <= room || subtree_error(joint, f) + moved <= room) continue;
+    if (surely_within(joint, f, rotations[f], limit)) continue;
     if (!(subtree_frame(joint, f, rotations[f], limit) <= limit)) {
       miss_frame_[joint] = f;
       return false;
@@ -171,17 +176,69 @@ void ErrorProbe::set(int joint, std::span<const Eigen::Quaterniond> rotations) {
   for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
     decoded_.frame_rotations(f)[joint] = rotations[f];
     subtree_frame(joint, f, rotations[f]);
-    for (int d : subtree_[joint]) {
-      global_rotation_[f * joints_ + d] = rotation_[d];
-      global_position_[f * joints_ + d] = position_[d];
-    }
-    double* errors = error_.data() + f * points_;
-    for (int p : subtree_points_[joint]) {
-      errors[p] = point_error_[p];
-      point_max_[p] = std::max(point_max_[p], errors[p]);
-    }
-    frame_max_[f] = *std::max_element(errors, errors + points_);
+    store_frame(joint, f);
   }
+}
+
+bool ErrorProbe::frame_within(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                              double limit) const {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count) return false;
+  if (frame_max_[f] > limit && outside_error(joint, f) > limit) return false;
+  if (surely_within(joint, f, rotation, limit)) return true;
+  return subtree_frame(joint, f, rotation, limit) <= limit;
+}
+
+double ErrorProbe::outside_error(int joint, std::size_t f) const {
+  const double* errors = error_.data() + f * points_;
+  double worst = 0.0;
+  for (int p = 0; p < points_; ++p) {
+    if (!in_subtree_[joint][p]) worst = std::max(worst, errors[p]);
+  }
+  return worst;
+}
+
+void ErrorProbe::set_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation) {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count) return;
+  decoded_.frame_rotations(f)[joint] = rotation;
+  subtree_frame(joint, f, rotation);
+  // point_max_ only grows here: a point's maximum over the other frames is not known, so a
+  // lower error on this frame leaves it as it was (an upper bound, which within() allows).
+  store_frame(joint, f);
+}
+
+double ErrorProbe::frame_error(int joint, std::size_t f, const Eigen::Quaterniond& rotation) const {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count)
+    return std::numeric_limits<double>::infinity();
+  return std::max(outside_error(joint, f), subtree_frame(joint, f, rotation));
+}
+
+double ErrorProbe::set_frame_rotations(std::size_t f, std::span<const int> joints,
+                                       std::span<const Eigen::Quaterniond> rotations) {
+  if (f >= decoded_.frame_count || joints.size() != rotations.size())
+    return std::numeric_limits<double>::infinity();
+  Eigen::Quaterniond* local = decoded_.frame_rotations(f);
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    if (joints[i] >= 0 && joints[i] < joints_) local[joints[i]] = rotations[i];
+  }
+  for (int j = 0; j < joints_; ++j) {
+    if (parent_[j] >= 0) continue;
+    subtree_frame(j, f, local[j]);
+    store_frame(j, f);
+  }
+  return frame_max_[f];
+}
+
+void ErrorProbe::store_frame(int joint, std::size_t f) {
+  for (int d : subtree_[joint]) {
+    global_rotation_[f * joints_ + d] = rotation_[d];
+    global_position_[f * joints_ + d] = position_[d];
+  }
+  double* errors = error_.data() + f * points_;
+  for (int p : subtree_points_[joint]) {
+    errors[p] = point_error_[p];
+    point_max_[p] = std::max(point_max_[p], errors[p]);
+  }
+  frame_max_[f] = *std::max_element(errors, errors + points_);
 }
 
 }  // namespace mocarc::motion

@@ -21,13 +21,25 @@ class ErrorProbe {
   // `original` measures the source; `decoded` (same skeleton and frame count) is the start.
   ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, const Clip& decoded);
 
-  // Max over every point and frame of the distance from the original, as ErrorMeter measures it.
+  // Max over every point and frame of the distance from the original, as ErrorMeter measures it
+  // (an upper bound of it once the frame setters below have lowered an error).
   double max_err() const;
   // Whether every point stays within `limit` on every frame when joint `joint` has `rotations`
   // (one local rotation per frame) in place of its current ones. Stops at the first miss.
   bool within(int joint, std::span<const Eigen::Quaterniond> rotations, double limit) const;
   // Makes `rotations` joint `joint`'s current ones.
   void set(int joint, std::span<const Eigen::Quaterniond> rotations);
+
+  // The same for one frame: whether every point of frame f stays within `limit` when joint
+  // `joint` has `rotation` there, and making it so.
+  bool frame_within(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                    double limit) const;
+  void set_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation);
+  // The largest error of frame f when joint `joint` has `rotation` there.
+  double frame_error(int joint, std::size_t f, const Eigen::Quaterniond& rotation) const;
+  // Gives `joints` the rotations `rotations` on frame f; returns the frame's largest error.
+  double set_frame_rotations(std::size_t f, std::span<const int> joints,
+                             std::span<const Eigen::Quaterniond> rotations);
 
   const Clip& decoded() const { return decoded_; }
 
@@ -37,8 +49,15 @@ class ErrorProbe {
   // `stop_above`, that error (the scratch then holds part of the frame).
   double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
                        double stop_above = std::numeric_limits<double>::infinity()) const;
-  // Largest current error on frame f among the points of joint's subtree.
+  // Largest current error on frame f among the points of joint's subtree, and among the others.
   double subtree_error(int joint, std::size_t f) const;
+  double outside_error(int joint, std::size_t f) const;
+  // Whether frame f needs no forward kinematics to stay within `limit` with `rotation` at
+  // `joint`: the rigid-motion bound of within().
+  bool surely_within(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
+                     double limit) const;
+  // Stores the scratch arrays of subtree_frame(joint, f, ...) as frame f's state.
+  void store_frame(int joint, std::size_t f);
 
   const ErrorMeter& original_;
   Clip decoded_;

@@ -382,6 +382,37 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
   }
 }
 
+TEST(PgaCodec, ChoosingFineDetailsPerFrameShrinksAndKeepsEveryFrameWithin) {
+  PgaOptions rounded_options;
+  rounded_options.chosen_detail_levels = 0;
+  const PgaCodec rounded(rounded_options);
+  const PgaCodec chosen;  // the default chooses the finest levels' symbols frame by frame
+  ASSERT_GT(PgaOptions{}.chosen_detail_levels, 0);
+  // The largest share of the rounded size each clip may keep: 120 fps CMU frames differ little
+  // from their neighbours' interpolation (it measured 0.73 for 02_01), 30 fps Bandai ones more
+  // (0.95).
+  struct Case {
+    const char* file;
+    double tolerance;
+    double share;
+  };
+  for (const auto& [file, t, share] :
+       {Case{"02_01.bvh", 0.177, 0.8}, Case{"dataset-1_walk_normal_002.bvh", 1.0, 0.99}}) {
+    const io::MotionFile m = test::load_data_bvh(file);
+    const ErrorTarget target{ErrorTargetKind::kTolerance, t};
+    auto before = rounded.encode(m.skeleton, m.clip, target);
+    auto after = chosen.encode(m.skeleton, m.clip, target);
+    ASSERT_TRUE(before.ok() && after.ok()) << file;
+    EXPECT_LT(total_bytes(*after), share * static_cast<double>(total_bytes(*before))) << file;
+    const motion::Clip decoded = decode_all(chosen, m, *after);
+    EXPECT_LE(motion::measure_error(m.skeleton, m.clip, decoded).max_err, t) << file;
+    for (std::size_t f = 0; f < m.clip.frame_count; f += 7) {
+      const auto frame = motion::measure_error(m.skeleton, m.clip.slice(f, 1), decoded.slice(f, 1));
+      EXPECT_LE(frame.max_err, t) << file << " frame " << f;
+    }
+  }
+}
+
 // The payload of a clip's header blob, which must be of the current format (4).
 Bytes header_payload(const EncodedClip& e) {
   static_assert(kPgaFormatVersion == 4);

@@ -151,6 +151,55 @@ TEST(Pyramid, ClosedLoopVectorErrorIsHalfAStepAndDecodeIsBitIdentical) {
   }
 }
 
+TEST(Pyramid, ChooserSeesEveryDetailInDecodingOrderAndItsChoicesDecode) {
+  const std::size_t n = 100;
+  const int levels = 4;
+  const Eigen::MatrixXd x = 10.0 * random_walk(2, n, 77);
+  const PyramidQuantisation quantisation = steps_for(levels, 0.05, 0.01);
+  std::vector<std::pair<int, std::size_t>> seen;
+  std::vector<std::pair<std::size_t, Eigen::VectorXd>> zeroed;  // sample, its prediction
+  const DetailChooser choose = [&](int level, std::size_t i, const Eigen::VectorXd& prediction,
+                                   Eigen::Ref<const Eigen::VectorXd> value,
+                                   std::span<std::int32_t> symbols) {
+    seen.emplace_back(level, i);
+    EXPECT_EQ(level, level_of(i, levels)) << i;
+    EXPECT_EQ(value, x.col(static_cast<Eigen::Index>(i))) << i;
+    ASSERT_EQ(symbols.size(), 2u);
+    // The rounded symbols are what the chooser starts from.
+    const double step = quantisation.detail_steps[level - 1];
+    for (int c = 0; c < 2; ++c)
+      EXPECT_EQ(symbols[c], std::round((value[c] - prediction[c]) / step)) << i;
+    if (level <= 2 && i % 3 == 0) {
+      symbols[0] = symbols[1] = 0;
+      zeroed.emplace_back(i, prediction);
+    }
+  };
+  QuantisedPyramid qp;
+  Eigen::MatrixXd encoder_view;
+  ASSERT_TRUE(encode_closed_loop(x, quantisation, choose, &qp, &encoder_view).ok());
+  // Once per odd sample, coarsest level first, left to right within a level.
+  std::size_t expected = 0;
+  for (int level = 1; level <= levels; ++level) expected += pyramid_detail_count(n, level);
+  EXPECT_EQ(seen.size(), expected);
+  for (std::size_t k = 1; k < seen.size(); ++k) {
+    EXPECT_TRUE(seen[k - 1].first > seen[k].first ||
+                (seen[k - 1].first == seen[k].first && seen[k - 1].second < seen[k].second))
+        << k;
+  }
+  // A zeroed sample is its prediction; the decoder reproduces the encoder bit for bit.
+  ASSERT_FALSE(zeroed.empty());
+  for (const auto& [i, prediction] : zeroed)
+    EXPECT_EQ(encoder_view.col(static_cast<Eigen::Index>(i)), prediction) << i;
+  Eigen::MatrixXd decoded(2, static_cast<Eigen::Index>(n));
+  ASSERT_TRUE(decode(qp, decoded).ok());
+  EXPECT_EQ(std::memcmp(decoded.data(), encoder_view.data(), sizeof(double) * 2 * n), 0);
+  // Without a chooser the same symbols come out rounded, and differ where it zeroed them.
+  QuantisedPyramid rounded;
+  ASSERT_TRUE(encode_closed_loop(x, quantisation, &rounded).ok());
+  EXPECT_NE(rounded.detail_symbols[0], qp.detail_symbols[0]);
+  EXPECT_EQ(rounded.coarse_symbols, qp.coarse_symbols);
+}
+
 TEST(Pyramid, ClosedLoopErrorDoesNotAccumulateAcrossLevels) {
   // Coarse steps on every level: an open-loop quantiser would add the errors of the levels a
   // sample is predicted through; closed loop keeps each sample within its own step.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "motion/pose_channels.h"
@@ -86,6 +87,54 @@ TEST(ErrorProbe, AChangeBelowAJointLeavesTheOtherPointsAlone) {
   EXPECT_EQ(probe.max_err(), 0.0);
   EXPECT_EQ(probe.decoded().frame_rotations(0)[3].coeffs(),
             original.frame_rotations(0)[3].coeffs());
+}
+
+// The largest error of frame f of `decoded`, as the meter measures that frame alone.
+double frame_truth(const Skeleton& s, const Clip& original, const Clip& decoded, std::size_t f) {
+  return ErrorMeter(s, original.slice(f, 1)).measure(decoded.slice(f, 1)).max_err;
+}
+
+TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
+  const Skeleton s = testing::small_skeleton();
+  const Clip original = swinging_clip(s, 12, 20.0);
+  const ErrorMeter meter(s, original);
+  std::mt19937 rng(4);
+  Clip current = with_rotations(original, 1, jittered(original, 1, 0.003, rng));
+  ErrorProbe probe(s, meter, current);
+  for (std::size_t f : {0u, 5u, 11u}) {
+    for (int joint = 0; joint < s.joint_count(); ++joint) {
+      const Eigen::Quaterniond changed = jittered(current, joint, 0.004, rng)[f];
+      Clip candidate = current;
+      candidate.frame_rotations(f)[joint] = changed;
+      const double truth = frame_truth(s, original, candidate, f);
+      EXPECT_EQ(probe.frame_error(joint, f, changed), truth) << f << " " << joint;
+      EXPECT_TRUE(probe.frame_within(joint, f, changed, truth)) << f << " " << joint;
+      EXPECT_FALSE(probe.frame_within(joint, f, changed, truth * (1 - 1e-9))) << f << " " << joint;
+      probe.set_frame(joint, f, changed);
+      current = candidate;
+      // The frame now holds the change. The whole clip's figure stays an upper bound (a point's
+      // maximum over frames is not lowered by one frame's change).
+      EXPECT_EQ(probe.frame_error(joint, f, changed), truth) << f << " " << joint;
+      EXPECT_EQ(probe.decoded().frame_rotations(f)[joint].coeffs(), changed.coeffs());
+      EXPECT_GE(probe.max_err(), meter.measure(current).max_err) << f << " " << joint;
+    }
+  }
+  // Setting several joints of one frame at once.
+  const std::vector<int> joints = {1, 2, 3};
+  std::vector<Eigen::Quaterniond> rotations;
+  for (int j : joints) rotations.push_back(jittered(current, j, 0.01, rng)[7]);
+  for (std::size_t i = 0; i < joints.size(); ++i)
+    current.frame_rotations(7)[joints[i]] = rotations[i];
+  const double truth7 = frame_truth(s, original, current, 7);
+  EXPECT_EQ(probe.set_frame_rotations(7, joints, rotations), truth7);
+  EXPECT_EQ(probe.frame_error(0, 7, current.frame_rotations(7)[0]), truth7);
+  // A frame whose points outside the changed joint's subtree miss the limit is not within.
+  EXPECT_FALSE(probe.frame_within(3, 7, current.frame_rotations(7)[3], truth7 / 2));
+  // Out of range: never within, and nothing is set.
+  EXPECT_FALSE(probe.frame_within(1, 12, Eigen::Quaterniond::Identity(), 1e9));
+  EXPECT_FALSE(probe.frame_within(-1, 0, Eigen::Quaterniond::Identity(), 1e9));
+  EXPECT_TRUE(std::isinf(probe.frame_error(s.joint_count(), 0, Eigen::Quaterniond::Identity())));
+  EXPECT_TRUE(std::isinf(probe.set_frame_rotations(12, joints, rotations)));
 }
 
 TEST(ErrorProbe, TooFewRotationsOrABadJointAreNotWithin) {
