@@ -39,6 +39,7 @@ constexpr int kMaxRefinementPasses = 32;
 constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
 constexpr std::uint16_t kFormatV3 = 3;
+constexpr std::uint16_t kFormatV4 = 4;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
@@ -794,16 +795,76 @@ std::size_t stream_symbol_count(const StreamLayout& s, std::size_t n, int droppe
   return symbol_count(n, s.dimension, dropped) + (s.id == kRoot ? symbol_count(n, 3, dropped) : 0);
 }
 
+// The coding order and contexts of one pyramid's symbols, stored from `offset` as
+// append_symbols lays them out: coarse samples first, then every level, coarser levels before
+// finer ones (so that a parent is known before its children), each component's samples in time
+// order. Kinds: kind_base for coarse samples, kind_base + min(level, 4) for details.
+void append_plan(std::size_t offset, std::size_t n, int dimension, int dropped,
+                 bool component_major, int kind_base, SymbolPlan& plan) {
+  const int levels = pyramid_levels(n);
+  const auto d = static_cast<std::size_t>(dimension);
+  // Where each level's symbols start (0: coarse) and how many samples it has.
+  std::vector<std::size_t> start(levels + 1, 0), count(levels + 1, 0);
+  count[0] = math::pyramid_coarse_count(n, levels);
+  start[0] = offset;
+  std::size_t next = offset + count[0] * d;
+  for (int l = 1; l <= levels; ++l) {
+    if (l <= dropped) continue;
+    count[l] = math::pyramid_detail_count(n, l);
+    start[l] = next;
+    next += count[l] * d;
+  }
+  auto at = [&](int l, std::size_t c, std::size_t m) {
+    return static_cast<std::int32_t>(component_major ? start[l] + c * count[l] + m
+                                                     : start[l] + m * d + c);
+  };
+  auto add_level = [&](int l, int parent_level, std::uint8_t kind) {
+    for (std::size_t c = 0; c < d; ++c) {
+      for (std::size_t m = 0; m < count[l]; ++m) {
+        SymbolContext sc;
+        sc.index = static_cast<std::uint32_t>(at(l, c, m));
+        sc.previous = m > 0 ? at(l, c, m - 1) : -1;
+        sc.parent =
+            parent_level > 0 && m / 2 < count[parent_level] ? at(parent_level, c, m / 2) : -1;
+        sc.kind = kind;
+        plan.push_back(sc);
+      }
+    }
+  };
+  add_level(0, 0, static_cast<std::uint8_t>(kind_base));
+  for (int l = levels; l > dropped; --l) {
+    add_level(l, l < levels ? l + 1 : 0, static_cast<std::uint8_t>(kind_base + std::min(l, 4)));
+  }
+}
+
+// A stream's plan: the root's section holds its position pyramid, then its orientation's.
+SymbolPlan plan_of(const StreamLayout& s, std::size_t n, int dropped) {
+  SymbolPlan plan;
+  plan.reserve(stream_symbol_count(s, n, dropped));
+  append_plan(0, n, s.dimension, dropped, s.id == kResiduals, 0, plan);
+  if (s.id == kRoot) append_plan(plan.size(), n, 3, dropped, false, 5, plan);
+  return plan;
+}
+
 // Format 2: one blob per block, every stream a section of its own (so that reports can say
-// which stream holds which bytes).
+// which stream holds which bytes). Format 5 may code a section context-modelled; the encoder
+// tries that only with `modelled` (its final encodings), since it costs more time than zstd.
 Bytes write_block(std::uint32_t first, std::uint32_t count,
                   const std::vector<StreamLayout>& streams,
-                  const std::vector<std::vector<std::int32_t>>& symbols, int zstd_level) {
+                  const std::vector<std::vector<std::int32_t>>& symbols, int zstd_level,
+                  int dropped, bool modelled) {
   ByteWriter w;
   w.varint(first);
   w.varint(count);
   w.u8(stream_mask(streams));
-  for (const StreamLayout& s : streams) write_symbols_compact(symbols[s.id], zstd_level, w);
+  for (const StreamLayout& s : streams) {
+    if (modelled) {
+      const SymbolPlan plan = plan_of(s, count, dropped);
+      write_section(symbols[s.id], zstd_level, &plan, w);
+    } else {
+      write_section(symbols[s.id], zstd_level, nullptr, w);
+    }
+  }
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
 }
 
@@ -860,9 +921,14 @@ Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, st
   if (mask != stream_mask(streams))
     return corrupt(where + ": holds other streams than its segment");
   for (const StreamLayout& stream : streams) {
-    MOCARC_RETURN_IF_ERROR(read_symbols_compact(r, stream_symbol_count(stream, n, dropped),
-                                                symbols[stream.id],
-                                                where + " " + kStreamNames[stream.id]));
+    const std::string section = where + " " + kStreamNames[stream.id];
+    if (version <= kFormatV4) {
+      MOCARC_RETURN_IF_ERROR(read_symbols_compact(r, stream_symbol_count(stream, n, dropped),
+                                                  symbols[stream.id], section));
+    } else {
+      MOCARC_RETURN_IF_ERROR(
+          read_section(r, plan_of(stream, n, dropped), symbols[stream.id], section));
+    }
   }
   if (!r.at_end()) return corrupt(where + ": trailing bytes");
   return Status::success();
@@ -1315,7 +1381,8 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
     assembler.project_subsets(n, decoded, first);
     if (!want_blocks && zstd_level <= 0) continue;
     const auto at = static_cast<std::uint32_t>(frame_offset_ + first);
-    Bytes blob = write_block(at, static_cast<std::uint32_t>(n), streams, symbols, zstd_level);
+    Bytes blob = write_block(at, static_cast<std::uint32_t>(n), streams, symbols, zstd_level,
+                             p.dropped_levels, zstd_level >= options_.zstd_level);
     out.bytes += blob.size();
     if (want_blocks) {
       out.blocks.push_back(
@@ -2060,9 +2127,7 @@ Result<std::vector<StreamBytes>> PgaCodec::block_stream_bytes(ByteView block) {
   for (int id = 0; id < kStreamKinds; ++id) {
     if (!(mask & (1u << id))) continue;
     const std::size_t start = r.position();
-    std::uint64_t head = 0;
-    ByteView body;
-    if (!r.varint(head) || !r.bytes(head >> 1, body)) return r.error();
+    MOCARC_RETURN_IF_ERROR(skip_section(r, opened->format_version <= kFormatV4 ? 1 : 2));
     out.push_back({kStreamNames[id], r.position() - start});
   }
   if (!r.at_end()) return corrupt("trailing bytes in a block");

@@ -72,6 +72,68 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
   return parse_varints(*raw, count, symbols, what);
 }
 
+namespace {
+
+enum SectionMode : std::uint64_t { kRawVarints = 0, kZstd = 1, kModelled = 2 };
+
+}  // namespace
+
+void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
+                   ByteWriter& out) {
+  ByteWriter raw;
+  for (std::int32_t s : symbols) raw.svarint(s);
+  SectionMode mode = kRawVarints;
+  Bytes best = raw.buffer();
+  if (raw.size() > 8) {
+    const Bytes packed = zstd_compress(raw.buffer(), zstd_level);
+    if (packed.size() >= sizeof kZstdMagic && packed.size() - sizeof kZstdMagic < best.size()) {
+      best.assign(packed.begin() + sizeof kZstdMagic, packed.end());
+      mode = kZstd;
+    }
+  }
+  if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
+    Bytes modelled = encode_modelled(symbols, *plan);
+    if (modelled.size() < best.size()) {
+      best = std::move(modelled);
+      mode = kModelled;
+    }
+  }
+  out.varint((best.size() << 2) | mode);
+  out.bytes(best);
+}
+
+Status read_section(ByteReader& in, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
+                    std::string_view what) {
+  std::uint64_t head = 0;
+  ByteView body;
+  if (!in.varint(head) || !in.bytes(head >> 2, body)) return in.error();
+  const std::size_t count = plan.size();
+  switch (head & 3) {
+    case kRawVarints:
+      return parse_varints(body, count, symbols, what);
+    case kZstd: {
+      Bytes frame(kZstdMagic, kZstdMagic + sizeof kZstdMagic);
+      frame.insert(frame.end(), body.begin(), body.end());
+      // A 32-bit zigzag varint takes at most 5 bytes.
+      auto raw = zstd_decompress(frame, count * 5, what);
+      if (!raw) return raw.error();
+      return parse_varints(*raw, count, symbols, what);
+    }
+    case kModelled:
+      return decode_modelled(body, plan, symbols, what);
+    default:
+      return make_error(ErrorCode::kCorrupt,
+                        std::string(what) + ": unknown section mode " + std::to_string(head & 3));
+  }
+}
+
+Status skip_section(ByteReader& in, int mode_bits) {
+  std::uint64_t head = 0;
+  ByteView body;
+  if (!in.varint(head) || !in.bytes(head >> mode_bits, body)) return in.error();
+  return Status::success();
+}
+
 Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
                     std::string_view what) {
   std::uint64_t packed_size = 0;

@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "codec/modelled_symbols.h"
 #include "core/bytes.h"
 #include "core/error.h"
 
@@ -25,5 +26,17 @@ Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>
 void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out);
 Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
                             std::string_view what);
+
+// Block format 5's section coding: one varint holds the byte length and a two-bit mode, then
+// the zigzag varints as they are (mode 0), as a zstd frame without its magic number (1), or the
+// symbols context-modelled by `plan` (2, codec/modelled_symbols.h); the writer keeps the
+// smallest. Without a plan the writer does not try mode 2.
+void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
+                   ByteWriter& out);
+Status read_section(ByteReader& in, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
+                    std::string_view what);
+// The byte length of the section at `in`'s position, which it skips, for formats up to 4
+// (`modes` 1 bit) or 5 (2 bits).
+Status skip_section(ByteReader& in, int mode_bits);
 
 }  // namespace mocarc::codec

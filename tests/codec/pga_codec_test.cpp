@@ -413,9 +413,10 @@ TEST(PgaCodec, ChoosingFineDetailsPerFrameShrinksAndKeepsEveryFrameWithin) {
   }
 }
 
-// The payload of a clip's header blob, which must be of the current format (4).
+// The payload of a clip's header blob, which must be of the current format (5; its header is
+// format 4's).
 Bytes header_payload(const EncodedClip& e) {
-  static_assert(kPgaFormatVersion == 4);
+  static_assert(kPgaFormatVersion == 5);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
   EXPECT_TRUE(opened.ok());
   if (!opened) return {};
@@ -423,7 +424,7 @@ Bytes header_payload(const EncodedClip& e) {
   return Bytes(opened->payload.begin(), opened->payload.end());
 }
 
-// Formats 3 and 4 store each residual axis step as an eighth-octave exponent over a base step;
+// Formats 3 to 5 store each residual axis step as an eighth-octave exponent over a base step;
 // the header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
@@ -500,6 +501,37 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
         codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames), frames);
   }
   EXPECT_GT(refused, 300);  // most mutations break the layout
+}
+
+// Format 5: where the modelled code is smallest, a section holds it (mode 2 in the low two bits of
+// its head). At 1 cm the residual sections of a CMU clip are long and mostly zero.
+TEST(PgaCodec, FormatFiveBlocksCodeLongSectionsContextModelled) {
+  const PgaCodec codec;
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  int modes[4] = {0, 0, 0, 0};
+  for (const EncodedBlock& block : e->blocks) {
+    auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
+    ASSERT_TRUE(opened.ok());
+    EXPECT_EQ(opened->format_version, 5);
+    ByteReader r(opened->payload, "test");
+    std::uint64_t first = 0, count = 0;
+    std::uint8_t mask = 0;
+    ASSERT_TRUE(r.varint(first) && r.varint(count) && r.u8(mask));
+    for (int id = 0; id < 8; ++id) {
+      if (!(mask & (1u << id))) continue;
+      std::uint64_t head = 0;
+      ByteView body;
+      ASSERT_TRUE(r.varint(head) && r.bytes(head >> 2, body));
+      ++modes[head & 3];
+    }
+    EXPECT_TRUE(r.at_end());
+  }
+  EXPECT_GT(modes[2], 0);
+  EXPECT_EQ(modes[3], 0);
+  const auto stats = motion::measure_error(m.skeleton, m.clip, decode_all(codec, m, *e));
+  EXPECT_LE(stats.max_err, 0.177);
 }
 
 // The same for the block parser: every block's payload mutated and framed again.

@@ -1,0 +1,156 @@
+#include "codec/modelled_symbols.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <random>
+
+#include "codec/entropy.h"
+#include "codec/symbol_coding.h"
+#include "core/bytes.h"
+
+namespace mocarc::codec {
+namespace {
+
+// A two-level plan over n symbols: the first half "coarse" (kind 0), the second half details
+// (kind 1) whose parent is the coarse symbol at half their position.
+SymbolPlan two_level_plan(std::size_t n) {
+  SymbolPlan plan;
+  const std::size_t half = n / 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    SymbolContext c;
+    c.index = static_cast<std::uint32_t>(i);
+    const bool detail = i >= half;
+    const std::size_t first = detail ? half : 0;
+    c.previous = i > first ? static_cast<std::int32_t>(i - 1) : -1;
+    c.parent = detail ? static_cast<std::int32_t>((i - half) / 2) : -1;
+    c.kind = detail ? 1 : 0;
+    plan.push_back(c);
+  }
+  return plan;
+}
+
+// Mostly zeros, with clusters of small values and a few large ones: pyramid details.
+std::vector<std::int32_t> detail_like(std::size_t n, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<std::int32_t> s(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (rng() % 10 == 0 || (i > 0 && s[i - 1] != 0 && rng() % 2 == 0))
+      s[i] = static_cast<std::int32_t>(rng() % 7) - 3;
+    if (rng() % 500 == 0) s[i] = static_cast<std::int32_t>(rng() % 100000) - 50000;
+  }
+  return s;
+}
+
+Bytes zstd_of_varints(const std::vector<std::int32_t>& s) {
+  ByteWriter w;
+  for (std::int32_t v : s) w.svarint(v);
+  return zstd_compress(w.buffer(), 19);
+}
+
+TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
+  const std::size_t n = 20000;
+  const std::vector<std::int32_t> symbols = detail_like(n, 1);
+  const SymbolPlan plan = two_level_plan(n);
+  const Bytes coded = encode_modelled(symbols, plan);
+  std::vector<std::int32_t> back;
+  ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
+  EXPECT_EQ(back, symbols);
+  EXPECT_LT(coded.size(), zstd_of_varints(symbols).size());
+}
+
+TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
+  const std::vector<std::int32_t> symbols = {0,
+                                             1,
+                                             -1,
+                                             14,
+                                             15,
+                                             -15,
+                                             16,
+                                             1000,
+                                             65551,
+                                             -65552,
+                                             std::numeric_limits<std::int32_t>::max(),
+                                             std::numeric_limits<std::int32_t>::min(),
+                                             std::numeric_limits<std::int32_t>::min() + 1,
+                                             0};
+  const SymbolPlan plan = two_level_plan(symbols.size());
+  std::vector<std::int32_t> back;
+  ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan), plan, back, "test").ok());
+  EXPECT_EQ(back, symbols);
+}
+
+TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
+  const SymbolPlan plan = two_level_plan(300);
+  std::mt19937 rng(4);
+  int errors = 0;
+  for (int round = 0; round < 300; ++round) {
+    Bytes data(rng() % 64);
+    for (auto& b : data) b = static_cast<std::uint8_t>(round % 2 ? 0xFF : rng());
+    std::vector<std::int32_t> out;
+    const Status st = decode_modelled(data, plan, out, "block 7 residuals");
+    if (!st) {
+      ++errors;
+      EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
+      EXPECT_NE(st.error().message.find("block 7 residuals"), std::string::npos);
+    } else {
+      EXPECT_EQ(out.size(), plan.size());
+    }
+  }
+  // All-0xFF bytes escape to the largest magnitudes, which leave 32 bits.
+  EXPECT_GT(errors, 0);
+}
+
+TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
+  SymbolPlan plan = two_level_plan(10);
+  plan[3].parent = 10;
+  std::vector<std::int32_t> out;
+  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, out, "section");
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
+  plan = two_level_plan(10);
+  plan[0].kind = kSymbolKinds;
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
+}
+
+// Block format 5 sections: the writer keeps the smallest of raw varints, zstd and the modelled
+// code, and the reader takes each back.
+TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
+  struct Case {
+    std::vector<std::int32_t> symbols;
+    bool with_plan;
+    std::uint64_t mode;
+  };
+  std::vector<std::int32_t> repeating(4000);
+  for (std::size_t i = 0; i < repeating.size(); ++i)
+    repeating[i] = static_cast<std::int32_t>(i % 50) * 1000;
+  const std::vector<Case> cases = {
+      {{3, -2, 0}, true, 0}, {repeating, false, 1}, {detail_like(8000, 2), true, 2}};
+  for (const Case& c : cases) {
+    const SymbolPlan plan = two_level_plan(c.symbols.size());
+    ByteWriter w;
+    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, w);
+    ByteReader peek(w.buffer(), "test");
+    std::uint64_t head = 0;
+    ASSERT_TRUE(peek.varint(head));
+    EXPECT_EQ(head & 3, c.mode) << c.symbols.size();
+    ByteReader r(w.buffer(), "test");
+    std::vector<std::int32_t> back;
+    const Status st = read_section(r, plan, back, "test");
+    ASSERT_TRUE(st.ok()) << st.error().message;
+    EXPECT_EQ(back, c.symbols);
+    EXPECT_TRUE(r.at_end());
+  }
+  // Mode 3 does not exist.
+  ByteWriter bad;
+  bad.varint((1 << 2) | 3);
+  bad.u8(0);
+  ByteReader r(bad.buffer(), "test");
+  std::vector<std::int32_t> back;
+  const Status st = read_section(r, two_level_plan(1), back, "block 0 root");
+  ASSERT_FALSE(st);
+  EXPECT_NE(st.error().message.find("unknown section mode 3"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mocarc::codec

@@ -1,0 +1,91 @@
+#include "codec/range_coder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace mocarc::codec {
+namespace {
+
+// Bits that are 1 with probability p, and the entropy of that source in bytes.
+std::vector<int> skewed_bits(std::size_t n, double p, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::bernoulli_distribution one(p);
+  std::vector<int> bits(n);
+  for (int& b : bits) b = one(rng) ? 1 : 0;
+  return bits;
+}
+
+double entropy_bytes(std::size_t n, double p) {
+  return static_cast<double>(n) * -(p * std::log2(p) + (1 - p) * std::log2(1 - p)) / 8.0;
+}
+
+TEST(RangeCoder, RoundTripsAdaptiveAndDirectBits) {
+  for (const double p : {0.5, 0.2, 0.03, 0.999}) {
+    const std::vector<int> bits = skewed_bits(20000, p, 11);
+    RangeEncoder enc;
+    BitModel model;
+    std::mt19937 rng(5);
+    std::vector<std::uint32_t> raw;
+    for (std::size_t i = 0; i < bits.size(); ++i) {
+      enc.bit(model, bits[i]);
+      if (i % 97 == 0) {
+        raw.push_back(rng() & 0xFFFFFFu);
+        enc.direct_bits(raw.back(), 24);
+      }
+    }
+    const Bytes coded = enc.finish();
+    RangeDecoder dec(coded);
+    BitModel decoder_model;
+    std::size_t r = 0;
+    for (std::size_t i = 0; i < bits.size(); ++i) {
+      ASSERT_EQ(dec.bit(decoder_model), bits[i]) << p << " bit " << i;
+      if (i % 97 == 0) ASSERT_EQ(dec.direct_bits(24), raw[r++]) << p << " bit " << i;
+    }
+  }
+}
+
+TEST(RangeCoder, SkewedBitsCostCloseToTheirEntropy) {
+  // Where a byte-oriented coder spends at least a bit per symbol, the adaptive model spends
+  // about the entropy: within 20% of it, plus the flush (a model that adapts by 1/16 per bit
+  // follows changing statistics quickly and pays about 11% on a steady source).
+  for (const double p : {0.2, 0.05, 0.01}) {
+    const std::size_t n = 100000;
+    const std::vector<int> bits = skewed_bits(n, p, 3);
+    RangeEncoder enc;
+    BitModel model;
+    for (int b : bits) enc.bit(model, b);
+    const double size = static_cast<double>(enc.finish().size());
+    EXPECT_LT(size, 1.2 * entropy_bytes(n, p) + 8) << p;
+    EXPECT_GT(size, 0.95 * entropy_bytes(n, p)) << p;  // no coder beats the entropy
+  }
+}
+
+TEST(RangeCoder, EmptyAndAllZeroStreamsAreShort) {
+  RangeEncoder empty;
+  EXPECT_LE(empty.finish().size(), 4u);
+  RangeEncoder zeros;
+  BitModel model;
+  for (int i = 0; i < 10000; ++i) zeros.bit(model, 0);
+  EXPECT_LT(zeros.finish().size(), 40u);
+}
+
+TEST(RangeCoder, AnyBytesDecodeWithoutReadingOutOfBounds) {
+  // Garbage, empty and truncated input: the decoder reads what is there and zeros past the end.
+  std::mt19937 rng(9);
+  for (int round = 0; round < 200; ++round) {
+    Bytes data(rng() % 12);
+    for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+    RangeDecoder dec(data);
+    BitModel model;
+    int ones = 0;
+    for (int i = 0; i < 500; ++i) ones += dec.bit(model);
+    EXPECT_LE(ones, 500);
+    EXPECT_LE(dec.direct_bits(24), 0xFFFFFFu);
+  }
+}
+
+}  // namespace
+}  // namespace mocarc::codec
