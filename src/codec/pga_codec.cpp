@@ -1038,6 +1038,10 @@ class Encoder {
   SegmentEncoding choose_details(SegmentEncoding e, const ErrorTarget& target) const;
   // One frame f of those levels: `symbols` (rounded, 3 per governed joint), `prediction` and
   // `value` (in steps) as the pyramid gives them; `decoded` holds the frame's base rotations.
+  // The same for the root's orientation (its symbols at `step`), before the residuals.
+  void choose_root_details(DetailChoice& choice, double step, std::size_t f,
+                           const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
+                           std::span<std::int32_t> symbols) const;
   void choose_frame_details(DetailChoice& choice, const std::vector<double>& steps, std::size_t f,
                             const Eigen::VectorXd& prediction,
                             Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
@@ -1324,10 +1328,20 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
     for (std::size_t i = 0; i < n; ++i) root.col(i) = source_.root_position[first + i];
     code_rows(kRoot, root, position_steps, s.root_position);
     {
+      math::RotationDetailChooser choose;
+      if (choice) {
+        choose = [&, first](int level, std::size_t i, const Eigen::Quaterniond& prediction,
+                            const Eigen::Quaterniond& value, std::span<std::int32_t> symbols) {
+          if (level <= choice->levels) {
+            choose_root_details(*choice, p.root_rotation_step, first + i, prediction, value,
+                                symbols);
+          }
+        };
+      }
       math::QuantisedPyramid q;
       if (!math::encode_closed_loop(std::span(source_.root_rotation).subspan(first, n),
                                     unit_quantisation(n, p.root_rotation_step, p.dropped_levels),
-                                    &q, &s.root_rotation)) {
+                                    choose, &q, &s.root_rotation)) {
         failed = true;
       }
       append_symbols(q, false, symbols[kRoot]);
@@ -1731,6 +1745,65 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
   e.decoded = std::move(t.decoded);
   e.bytes = bytes;
   return e;
+}
+
+void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t f,
+                                  const Eigen::Quaterniond& prediction,
+                                  const Eigen::Quaterniond& value,
+                                  std::span<std::int32_t> symbols) const {
+  const motion::RotationOrder order = source_.skeleton.rotation_order(0);
+  const bool subset = order.count == 1 || order.count == 2;
+  // The root's rotation with symbols v, as the pyramid and trial() assemble it.
+  auto rotation_with = [&](const std::int32_t* v) {
+    const Eigen::Vector3d applied(v[0] * step, v[1] * step, v[2] * step);
+    const Eigen::Quaterniond q = (prediction * math::so3_exp(applied)).normalized();
+    return subset ? Assembler::expressible(order, q) : q;
+  };
+  motion::ErrorProbe& probe = choice.probe;
+  const double limit = choice.tolerance;
+  std::int32_t* v = symbols.data();
+  const int root[1] = {0};
+  const Eigen::Quaterniond rounded = rotation_with(v);
+  double error = probe.set_frame_rotations(f, root, std::span(&rounded, 1));
+  // As for the residuals: where the frame as rounded misses, the axis that helps most moves to
+  // its other neighbour of the exact value.
+  const Eigen::Vector3d exact = math::so3_log(prediction.conjugate() * value) / step;
+  for (int round = 0; error > limit && round < 3; ++round) {
+    int best_axis = -1;
+    for (int a = 0; a < 3; ++a) {
+      std::int32_t w[3] = {v[0], v[1], v[2]};
+      w[a] += exact[a] > w[a] ? 1 : -1;
+      if (const double e = probe.frame_error(0, f, rotation_with(w)); e < error) {
+        error = e;
+        best_axis = a;
+      }
+    }
+    if (best_axis < 0) break;
+    v[best_axis] += exact[best_axis] > v[best_axis] ? 1 : -1;
+    probe.set_frame(0, f, rotation_with(v));
+  }
+  const std::int32_t none[3] = {0, 0, 0};
+  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return;
+  if (const Eigen::Quaterniond q = rotation_with(none); probe.frame_within(0, f, q, limit)) {
+    probe.set_frame(0, f, q);
+    v[0] = v[1] = v[2] = 0;
+    return;
+  }
+  int axes[3] = {0, 1, 2};
+  std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
+  for (int a : axes) {
+    const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
+    for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
+      if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
+      std::int32_t w[3] = {v[0], v[1], v[2]};
+      w[a] = candidate;
+      if (const Eigen::Quaterniond q = rotation_with(w); probe.frame_within(0, f, q, limit)) {
+        probe.set_frame(0, f, q);
+        v[a] = candidate;
+        break;
+      }
+    }
+  }
 }
 
 void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<double>& steps,

@@ -342,6 +342,14 @@ void drop_finest_levels(RotationPyramid& pyramid, int count) {
 Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,
                           const PyramidQuantisation& quantisation, QuantisedPyramid* quantised,
                           std::vector<Eigen::Quaterniond>* reconstruction) {
+  return encode_closed_loop(samples, quantisation, RotationDetailChooser{}, quantised,
+                            reconstruction);
+}
+
+Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,
+                          const PyramidQuantisation& quantisation,
+                          const RotationDetailChooser& choose, QuantisedPyramid* quantised,
+                          std::vector<Eigen::Quaterniond>* reconstruction) {
   MOCARC_RETURN_IF_ERROR(quantisation.validate());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     if (!samples[i].coeffs().allFinite() || samples[i].coeffs().squaredNorm() < 0.25)
@@ -396,6 +404,7 @@ Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,
                             symbols[c] = 0;
                           }
                         }
+                        if (choose) choose(level, i, prediction, samples[i], std::span(symbols, 3));
                         const Eigen::Vector3d applied(symbols[0] * step, symbols[1] * step,
                                                       symbols[2] * step);
                         recon[i] = (prediction * so3_exp(applied)).normalized();

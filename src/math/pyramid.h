@@ -113,6 +113,16 @@ Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,
                           const PyramidQuantisation& quantisation, QuantisedPyramid* quantised,
                           std::vector<Eigen::Quaterniond>* reconstruction = nullptr);
 
+// The same for SO(3): `prediction` is the sample's predicted rotation (not yet normalised), and
+// the sample is reconstructed as (prediction exp(symbols * step)).normalized().
+using RotationDetailChooser =
+    std::function<void(int level, std::size_t index, const Eigen::Quaterniond& prediction,
+                       const Eigen::Quaterniond& value, std::span<std::int32_t> symbols)>;
+Status encode_closed_loop(std::span<const Eigen::Quaterniond> samples,
+                          const PyramidQuantisation& quantisation,
+                          const RotationDetailChooser& choose, QuantisedPyramid* quantised,
+                          std::vector<Eigen::Quaterniond>* reconstruction);
+
 // The decoder: bit-identical to the encoder's reconstruction. out: dimension x sample_count, or
 // sample_count rotations. Fails with kCorrupt when the symbol arrays do not fit the header.
 Status decode(const QuantisedPyramid& quantised, Eigen::Ref<Eigen::MatrixXd> out);

@@ -200,6 +200,39 @@ TEST(Pyramid, ChooserSeesEveryDetailInDecodingOrderAndItsChoicesDecode) {
   EXPECT_EQ(rounded.coarse_symbols, qp.coarse_symbols);
 }
 
+TEST(Pyramid, RotationChooserChoicesDecodeBitForBit) {
+  const std::size_t n = 65;
+  const int levels = 3;
+  const std::vector<Eigen::Quaterniond> q = random_rotation_walk(n, 21);
+  const PyramidQuantisation quantisation = steps_for(levels, 0.01, 0.005);
+  std::size_t calls = 0, zeroed = 0;
+  std::vector<Eigen::Quaterniond> predictions(n);
+  const RotationDetailChooser choose =
+      [&](int level, std::size_t i, const Eigen::Quaterniond& prediction,
+          const Eigen::Quaterniond& value, std::span<std::int32_t> symbols) {
+        ++calls;
+        EXPECT_EQ(level, level_of(i, levels)) << i;
+        EXPECT_EQ(value.coeffs(), q[i].coeffs()) << i;
+        predictions[i] = prediction;
+        if (level == 1 && i % 4 == 1) {
+          symbols[0] = symbols[1] = symbols[2] = 0;
+          ++zeroed;
+        }
+      };
+  QuantisedPyramid qp;
+  std::vector<Eigen::Quaterniond> encoder_view;
+  ASSERT_TRUE(encode_closed_loop(q, quantisation, choose, &qp, &encoder_view).ok());
+  std::size_t odd = 0;
+  for (int level = 1; level <= levels; ++level) odd += pyramid_detail_count(n, level);
+  EXPECT_EQ(calls, odd);
+  EXPECT_GT(zeroed, 10u);
+  for (std::size_t i = 1; i < n; i += 4)
+    EXPECT_EQ(encoder_view[i].coeffs(), predictions[i].normalized().coeffs()) << i;
+  std::vector<Eigen::Quaterniond> decoded(n);
+  ASSERT_TRUE(decode(qp, decoded).ok());
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(decoded[i].coeffs(), encoder_view[i].coeffs()) << i;
+}
+
 TEST(Pyramid, ClosedLoopErrorDoesNotAccumulateAcrossLevels) {
   // Coarse steps on every level: an open-loop quantiser would add the errors of the levels a
   // sample is predicted through; closed loop keeps each sample within its own step.
