@@ -1,6 +1,7 @@
 #include "codec/pga_codec.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -837,13 +838,28 @@ void append_plan(std::size_t offset, std::size_t n, int dimension, int dropped,
   }
 }
 
-// A stream's plan: the root's section holds its position pyramid, then its orientation's.
-SymbolPlan plan_of(const StreamLayout& s, std::size_t n, int dropped) {
-  SymbolPlan plan;
-  plan.reserve(stream_symbol_count(s, n, dropped));
-  append_plan(0, n, s.dimension, dropped, s.id == kResiduals, 0, plan);
-  if (s.id == kRoot) append_plan(plan.size(), n, 3, dropped, false, 5, plan);
-  return plan;
+// A stream's plan: the root's section holds its position pyramid, then its orientation's. The
+// blocks of a segment share their shape, so each thread keeps the last plan of each stream kind
+// (the reference stays valid until the next call for that kind).
+const SymbolPlan& plan_of(const StreamLayout& s, std::size_t n, int dropped) {
+  struct Cached {
+    int dimension = -1;
+    std::size_t samples = 0;
+    int dropped = -1;
+    SymbolPlan plan;
+  };
+  thread_local std::array<Cached, kStreamKinds> cache;
+  Cached& c = cache[s.id];
+  if (c.dimension != s.dimension || c.samples != n || c.dropped != dropped) {
+    c.plan.clear();
+    c.plan.reserve(stream_symbol_count(s, n, dropped));
+    append_plan(0, n, s.dimension, dropped, s.id == kResiduals, 0, c.plan);
+    if (s.id == kRoot) append_plan(c.plan.size(), n, 3, dropped, false, 5, c.plan);
+    c.dimension = s.dimension;
+    c.samples = n;
+    c.dropped = dropped;
+  }
+  return c.plan;
 }
 
 // Format 2: one blob per block, every stream a section of its own (so that reports can say
@@ -859,8 +875,7 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
   w.u8(stream_mask(streams));
   for (const StreamLayout& s : streams) {
     if (modelled) {
-      const SymbolPlan plan = plan_of(s, count, dropped);
-      write_section(symbols[s.id], zstd_level, &plan, w);
+      write_section(symbols[s.id], zstd_level, &plan_of(s, count, dropped), w);
     } else {
       write_section(symbols[s.id], zstd_level, nullptr, w);
     }
