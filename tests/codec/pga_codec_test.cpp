@@ -534,22 +534,20 @@ TEST(PgaCodec, FormatFiveBlocksCodeLongSectionsContextModelled) {
   EXPECT_LE(stats.max_err, 0.177);
 }
 
-// The same for the block parser: every block's payload mutated and framed again.
-TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
-  PgaOptions options;
-  options.block_seconds = 0.5;  // several blocks
-  const PgaCodec codec(options);
-  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
-  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
-  ASSERT_TRUE(e.ok()) << e.error().message;
+// Mutates one block payload of `e` per trial (a byte replaced, or the payload cut short), frames
+// it again with a good checksum and decodes; returns how many decodes were corrupt errors (the
+// others must give every frame).
+int refused_mutated_blocks(const PgaCodec& codec, const io::MotionFile& m, const EncodedClip& e,
+                           int trials, std::uint32_t seed) {
   const std::size_t frames = m.clip.frame_count;
-  std::mt19937 rng(11);
+  std::mt19937 rng(seed);
   int refused = 0;
-  for (int trial = 0; trial < 400; ++trial) {
-    EncodedClip bad = *e;
+  for (int trial = 0; trial < trials; ++trial) {
+    EncodedClip bad = e;
     EncodedBlock& block = bad.blocks[rng() % bad.blocks.size()];
     auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
-    ASSERT_TRUE(opened.ok());
+    EXPECT_TRUE(opened.ok());
+    if (!opened) return refused;
     Bytes body(opened->payload.begin(), opened->payload.end());
     const std::size_t at = rng() % body.size();
     if (rng() % 2 == 0) {
@@ -562,7 +560,29 @@ TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
         codec.decode(m.skeleton, bad.header, model_refs(bad), refs_of(bad), frames, 0, frames),
         frames);
   }
-  EXPECT_GT(refused, 100);
+  return refused;
+}
+
+// The same for the block parser: every block's payload mutated and framed again.
+TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
+  PgaOptions options;
+  options.block_seconds = 0.5;  // several blocks
+  const PgaCodec codec(options);
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  EXPECT_GT(refused_mutated_blocks(codec, m, *e, 400, 11), 100);
+}
+
+// And blocks whose long sections are context-modelled (format 5, see above): the range decoder
+// meets the mutated bytes. A changed byte there decodes to other symbols, so fewer mutations are
+// refused; cutting a block short still is.
+TEST(PgaCodec, ModelledSectionsSurviveMutatedBlocksUnderAGoodChecksum) {
+  const PgaCodec codec;
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
+  ASSERT_TRUE(e.ok()) << e.error().message;
+  EXPECT_GT(refused_mutated_blocks(codec, m, *e, 300, 12), 50);
 }
 
 }  // namespace
