@@ -273,6 +273,15 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     }
   }
   for (std::thread& t : threads) t.join();
+  // A clip's stored bytes include its share of each model it uses, and a later clip of this
+  // ingest may have come to share one: the figures are read again now that every clip is in.
+  summary.stored_bytes = 0;
+  for (IngestFileResult& r : summary.files) {
+    if (r.outcome != IngestOutcome::kArchived && r.outcome != IngestOutcome::kReplaced) continue;
+    auto stored = archive.find_clip(options.collection, r.name);
+    if (stored && *stored) r.stored_bytes = (*stored)->stored_bytes;
+    summary.stored_bytes += r.stored_bytes;
+  }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }

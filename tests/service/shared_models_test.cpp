@@ -52,6 +52,9 @@ TEST(SharedModels, NearDuplicateClipsShareOneModelUnlessSharingIsOff) {
     auto report = (*archive)->report();
     ASSERT_TRUE(report.ok());
     bytes[shared ? 0 : 1] = report->stored_bytes;
+    // The summary divides a shared model among its clips as the report does, though the first
+    // clip alone held it when it was committed.
+    EXPECT_EQ(s.stored_bytes, report->stored_bytes) << shared;
   }
   EXPECT_LT(bytes[0], bytes[1]);
 }
