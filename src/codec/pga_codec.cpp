@@ -1762,6 +1762,36 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
   return e;
 }
 
+// Moves a joint's three symbols `v` towards 0 where frame f stays within `limit`: all three to 0
+// at once, or else axis by axis, smallest symbol first, to 0 or one step nearer 0.
+// `rotation_with(w)` is the joint's rotation with symbols w; the probe follows each move kept.
+template <typename RotationWith>
+void move_towards_zero(motion::ErrorProbe& probe, int joint, std::size_t f, double limit,
+                       std::int32_t* v, const RotationWith& rotation_with) {
+  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return;
+  const std::int32_t none[3] = {0, 0, 0};
+  if (const Eigen::Quaterniond q = rotation_with(none); probe.frame_within(joint, f, q, limit)) {
+    probe.set_frame(joint, f, q);
+    v[0] = v[1] = v[2] = 0;
+    return;
+  }
+  int axes[3] = {0, 1, 2};
+  std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
+  for (int a : axes) {
+    const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
+    for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
+      if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
+      std::int32_t w[3] = {v[0], v[1], v[2]};
+      w[a] = candidate;
+      if (const Eigen::Quaterniond q = rotation_with(w); probe.frame_within(joint, f, q, limit)) {
+        probe.set_frame(joint, f, q);
+        v[a] = candidate;
+        break;
+      }
+    }
+  }
+}
+
 void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t f,
                                   const Eigen::Quaterniond& prediction,
                                   const Eigen::Quaterniond& value,
@@ -1797,28 +1827,7 @@ void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t
     v[best_axis] += exact[best_axis] > v[best_axis] ? 1 : -1;
     probe.set_frame(0, f, rotation_with(v));
   }
-  const std::int32_t none[3] = {0, 0, 0};
-  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return;
-  if (const Eigen::Quaterniond q = rotation_with(none); probe.frame_within(0, f, q, limit)) {
-    probe.set_frame(0, f, q);
-    v[0] = v[1] = v[2] = 0;
-    return;
-  }
-  int axes[3] = {0, 1, 2};
-  std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
-  for (int a : axes) {
-    const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
-    for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
-      if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
-      std::int32_t w[3] = {v[0], v[1], v[2]};
-      w[a] = candidate;
-      if (const Eigen::Quaterniond q = rotation_with(w); probe.frame_within(0, f, q, limit)) {
-        probe.set_frame(0, f, q);
-        v[a] = candidate;
-        break;
-      }
-    }
-  }
+  move_towards_zero(probe, 0, f, limit, v, rotation_with);
 }
 
 void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<double>& steps,
@@ -1875,31 +1884,8 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
   }
   // Leaves first: a joint near the end of a chain moves the fewest points.
   for (std::size_t g = governed.size(); g-- > 0;) {
-    std::int32_t* v = symbols.data() + 3 * g;
-    if (v[0] == 0 && v[1] == 0 && v[2] == 0) continue;
-    const int j = governed[g];
-    const std::int32_t none[3] = {0, 0, 0};
-    if (const Eigen::Quaterniond q = rotation_with(g, none); probe.frame_within(j, f, q, limit)) {
-      probe.set_frame(j, f, q);
-      v[0] = v[1] = v[2] = 0;
-      continue;
-    }
-    // Else axis by axis, smallest symbol first: 0, or else one step nearer 0.
-    int axes[3] = {0, 1, 2};
-    std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
-    for (int a : axes) {
-      const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
-      for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
-        if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
-        std::int32_t w[3] = {v[0], v[1], v[2]};
-        w[a] = candidate;
-        if (const Eigen::Quaterniond q = rotation_with(g, w); probe.frame_within(j, f, q, limit)) {
-          probe.set_frame(j, f, q);
-          v[a] = candidate;
-          break;
-        }
-      }
-    }
+    move_towards_zero(probe, governed[g], f, limit, symbols.data() + 3 * g,
+                      [&](const std::int32_t* w) { return rotation_with(g, w); });
   }
 }
 
