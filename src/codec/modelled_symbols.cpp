@@ -1,10 +1,8 @@
 #include "codec/modelled_symbols.h"
 
-#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstdlib>
-#include <limits>
 #include <string>
 
 #include "codec/range_coder.h"

@@ -1053,14 +1053,14 @@ class Encoder {
   SegmentEncoding choose_details(SegmentEncoding e, const ErrorTarget& target) const;
   // One frame f of those levels: `symbols` (rounded, 3 per governed joint), `prediction` and
   // `value` (in steps) as the pyramid gives them; `decoded` holds the frame's base rotations.
-  // The same for the root's orientation (its symbols at `step`), before the residuals.
-  void choose_root_details(DetailChoice& choice, double step, std::size_t f,
-                           const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
-                           std::span<std::int32_t> symbols) const;
   void choose_frame_details(DetailChoice& choice, const std::vector<double>& steps, std::size_t f,
                             const Eigen::VectorXd& prediction,
                             Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
                             std::span<std::int32_t> symbols) const;
+  // The same for the root's orientation (its symbols at `step`), chosen before the residuals.
+  void choose_root_details(DetailChoice& choice, double step, std::size_t f,
+                           const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
+                           std::span<std::int32_t> symbols) const;
   // Under a tolerance: raises the rotation steps one joint axis at a time while every frame
   // stays within.
   void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
