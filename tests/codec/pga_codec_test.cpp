@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "support/test_support.h"
 
@@ -410,6 +411,47 @@ TEST(PgaCodec, ChoosingFineDetailsPerFrameShrinksAndKeepsEveryFrameWithin) {
       const auto frame = motion::measure_error(m.skeleton, m.clip.slice(f, 1), decoded.slice(f, 1));
       EXPECT_LE(frame.max_err, t) << file << " frame " << f;
     }
+  }
+}
+
+// Joints of one or two rotation channels have their rotations projected on what the channels
+// can express: the choice must judge the projected rotation, as the decoder builds it.
+TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithin) {
+  std::string text =
+      "HIERARCHY\nROOT hips\n{\nOFFSET 0 0 0\n"
+      "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+      "JOINT spine\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n"
+      "JOINT elbow\n{\nOFFSET 0 25 0\nCHANNELS 1 Xrotation\n"
+      "JOINT wrist\n{\nOFFSET 0 20 0\nCHANNELS 2 Zrotation Xrotation\n"
+      "End Site\n{\nOFFSET 0 8 0\n}\n}\n}\n}\n}\nMOTION\nFrames: 240\nFrame Time: 0.0083333\n";
+  std::mt19937 rng(5);
+  std::normal_distribution<double> jitter(0.0, 0.05);
+  for (int f = 0; f < 240; ++f) {
+    const double t = f / 120.0;
+    const double v[12] = {3 * std::sin(t),           90 + std::cos(2 * t), 2 * t,
+                          5 * std::sin(3 * t),       4 * std::cos(t),      10 * t,
+                          20 * std::sin(2 * t),      10 * std::cos(3 * t), 5 * std::sin(t),
+                          45 + 30 * std::sin(4 * t), 15 * std::sin(5 * t), 25 * std::cos(4 * t)};
+    for (double x : v) text += std::to_string(x + jitter(rng)) + " ";
+    text += "\n";
+  }
+  auto m = io::read_bvh(text, "subsets.bvh");
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  ASSERT_EQ(m->skeleton.rotation_order(2).count, 1);  // elbow
+  ASSERT_EQ(m->skeleton.rotation_order(3).count, 2);  // wrist
+  PgaOptions rounded_options;
+  rounded_options.chosen_detail_levels = 0;
+  const PgaCodec rounded(rounded_options);
+  const PgaCodec chosen;
+  const double t = 0.3;
+  auto before = rounded.encode(m->skeleton, m->clip, {ErrorTargetKind::kTolerance, t});
+  auto after = chosen.encode(m->skeleton, m->clip, {ErrorTargetKind::kTolerance, t});
+  ASSERT_TRUE(before.ok() && after.ok());
+  EXPECT_LT(total_bytes(*after), total_bytes(*before));
+  const motion::Clip decoded = decode_all(chosen, *m, *after);
+  for (std::size_t f = 0; f < m->clip.frame_count; ++f) {
+    const auto frame = motion::measure_error(m->skeleton, m->clip.slice(f, 1), decoded.slice(f, 1));
+    ASSERT_LE(frame.max_err, t) << "frame " << f;
   }
 }
 
