@@ -273,8 +273,8 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     }
   }
   for (std::thread& t : threads) t.join();
-  // A clip's stored bytes include its share of each model it uses, and a later clip of this
-  // ingest may have come to share one: the figures are read again now that every clip is in.
+  // A clip's stored bytes include its share of each model and skeleton it uses, and a later clip
+  // of this ingest may have come to share one: the figures are read again once every clip is in.
   summary.stored_bytes = 0;
   for (IngestFileResult& r : summary.files) {
     if (r.outcome != IngestOutcome::kArchived && r.outcome != IngestOutcome::kReplaced) continue;
