@@ -873,13 +873,8 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
   w.varint(first);
   w.varint(count);
   w.u8(stream_mask(streams));
-  for (const StreamLayout& s : streams) {
-    if (modelled) {
-      write_section(symbols[s.id], zstd_level, &plan_of(s, count, dropped), w);
-    } else {
-      write_section(symbols[s.id], zstd_level, nullptr, w);
-    }
-  }
+  for (const StreamLayout& s : streams)
+    write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr, w);
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
 }
 
@@ -941,8 +936,10 @@ Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, st
       MOCARC_RETURN_IF_ERROR(read_symbols_compact(r, stream_symbol_count(stream, n, dropped),
                                                   symbols[stream.id], section));
     } else {
-      MOCARC_RETURN_IF_ERROR(
-          read_section(r, plan_of(stream, n, dropped), symbols[stream.id], section));
+      MOCARC_RETURN_IF_ERROR(read_section(
+          r, stream_symbol_count(stream, n, dropped),
+          [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); }, symbols[stream.id],
+          section));
     }
   }
   if (!r.at_end()) return corrupt(where + ": trailing bytes");

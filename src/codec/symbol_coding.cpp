@@ -1,6 +1,7 @@
 #include "codec/symbol_coding.h"
 
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "codec/entropy.h"
@@ -32,38 +33,24 @@ Status parse_varints(ByteView raw, std::size_t count, std::vector<std::int32_t>&
   return Status::success();
 }
 
-}  // namespace
-
-void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+Bytes zigzag_varints(std::span<const std::int32_t> symbols) {
   ByteWriter raw;
   for (std::int32_t s : symbols) raw.svarint(s);
-  const Bytes packed = raw.size() == 0 ? Bytes{} : zstd_compress(raw.buffer(), zstd_level);
-  out.varint(packed.size());
-  out.bytes(packed);
+  return raw.buffer();
 }
 
-void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
-  ByteWriter raw;
-  for (std::int32_t s : symbols) raw.svarint(s);
-  if (raw.size() > 8) {
-    const Bytes packed = zstd_compress(raw.buffer(), zstd_level);
-    if (packed.size() >= sizeof kZstdMagic && packed.size() - sizeof kZstdMagic < raw.size()) {
-      const ByteView body = ByteView(packed).subspan(sizeof kZstdMagic);
-      out.varint((body.size() << 1) | 1);
-      out.bytes(body);
-      return;
-    }
-  }
-  out.varint(raw.size() << 1);
-  out.bytes(raw.buffer());
+// The zstd frame of `raw` without its magic number, when that is smaller than `raw` (short
+// sections, where a frame's own header costs more than it saves, stay as they are).
+std::optional<Bytes> zstd_body_if_smaller(const Bytes& raw, int zstd_level) {
+  if (raw.size() <= 8) return std::nullopt;
+  const Bytes packed = zstd_compress(raw, zstd_level);
+  if (packed.size() < sizeof kZstdMagic || packed.size() - sizeof kZstdMagic >= raw.size())
+    return std::nullopt;
+  return Bytes(packed.begin() + sizeof kZstdMagic, packed.end());
 }
 
-Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
-                            std::string_view what) {
-  std::uint64_t head = 0;
-  ByteView body;
-  if (!in.varint(head) || !in.bytes(head >> 1, body)) return in.error();
-  if ((head & 1) == 0) return parse_varints(body, count, symbols, what);
+Status parse_zstd_body(ByteView body, std::size_t count, std::vector<std::int32_t>& symbols,
+                       std::string_view what) {
   Bytes frame(kZstdMagic, kZstdMagic + sizeof kZstdMagic);
   frame.insert(frame.end(), body.begin(), body.end());
   // A 32-bit zigzag varint takes at most 5 bytes.
@@ -72,24 +59,44 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
   return parse_varints(*raw, count, symbols, what);
 }
 
-namespace {
-
 enum SectionMode : std::uint64_t { kRawVarints = 0, kZstd = 1, kModelled = 2 };
 
 }  // namespace
 
+void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+  const Bytes raw = zigzag_varints(symbols);
+  const Bytes packed = raw.empty() ? Bytes{} : zstd_compress(raw, zstd_level);
+  out.varint(packed.size());
+  out.bytes(packed);
+}
+
+void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
+  const Bytes raw = zigzag_varints(symbols);
+  if (auto body = zstd_body_if_smaller(raw, zstd_level)) {
+    out.varint((body->size() << 1) | 1);
+    out.bytes(*body);
+    return;
+  }
+  out.varint(raw.size() << 1);
+  out.bytes(raw);
+}
+
+Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
+                            std::string_view what) {
+  std::uint64_t head = 0;
+  ByteView body;
+  if (!in.varint(head) || !in.bytes(head >> 1, body)) return in.error();
+  if ((head & 1) == 0) return parse_varints(body, count, symbols, what);
+  return parse_zstd_body(body, count, symbols, what);
+}
+
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ByteWriter& out) {
-  ByteWriter raw;
-  for (std::int32_t s : symbols) raw.svarint(s);
+  Bytes best = zigzag_varints(symbols);
   SectionMode mode = kRawVarints;
-  Bytes best = raw.buffer();
-  if (raw.size() > 8) {
-    const Bytes packed = zstd_compress(raw.buffer(), zstd_level);
-    if (packed.size() >= sizeof kZstdMagic && packed.size() - sizeof kZstdMagic < best.size()) {
-      best.assign(packed.begin() + sizeof kZstdMagic, packed.end());
-      mode = kZstd;
-    }
+  if (auto body = zstd_body_if_smaller(best, zstd_level)) {
+    best = std::move(*body);
+    mode = kZstd;
   }
   if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
     Bytes modelled = encode_modelled(symbols, *plan);
@@ -102,25 +109,25 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
   out.bytes(best);
 }
 
-Status read_section(ByteReader& in, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
-                    std::string_view what) {
+Status read_section(ByteReader& in, std::size_t count,
+                    const std::function<const SymbolPlan&()>& plan,
+                    std::vector<std::int32_t>& symbols, std::string_view what) {
   std::uint64_t head = 0;
   ByteView body;
   if (!in.varint(head) || !in.bytes(head >> 2, body)) return in.error();
-  const std::size_t count = plan.size();
   switch (head & 3) {
     case kRawVarints:
       return parse_varints(body, count, symbols, what);
-    case kZstd: {
-      Bytes frame(kZstdMagic, kZstdMagic + sizeof kZstdMagic);
-      frame.insert(frame.end(), body.begin(), body.end());
-      // A 32-bit zigzag varint takes at most 5 bytes.
-      auto raw = zstd_decompress(frame, count * 5, what);
-      if (!raw) return raw.error();
-      return parse_varints(*raw, count, symbols, what);
+    case kZstd:
+      return parse_zstd_body(body, count, symbols, what);
+    case kModelled: {
+      const SymbolPlan& p = plan();
+      if (p.size() != count) {
+        return make_error(ErrorCode::kCorrupt,
+                          std::string(what) + ": symbol plan does not fit its section");
+      }
+      return decode_modelled(body, p, symbols, what);
     }
-    case kModelled:
-      return decode_modelled(body, plan, symbols, what);
     default:
       return make_error(ErrorCode::kCorrupt,
                         std::string(what) + ": unknown section mode " + std::to_string(head & 3));

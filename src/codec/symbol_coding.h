@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -33,10 +34,13 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
 // smallest. Without a plan the writer does not try mode 2.
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ByteWriter& out);
-Status read_section(ByteReader& in, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
-                    std::string_view what);
-// The byte length of the section at `in`'s position, which it skips, for formats up to 4
-// (`modes` 1 bit) or 5 (2 bits).
+// Reads exactly `count` symbols; `plan` (of `count` symbols) is asked for only by a modelled
+// section.
+Status read_section(ByteReader& in, std::size_t count,
+                    const std::function<const SymbolPlan&()>& plan,
+                    std::vector<std::int32_t>& symbols, std::string_view what);
+// Skips the section at `in`'s position: its head holds `mode_bits` mode bits (1 up to format 4,
+// 2 in format 5) below the byte length.
 Status skip_section(ByteReader& in, int mode_bits);
 
 }  // namespace mocarc::codec

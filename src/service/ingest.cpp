@@ -244,9 +244,6 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       if (!id) {
         p.result.outcome = IngestOutcome::kFailed;
         p.result.reason = p.result.path + ": " + id.error().message;
-      } else {
-        auto stored = archive.find_clip(options.collection, p.result.name);
-        if (stored && *stored) p.result.stored_bytes = (*stored)->stored_bytes;
       }
     }
     switch (p.result.outcome) {
@@ -255,7 +252,6 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
         ++summary.archived;
         summary.frames += p.result.frames;
         summary.raw_f32_bytes += p.result.raw_f32_bytes;
-        summary.stored_bytes += p.result.stored_bytes;
         break;
       case IngestOutcome::kUnchanged:
         ++summary.unchanged;
@@ -274,8 +270,7 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
   }
   for (std::thread& t : threads) t.join();
   // A clip's stored bytes include its share of each model and skeleton it uses, and a later clip
-  // of this ingest may have come to share one: the figures are read again once every clip is in.
-  summary.stored_bytes = 0;
+  // of this ingest may have come to share one: the figures are read once every clip is in.
   for (IngestFileResult& r : summary.files) {
     if (r.outcome != IngestOutcome::kArchived && r.outcome != IngestOutcome::kReplaced) continue;
     auto stored = archive.find_clip(options.collection, r.name);

@@ -136,7 +136,8 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
     EXPECT_EQ(head & 3, c.mode) << c.symbols.size();
     ByteReader r(w.buffer(), "test");
     std::vector<std::int32_t> back;
-    const Status st = read_section(r, plan, back, "test");
+    const Status st = read_section(
+        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, back, "test");
     ASSERT_TRUE(st.ok()) << st.error().message;
     EXPECT_EQ(back, c.symbols);
     EXPECT_TRUE(r.at_end());
@@ -147,7 +148,9 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   bad.u8(0);
   ByteReader r(bad.buffer(), "test");
   std::vector<std::int32_t> back;
-  const Status st = read_section(r, two_level_plan(1), back, "block 0 root");
+  const SymbolPlan one = two_level_plan(1);
+  const Status st = read_section(
+      r, 1, [&]() -> const SymbolPlan& { return one; }, back, "block 0 root");
   ASSERT_FALSE(st);
   EXPECT_NE(st.error().message.find("unknown section mode 3"), std::string::npos);
 }

@@ -72,18 +72,32 @@ TEST(RangeCoder, EmptyAndAllZeroStreamsAreShort) {
   EXPECT_LT(zeros.finish().size(), 40u);
 }
 
-TEST(RangeCoder, AnyBytesDecodeWithoutReadingOutOfBounds) {
-  // Garbage, empty and truncated input: the decoder reads what is there and zeros past the end.
+TEST(RangeCoder, ACutStreamStillDecodesItsPrefixAndAnyBytesDecodeTheSameTwice) {
+  // The decoder reads past the end as zeros: a stream cut to half its bytes still gives the
+  // bits that the kept bytes decide (the first 1,000 of 20,000 here), and never reads beyond.
+  const std::vector<int> bits = skewed_bits(20000, 0.3, 8);
+  RangeEncoder enc;
+  BitModel model;
+  for (int b : bits) enc.bit(model, b);
+  Bytes coded = enc.finish();
+  coded.resize(coded.size() / 2);
+  RangeDecoder cut(coded);
+  BitModel cut_model;
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(cut.bit(cut_model), bits[i]) << i;
+  for (int i = 1000; i < 20000; ++i) cut.bit(cut_model);
+  // Garbage and empty input decode to some bits, the same ones each time.
   std::mt19937 rng(9);
   for (int round = 0; round < 200; ++round) {
     Bytes data(rng() % 12);
     for (auto& b : data) b = static_cast<std::uint8_t>(rng());
-    RangeDecoder dec(data);
-    BitModel model;
-    int ones = 0;
-    for (int i = 0; i < 500; ++i) ones += dec.bit(model);
-    EXPECT_LE(ones, 500);
-    EXPECT_LE(dec.direct_bits(24), 0xFFFFFFu);
+    std::vector<int> first, second;
+    for (std::vector<int>* out : {&first, &second}) {
+      RangeDecoder dec(data);
+      BitModel m;
+      for (int i = 0; i < 500; ++i) out->push_back(dec.bit(m));
+      out->push_back(static_cast<int>(dec.direct_bits(24)));
+    }
+    EXPECT_EQ(first, second) << round;
   }
 }
 
