@@ -16,24 +16,26 @@ namespace {
 constexpr std::uint32_t kUnary = 14;
 constexpr int kClasses = 3;  // |s| = 0, 1, 2 or more
 
+template <class Model>
 struct SymbolModels {
-  BitModel zero, sign;
-  std::array<BitModel, kUnary> magnitude;
+  Model zero, sign;
+  std::array<Model, kUnary> magnitude;
 };
 
 int size_class(std::int32_t s) { return s == 0 ? 0 : (s == 1 || s == -1) ? 1 : 2; }
 
+template <class Model>
 class Contexts {
  public:
   Contexts() : models_(kSymbolKinds * kClasses * kClasses) {}
-  SymbolModels& of(const SymbolContext& c, std::span<const std::int32_t> symbols) {
+  SymbolModels<Model>& of(const SymbolContext& c, std::span<const std::int32_t> symbols) {
     const int previous = c.previous >= 0 ? size_class(symbols[c.previous]) : 0;
     const int parent = c.parent >= 0 ? size_class(symbols[c.parent]) : 0;
     return models_[(c.kind * kClasses + previous) * kClasses + parent];
   }
 
  private:
-  std::vector<SymbolModels> models_;
+  std::vector<SymbolModels<Model>> models_;
 };
 
 bool plan_fits(const SymbolPlan& plan, std::size_t count) {
@@ -46,13 +48,12 @@ bool plan_fits(const SymbolPlan& plan, std::size_t count) {
   return true;
 }
 
-}  // namespace
-
-Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan) {
+template <class Model>
+Bytes encode_with(std::span<const std::int32_t> symbols, const SymbolPlan& plan) {
   RangeEncoder rc;
-  Contexts contexts;
+  Contexts<Model> contexts;
   for (const SymbolContext& c : plan) {
-    SymbolModels& m = contexts.of(c, symbols);
+    SymbolModels<Model>& m = contexts.of(c, symbols);
     const std::int32_t s = symbols[c.index];
     rc.bit(m.zero, s != 0);
     if (s == 0) continue;
@@ -81,17 +82,18 @@ Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& p
   return rc.finish();
 }
 
-Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
-                       std::string_view what) {
+template <class Model>
+Status decode_with(ByteView data, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
+                   std::string_view what) {
   const auto corrupt = [&](const std::string& why) {
     return make_error(ErrorCode::kCorrupt, std::string(what) + ": " + why);
   };
   symbols.assign(plan.size(), 0);
   if (!plan_fits(plan, plan.size())) return corrupt("symbol plan does not fit its section");
   RangeDecoder rc(data);
-  Contexts contexts;
+  Contexts<Model> contexts;
   for (const SymbolContext& c : plan) {
-    SymbolModels& m = contexts.of(c, symbols);
+    SymbolModels<Model>& m = contexts.of(c, symbols);
     if (rc.bit(m.zero) == 0) continue;
     const bool negative = rc.bit(m.sign) != 0;
     std::uint64_t magnitude = 0;
@@ -115,6 +117,21 @@ Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::i
     symbols[c.index] = static_cast<std::int32_t>(negative ? -size : size);
   }
   return Status::success();
+}
+
+}  // namespace
+
+Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan,
+                      Adaptation adaptation) {
+  return adaptation == Adaptation::kCounting ? encode_with<CountingBitModel>(symbols, plan)
+                                             : encode_with<BitModel>(symbols, plan);
+}
+
+Status decode_modelled(ByteView data, const SymbolPlan& plan, Adaptation adaptation,
+                       std::vector<std::int32_t>& symbols, std::string_view what) {
+  return adaptation == Adaptation::kCounting
+             ? decode_with<CountingBitModel>(data, plan, symbols, what)
+             : decode_with<BitModel>(data, plan, symbols, what);
 }
 
 }  // namespace mocarc::codec

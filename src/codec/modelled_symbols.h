@@ -1,5 +1,5 @@
-// Context-modelled coding of pyramid symbols (PGA block format 5). Each symbol's zero flag, sign
-// and magnitude go through the range coder (codec/range_coder.h) in a context the decoder can
+// Context-modelled coding of pyramid symbols (PGA block formats 5 and 6). Each symbol's zero flag,
+// sign and magnitude go through the range coder (codec/range_coder.h) in a context the decoder can
 // rebuild: the symbol's kind (its pyramid level), and the sizes of the previous symbol of its
 // component on that level and of its parent, the same component's nearest symbol one level
 // coarser. Pyramid details shrink level by level and cluster in time, so these contexts tell a
@@ -27,10 +27,15 @@ struct SymbolContext {
 };
 using SymbolPlan = std::vector<SymbolContext>;
 
-Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan);
+// How the contexts' probabilities adapt (codec/range_coder.h): kFixedRate in block format 5,
+// kCounting from format 6.
+enum class Adaptation { kFixedRate, kCounting };
+
+Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan,
+                      Adaptation adaptation);
 // Resizes `symbols` to the plan's size. Fails (kCorrupt, naming `what`) on a plan that does not
 // fit, or a coded magnitude outside int32.
-Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
-                       std::string_view what);
+Status decode_modelled(ByteView data, const SymbolPlan& plan, Adaptation adaptation,
+                       std::vector<std::int32_t>& symbols, std::string_view what);
 
 }  // namespace mocarc::codec

@@ -41,6 +41,9 @@ constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
 constexpr std::uint16_t kFormatV3 = 3;
 constexpr std::uint16_t kFormatV4 = 4;
+// Version 5: sections may be context-modelled, at a fixed adaptation rate. Version 6: the
+// modelled sections' probabilities adapt by counting first (codec/range_coder.h).
+constexpr std::uint16_t kFormatV5 = 5;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
@@ -863,7 +866,7 @@ const SymbolPlan& plan_of(const StreamLayout& s, std::size_t n, int dropped) {
 }
 
 // Format 2: one blob per block, every stream a section of its own (so that reports can say
-// which stream holds which bytes). Format 5 may code a section context-modelled; the encoder
+// which stream holds which bytes). Format 6 may code a section context-modelled; the encoder
 // tries that only with `modelled` (its final encodings), since it costs more time than zstd.
 Bytes write_block(std::uint32_t first, std::uint32_t count,
                   const std::vector<StreamLayout>& streams,
@@ -874,7 +877,8 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
   w.varint(count);
   w.u8(stream_mask(streams));
   for (const StreamLayout& s : streams)
-    write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr, w);
+    write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr,
+                  Adaptation::kCounting, w);
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
 }
 
@@ -938,7 +942,8 @@ Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, st
     } else {
       MOCARC_RETURN_IF_ERROR(read_section(
           r, stream_symbol_count(stream, n, dropped),
-          [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); }, symbols[stream.id],
+          [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); },
+          version == kFormatV5 ? Adaptation::kFixedRate : Adaptation::kCounting, symbols[stream.id],
           section));
     }
   }

@@ -5,7 +5,7 @@
 // A clip is cut into segments (codec/segmentation.h); each segment is coded with a pose model
 // (mu, v_1..v_k, variances; codec/pose_model.h) that is its own or one already stored for a
 // skeleton of the same topology, whichever costs fewer bytes at the target.
-// Header (formats 4 and 5): the models named by content hash, and per segment its frame count,
+// Header (formats 4 to 6): the models named by content hash, and per segment its frame count,
 // model, variant, k, the steps of its streams (residual steps per joint axis) and the translation
 // slots that are not the skeleton's offsets. Per block of about eight seconds (at most 512 frames)
 // of a segment, independently decodable, one blob holding a section per stream:
@@ -16,12 +16,12 @@
 //   "translations" animated translations of non-root joints (R^3m pyramid), when they vary
 //   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), under a
 //                  tolerance and where a distortion target is met more cheaply with them
-// Each section is raw varints, zstd, or (format 5) context-modelled symbols
+// Each section is raw varints, zstd, or (from format 5) context-modelled symbols
 // (codec/modelled_symbols.h), whichever is smallest.
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 5.
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 6.
 // Formats 1 (one segment, the model inside the header, one blob per stream), 2 (one residual
-// step per joint), 3 (every step and every slot's kind stored) and 4 (sections raw or zstd only)
-// still decode.
+// step per joint), 3 (every step and every slot's kind stored), 4 (sections raw or zstd only)
+// and 5 (modelled sections whose probabilities adapt at a fixed rate) still decode.
 #pragma once
 
 #include <cstdint>
@@ -33,7 +33,7 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 5;
+inline constexpr std::uint16_t kPgaFormatVersion = 6;
 // The stream name of format 2 to 4 block rows (their sections are told apart by
 // block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";

@@ -2,35 +2,11 @@
 
 namespace mocarc::codec {
 
-namespace {
-
-constexpr std::uint32_t kTop = 1u << 24;  // the range is renormalised below this
-
-}  // namespace
-
-void RangeEncoder::bit(BitModel& model, int bit) {
-  const std::uint32_t bound = (range_ >> BitModel::kBits) * model.p0();
-  if (bit == 0) {
-    range_ = bound;
-  } else {
-    low_ += bound;
-    range_ -= bound;
-  }
-  model.update(bit);
-  while (range_ < kTop) {
-    range_ <<= 8;
-    shift_low();
-  }
-}
-
 void RangeEncoder::direct_bits(std::uint32_t value, int count) {
   for (int i = count - 1; i >= 0; --i) {
     range_ >>= 1;
     if ((value >> i) & 1u) low_ += range_;
-    while (range_ < kTop) {
-      range_ <<= 8;
-      shift_low();
-    }
+    normalise();
   }
 }
 
@@ -66,27 +42,6 @@ RangeDecoder::RangeDecoder(ByteView data) : data_(data) {
   for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next();
 }
 
-std::uint8_t RangeDecoder::next() { return pos_ < data_.size() ? data_[pos_++] : 0; }
-
-int RangeDecoder::bit(BitModel& model) {
-  const std::uint32_t bound = (range_ >> BitModel::kBits) * model.p0();
-  int bit;
-  if (code_ < bound) {
-    range_ = bound;
-    bit = 0;
-  } else {
-    code_ -= bound;
-    range_ -= bound;
-    bit = 1;
-  }
-  model.update(bit);
-  while (range_ < kTop) {
-    range_ <<= 8;
-    code_ = (code_ << 8) | next();
-  }
-  return bit;
-}
-
 std::uint32_t RangeDecoder::direct_bits(int count) {
   std::uint32_t value = 0;
   for (int i = 0; i < count; ++i) {
@@ -94,10 +49,7 @@ std::uint32_t RangeDecoder::direct_bits(int count) {
     const std::uint32_t bit = code_ >= range_ ? 1u : 0u;
     if (bit) code_ -= range_;
     value = (value << 1) | bit;
-    while (range_ < kTop) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | next();
-    }
+    normalise();
   }
   return value;
 }

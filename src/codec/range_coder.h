@@ -4,15 +4,24 @@
 // classic carry-propagating range coder with 32-bit range and 12-bit probabilities.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "core/bytes.h"
 
 namespace mocarc::codec {
 
-// The probability that the next bit of a context is 0, in 1/4096, adapted after every bit.
+inline constexpr std::uint32_t kRangeTop = 1u << 24;  // the range is renormalised below this
+
+// Models of the probability that the next bit of a context is 0, adapted after every bit. The
+// range coder takes either; a stored format names the one its sections were coded with.
+
+// Block format 5: 12-bit probabilities that move 1/16 of the way to each bit seen.
 class BitModel {
  public:
+  static constexpr int kBits = 12;
+  static constexpr std::uint32_t kOne = 1u << kBits;
+
   std::uint32_t p0() const { return p0_; }
   void update(int bit) {
     if (bit == 0) {
@@ -22,23 +31,73 @@ class BitModel {
     }
   }
 
-  static constexpr int kBits = 12;
+ private:
+  static constexpr int kRate = 4;
+  std::uint16_t p0_ = kOne / 2;
+};
+
+// Block format 6: 15-bit probabilities that move 1/(n + 2) of the way at the n-th bit (n from
+// 0), until the step reaches 1/32. Until then p0 is the Krichevsky-Trofimov estimate
+// (zeros + 1/2) / (bits + 1); after, it forgets exponentially. The few bits of a short section
+// no longer pay for a slow start (docs/codec.md, "Entropy coding of the symbols").
+class CountingBitModel {
+ public:
+  static constexpr int kBits = 15;
   static constexpr std::uint32_t kOne = 1u << kBits;
 
+  std::uint32_t p0() const { return p0_; }
+  void update(int bit) {
+    // p0 += (target - p0) / (n + 2), as a multiply by a 16-bit reciprocal.
+    const std::uint32_t reciprocal = kReciprocals[seen_];
+    if (bit == 0) {
+      p0_ += ((kOne - p0_) * reciprocal) >> 16;
+    } else {
+      p0_ -= (p0_ * reciprocal) >> 16;
+    }
+    if (p0_ < kFloor) p0_ = kFloor;
+    if (p0_ > kOne - kFloor) p0_ = kOne - kFloor;
+    if (seen_ + 1 < kSteps) ++seen_;
+  }
+
  private:
-  static constexpr int kRate = 4;  // adapts by 1/16 of the distance per bit
+  static constexpr int kSteps = 31;  // divisors 2 .. 32
+  static constexpr std::uint32_t kFloor = 32;
+  // kReciprocals[n] = 2^16 / (n + 2).
+  static constexpr std::array<std::uint32_t, kSteps> kReciprocals = [] {
+    std::array<std::uint32_t, kSteps> r{};
+    for (int n = 0; n < kSteps; ++n) r[n] = (1u << 16) / static_cast<std::uint32_t>(n + 2);
+    return r;
+  }();
   std::uint16_t p0_ = kOne / 2;
+  std::uint8_t seen_ = 0;
 };
 
 class RangeEncoder {
  public:
-  void bit(BitModel& model, int bit);
+  template <class Model>
+  void bit(Model& model, int bit) {
+    const std::uint32_t bound = (range_ >> Model::kBits) * model.p0();
+    if (bit == 0) {
+      range_ = bound;
+    } else {
+      low_ += bound;
+      range_ -= bound;
+    }
+    model.update(bit);
+    normalise();
+  }
   // `count` (at most 24) raw bits of `value`, most significant first, each at probability 1/2.
   void direct_bits(std::uint32_t value, int count);
   // The coded bytes. Trailing zero bytes are left out: the decoder reads past the end as zeros.
   Bytes finish();
 
  private:
+  void normalise() {
+    while (range_ < kRangeTop) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
   void shift_low();
 
   std::uint64_t low_ = 0;
@@ -52,11 +111,32 @@ class RangeEncoder {
 class RangeDecoder {
  public:
   explicit RangeDecoder(ByteView data);
-  int bit(BitModel& model);
+  template <class Model>
+  int bit(Model& model) {
+    const std::uint32_t bound = (range_ >> Model::kBits) * model.p0();
+    int bit;
+    if (code_ < bound) {
+      range_ = bound;
+      bit = 0;
+    } else {
+      code_ -= bound;
+      range_ -= bound;
+      bit = 1;
+    }
+    model.update(bit);
+    normalise();
+    return bit;
+  }
   std::uint32_t direct_bits(int count);
 
  private:
-  std::uint8_t next();
+  void normalise() {
+    while (range_ < kRangeTop) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next();
+    }
+  }
+  std::uint8_t next() { return pos_ < data_.size() ? data_[pos_++] : 0; }
 
   ByteView data_;
   std::size_t pos_ = 0;

@@ -147,7 +147,8 @@ INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
                                            GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, false},
                                            GoldenCase{"pga", 3, false},  // pose models v1
                                            GoldenCase{"pga", 3, false, "_models_v2"},
-                                           GoldenCase{"pga", 4, false}, GoldenCase{"pga", 5, true}),
+                                           GoldenCase{"pga", 4, false}, GoldenCase{"pga", 5, false},
+                                           GoldenCase{"pga", 6, true}),
                          [](const auto& info) {
                            return std::string(info.param.codec) + "_v" +
                                   std::to_string(info.param.version) + info.param.suffix;

@@ -48,15 +48,32 @@ Bytes zstd_of_varints(const std::vector<std::int32_t>& s) {
   return zstd_compress(w.buffer(), 19);
 }
 
+// Block format 5 codes with the fixed-rate adaptation, format 6 with the counting one.
+constexpr Adaptation kAdaptations[] = {Adaptation::kFixedRate, Adaptation::kCounting};
+
 TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
   const std::size_t n = 20000;
   const std::vector<std::int32_t> symbols = detail_like(n, 1);
   const SymbolPlan plan = two_level_plan(n);
-  const Bytes coded = encode_modelled(symbols, plan);
+  for (const Adaptation a : kAdaptations) {
+    const Bytes coded = encode_modelled(symbols, plan, a);
+    std::vector<std::int32_t> back;
+    ASSERT_TRUE(decode_modelled(coded, plan, a, back, "test").ok());
+    EXPECT_EQ(back, symbols);
+    EXPECT_LT(coded.size(), zstd_of_varints(symbols).size());
+  }
+}
+
+// The two adaptations are two codes: a section decoded under the other one gives other symbols.
+TEST(ModelledSymbols, TheAdaptationIsPartOfTheCode) {
+  const std::vector<std::int32_t> symbols = detail_like(2000, 5);
+  const SymbolPlan plan = two_level_plan(symbols.size());
+  const Bytes fixed = encode_modelled(symbols, plan, Adaptation::kFixedRate);
+  const Bytes counting = encode_modelled(symbols, plan, Adaptation::kCounting);
+  EXPECT_NE(fixed, counting);
   std::vector<std::int32_t> back;
-  ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
-  EXPECT_EQ(back, symbols);
-  EXPECT_LT(coded.size(), zstd_of_varints(symbols).size());
+  const Status st = decode_modelled(fixed, plan, Adaptation::kCounting, back, "test");
+  EXPECT_TRUE(!st || back != symbols);
 }
 
 TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
@@ -75,20 +92,23 @@ TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
                                              std::numeric_limits<std::int32_t>::min() + 1,
                                              0};
   const SymbolPlan plan = two_level_plan(symbols.size());
-  std::vector<std::int32_t> back;
-  ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan), plan, back, "test").ok());
-  EXPECT_EQ(back, symbols);
+  for (const Adaptation a : kAdaptations) {
+    std::vector<std::int32_t> back;
+    ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan, a), plan, a, back, "test").ok());
+    EXPECT_EQ(back, symbols);
+  }
 }
 
 TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
   const SymbolPlan plan = two_level_plan(300);
   std::mt19937 rng(4);
   int errors = 0;
-  for (int round = 0; round < 300; ++round) {
+  for (int round = 0; round < 600; ++round) {
     Bytes data(rng() % 64);
-    for (auto& b : data) b = static_cast<std::uint8_t>(round % 2 ? 0xFF : rng());
+    for (auto& b : data) b = static_cast<std::uint8_t>(round % 4 < 2 ? 0xFF : rng());
     std::vector<std::int32_t> out;
-    const Status st = decode_modelled(data, plan, out, "block 7 residuals");
+    const Status st =
+        decode_modelled(data, plan, kAdaptations[round % 2], out, "block 7 residuals");
     if (!st) {
       ++errors;
       EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
@@ -105,16 +125,16 @@ TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
   SymbolPlan plan = two_level_plan(10);
   plan[3].parent = 10;
   std::vector<std::int32_t> out;
-  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, out, "section");
+  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, Adaptation::kCounting, out, "section");
   ASSERT_FALSE(st);
   EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
   plan = two_level_plan(10);
   plan[0].kind = kSymbolKinds;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, Adaptation::kFixedRate, out, "section"));
 }
 
-// Block format 5 sections: the writer keeps the smallest of raw varints, zstd and the modelled
-// code, and the reader takes each back.
+// Block format 5 and 6 sections: the writer keeps the smallest of raw varints, zstd and the
+// modelled code, and the reader takes each back.
 TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   struct Case {
     std::vector<std::int32_t> symbols;
@@ -129,7 +149,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   for (const Case& c : cases) {
     const SymbolPlan plan = two_level_plan(c.symbols.size());
     ByteWriter w;
-    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, w);
+    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, Adaptation::kCounting, w);
     ByteReader peek(w.buffer(), "test");
     std::uint64_t head = 0;
     ASSERT_TRUE(peek.varint(head));
@@ -137,7 +157,8 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
     ByteReader r(w.buffer(), "test");
     std::vector<std::int32_t> back;
     const Status st = read_section(
-        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, back, "test");
+        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, Adaptation::kCounting,
+        back, "test");
     ASSERT_TRUE(st.ok()) << st.error().message;
     EXPECT_EQ(back, c.symbols);
     EXPECT_TRUE(r.at_end());
@@ -150,7 +171,8 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   std::vector<std::int32_t> back;
   const SymbolPlan one = two_level_plan(1);
   const Status st = read_section(
-      r, 1, [&]() -> const SymbolPlan& { return one; }, back, "block 0 root");
+      r, 1, [&]() -> const SymbolPlan& { return one; }, Adaptation::kCounting, back,
+      "block 0 root");
   ASSERT_FALSE(st);
   EXPECT_NE(st.error().message.find("unknown section mode 3"), std::string::npos);
 }

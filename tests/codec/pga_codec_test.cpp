@@ -455,10 +455,10 @@ TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithi
   }
 }
 
-// The payload of a clip's header blob, which must be of the current format (5; its header is
+// The payload of a clip's header blob, which must be of the current format (6; its header is
 // format 4's).
 Bytes header_payload(const EncodedClip& e) {
-  static_assert(kPgaFormatVersion == 5);
+  static_assert(kPgaFormatVersion == 6);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
   EXPECT_TRUE(opened.ok());
   if (!opened) return {};
@@ -466,7 +466,7 @@ Bytes header_payload(const EncodedClip& e) {
   return Bytes(opened->payload.begin(), opened->payload.end());
 }
 
-// Formats 3 to 5 store each residual axis step as an eighth-octave exponent over a base step;
+// Formats 3 to 6 store each residual axis step as an eighth-octave exponent over a base step;
 // the header's last bytes are the last segment's exponents.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
@@ -545,9 +545,9 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
   EXPECT_GT(refused, 300);  // most mutations break the layout
 }
 
-// Format 5: where the modelled code is smallest, a section holds it (mode 2 in the low two bits of
-// its head). At 1 cm the residual sections of a CMU clip are long and mostly zero.
-TEST(PgaCodec, FormatFiveBlocksCodeLongSectionsContextModelled) {
+// Formats 5 and 6: where the modelled code is smallest, a section holds it (mode 2 in the low
+// two bits of its head). At 1 cm the residual sections of a CMU clip are long and mostly zero.
+TEST(PgaCodec, CurrentBlocksCodeLongSectionsContextModelled) {
   const PgaCodec codec;
   const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
@@ -556,7 +556,7 @@ TEST(PgaCodec, FormatFiveBlocksCodeLongSectionsContextModelled) {
   for (const EncodedBlock& block : e->blocks) {
     auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
     ASSERT_TRUE(opened.ok());
-    EXPECT_EQ(opened->format_version, 5);
+    EXPECT_EQ(opened->format_version, 6);
     ByteReader r(opened->payload, "test");
     std::uint64_t first = 0, count = 0;
     std::uint8_t mask = 0;
@@ -616,7 +616,7 @@ TEST(PgaCodec, BlockParserSurvivesMutatedBlocksUnderAGoodChecksum) {
   EXPECT_GT(refused_mutated_blocks(codec, m, *e, 400, 11), 100);
 }
 
-// And blocks whose long sections are context-modelled (format 5, see above): the range decoder
+// And blocks whose long sections are context-modelled (see above): the range decoder
 // meets the mutated bytes. A changed byte there decodes to other symbols, so fewer mutations are
 // refused; cutting a block short still is.
 TEST(PgaCodec, ModelledSectionsSurviveMutatedBlocksUnderAGoodChecksum) {

@@ -22,11 +22,25 @@ double entropy_bytes(std::size_t n, double p) {
   return static_cast<double>(n) * -(p * std::log2(p) + (1 - p) * std::log2(1 - p)) / 8.0;
 }
 
-TEST(RangeCoder, RoundTripsAdaptiveAndDirectBits) {
+// Each test runs with the model of block format 5 and with that of format 6.
+template <class Model>
+class RangeCoder : public ::testing::Test {};
+using Models = ::testing::Types<BitModel, CountingBitModel>;
+TYPED_TEST_SUITE(RangeCoder, Models);
+
+template <class Model>
+std::size_t coded_size(const std::vector<int>& bits) {
+  RangeEncoder enc;
+  Model model;
+  for (int b : bits) enc.bit(model, b);
+  return enc.finish().size();
+}
+
+TYPED_TEST(RangeCoder, RoundTripsAdaptiveAndDirectBits) {
   for (const double p : {0.5, 0.2, 0.03, 0.999}) {
     const std::vector<int> bits = skewed_bits(20000, p, 11);
     RangeEncoder enc;
-    BitModel model;
+    TypeParam model;
     std::mt19937 rng(5);
     std::vector<std::uint32_t> raw;
     for (std::size_t i = 0; i < bits.size(); ++i) {
@@ -38,16 +52,18 @@ TEST(RangeCoder, RoundTripsAdaptiveAndDirectBits) {
     }
     const Bytes coded = enc.finish();
     RangeDecoder dec(coded);
-    BitModel decoder_model;
+    TypeParam decoder_model;
     std::size_t r = 0;
     for (std::size_t i = 0; i < bits.size(); ++i) {
       ASSERT_EQ(dec.bit(decoder_model), bits[i]) << p << " bit " << i;
-      if (i % 97 == 0) ASSERT_EQ(dec.direct_bits(24), raw[r++]) << p << " bit " << i;
+      if (i % 97 == 0) {
+        ASSERT_EQ(dec.direct_bits(24), raw[r++]) << p << " bit " << i;
+      }
     }
   }
 }
 
-TEST(RangeCoder, SkewedBitsCostCloseToTheirEntropy) {
+TYPED_TEST(RangeCoder, SkewedBitsCostCloseToTheirEntropy) {
   // Where a byte-oriented coder spends at least a bit per symbol, the adaptive model spends
   // about the entropy: within 20% of it, plus the flush (a model that adapts by 1/16 per bit
   // follows changing statistics quickly and pays about 11% on a steady source).
@@ -55,7 +71,7 @@ TEST(RangeCoder, SkewedBitsCostCloseToTheirEntropy) {
     const std::size_t n = 100000;
     const std::vector<int> bits = skewed_bits(n, p, 3);
     RangeEncoder enc;
-    BitModel model;
+    TypeParam model;
     for (int b : bits) enc.bit(model, b);
     const double size = static_cast<double>(enc.finish().size());
     EXPECT_LT(size, 1.2 * entropy_bytes(n, p) + 8) << p;
@@ -63,26 +79,26 @@ TEST(RangeCoder, SkewedBitsCostCloseToTheirEntropy) {
   }
 }
 
-TEST(RangeCoder, EmptyAndAllZeroStreamsAreShort) {
+TYPED_TEST(RangeCoder, EmptyAndAllZeroStreamsAreShort) {
   RangeEncoder empty;
   EXPECT_LE(empty.finish().size(), 4u);
   RangeEncoder zeros;
-  BitModel model;
+  TypeParam model;
   for (int i = 0; i < 10000; ++i) zeros.bit(model, 0);
   EXPECT_LT(zeros.finish().size(), 40u);
 }
 
-TEST(RangeCoder, ACutStreamStillDecodesItsPrefixAndAnyBytesDecodeTheSameTwice) {
+TYPED_TEST(RangeCoder, ACutStreamStillDecodesItsPrefixAndAnyBytesDecodeTheSameTwice) {
   // The decoder reads past the end as zeros: a stream cut to half its bytes still gives the
   // bits that the kept bytes decide (the first 1,000 of 20,000 here), and never reads beyond.
   const std::vector<int> bits = skewed_bits(20000, 0.3, 8);
   RangeEncoder enc;
-  BitModel model;
+  TypeParam model;
   for (int b : bits) enc.bit(model, b);
   Bytes coded = enc.finish();
   coded.resize(coded.size() / 2);
   RangeDecoder cut(coded);
-  BitModel cut_model;
+  TypeParam cut_model;
   for (int i = 0; i < 1000; ++i) ASSERT_EQ(cut.bit(cut_model), bits[i]) << i;
   for (int i = 1000; i < 20000; ++i) cut.bit(cut_model);
   // Garbage and empty input decode to some bits, the same ones each time.
@@ -93,11 +109,42 @@ TEST(RangeCoder, ACutStreamStillDecodesItsPrefixAndAnyBytesDecodeTheSameTwice) {
     std::vector<int> first, second;
     for (std::vector<int>* out : {&first, &second}) {
       RangeDecoder dec(data);
-      BitModel m;
+      TypeParam m;
       for (int i = 0; i < 500; ++i) out->push_back(dec.bit(m));
       out->push_back(static_cast<int>(dec.direct_bits(24)));
     }
     EXPECT_EQ(first, second) << round;
+  }
+}
+
+// The format 6 model starts as the Krichevsky-Trofimov estimate (zeros + 1/2) / (bits + 1).
+TEST(CountingBitModel, FollowsTheRunningFrequencyUntilItsLastStep) {
+  CountingBitModel model;
+  const std::vector<int> bits = skewed_bits(30, 0.3, 2);
+  int zeros = 0;
+  for (std::size_t n = 0; n < bits.size(); ++n) {
+    model.update(bits[n]);
+    zeros += bits[n] == 0;
+    const double expected = (zeros + 0.5) / static_cast<double>(n + 2);
+    EXPECT_NEAR(model.p0() / static_cast<double>(CountingBitModel::kOne), expected, 0.01) << n;
+  }
+}
+
+// A short section's bits learn faster under the counting model; a long one costs about the same.
+TEST(CountingBitModel, ShortSkewedStreamsCostLessThanUnderTheFixedRate) {
+  for (const double p : {0.1, 0.02}) {
+    std::size_t counting = 0, fixed = 0;
+    for (std::uint32_t seed = 0; seed < 20; ++seed) {
+      const std::vector<int> bits = skewed_bits(300, p, seed);
+      counting += coded_size<CountingBitModel>(bits);
+      fixed += coded_size<BitModel>(bits);
+    }
+    // Each stream's flush (a few bytes) is the same under both.
+    EXPECT_LT(static_cast<double>(counting), 0.98 * static_cast<double>(fixed)) << p;
+    const std::vector<int> long_bits = skewed_bits(100000, p, 1);
+    EXPECT_LT(static_cast<double>(coded_size<CountingBitModel>(long_bits)),
+              1.02 * static_cast<double>(coded_size<BitModel>(long_bits)))
+        << p;
   }
 }
 
