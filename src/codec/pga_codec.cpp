@@ -1063,6 +1063,11 @@ class Encoder {
   void choose_root_details(DetailChoice& choice, double step, std::size_t f,
                            const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
                            std::span<std::int32_t> symbols) const;
+  // And for the root's position (`prediction` and `value` in steps of `step`), chosen first.
+  void choose_root_position_details(DetailChoice& choice, double step, std::size_t f,
+                                    const Eigen::VectorXd& prediction,
+                                    Eigen::Ref<const Eigen::VectorXd> value,
+                                    std::span<std::int32_t> symbols) const;
   // Under a tolerance: raises the rotation steps one joint axis at a time while every frame
   // stays within.
   void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
@@ -1343,7 +1348,18 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
     // Root: position then orientation.
     Eigen::MatrixXd root(3, n);
     for (std::size_t i = 0; i < n; ++i) root.col(i) = source_.root_position[first + i];
-    code_rows(kRoot, root, position_steps, s.root_position);
+    math::DetailChooser choose_position;
+    if (choice && l.root_slot >= 0) {
+      choose_position = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
+                                   Eigen::Ref<const Eigen::VectorXd> value,
+                                   std::span<std::int32_t> symbols) {
+        if (level <= choice->levels) {
+          choose_root_position_details(*choice, p.root_position_step, first + i, prediction, value,
+                                       symbols);
+        }
+      };
+    }
+    code_rows(kRoot, root, position_steps, s.root_position, choose_position);
     {
       math::RotationDetailChooser choose;
       if (choice) {
@@ -1764,16 +1780,16 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
   return e;
 }
 
-// Moves a joint's three symbols `v` towards 0 where frame f stays within `limit`: all three to 0
-// at once, or else axis by axis, smallest symbol first, to 0 or one step nearer 0.
-// `rotation_with(w)` is the joint's rotation with symbols w; the probe follows each move kept.
-template <typename RotationWith>
-void move_towards_zero(motion::ErrorProbe& probe, int joint, std::size_t f, double limit,
-                       std::int32_t* v, const RotationWith& rotation_with) {
+// Moves three symbols `v` (a joint's rotation or the root's position) towards 0 where their
+// frame stays within: all three to 0 at once, or else axis by axis, smallest symbol first, to 0
+// or one step nearer 0. `fits(w)` says whether symbols w keep the frame within; `keep(w)` makes
+// them the probe's.
+template <typename Fits, typename Keep>
+void move_towards_zero(std::int32_t* v, const Fits& fits, const Keep& keep) {
   if (v[0] == 0 && v[1] == 0 && v[2] == 0) return;
   const std::int32_t none[3] = {0, 0, 0};
-  if (const Eigen::Quaterniond q = rotation_with(none); probe.frame_within(joint, f, q, limit)) {
-    probe.set_frame(joint, f, q);
+  if (fits(none)) {
+    keep(none);
     v[0] = v[1] = v[2] = 0;
     return;
   }
@@ -1785,13 +1801,69 @@ void move_towards_zero(motion::ErrorProbe& probe, int joint, std::size_t f, doub
       if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
       std::int32_t w[3] = {v[0], v[1], v[2]};
       w[a] = candidate;
-      if (const Eigen::Quaterniond q = rotation_with(w); probe.frame_within(joint, f, q, limit)) {
-        probe.set_frame(joint, f, q);
+      if (fits(w)) {
+        keep(w);
         v[a] = candidate;
         break;
       }
     }
   }
+}
+
+// The rotation form: `rotation_with(w)` is joint's rotation with symbols w.
+template <typename RotationWith>
+void move_rotation_towards_zero(motion::ErrorProbe& probe, int joint, std::size_t f, double limit,
+                                std::int32_t* v, const RotationWith& rotation_with) {
+  move_towards_zero(
+      v,
+      [&](const std::int32_t* w) { return probe.frame_within(joint, f, rotation_with(w), limit); },
+      [&](const std::int32_t* w) { probe.set_frame(joint, f, rotation_with(w)); });
+}
+
+// Where frame f misses `limit` with symbols v (error `error`), moves the axis that lowers the
+// error most to its other neighbour of `exact`, up to three times. `error_with(w)` is the frame's
+// error with symbols w, `keep(w)` makes them the probe's. Returns the error left.
+template <typename ErrorWith, typename Keep>
+double repair_three(std::int32_t* v, const Eigen::Vector3d& exact, double error, double limit,
+                    const ErrorWith& error_with, const Keep& keep) {
+  for (int round = 0; error > limit && round < 3; ++round) {
+    int best_axis = -1;
+    for (int a = 0; a < 3; ++a) {
+      std::int32_t w[3] = {v[0], v[1], v[2]};
+      w[a] += exact[a] > w[a] ? 1 : -1;
+      if (const double e = error_with(w); e < error) {
+        error = e;
+        best_axis = a;
+      }
+    }
+    if (best_axis < 0) break;
+    v[best_axis] += exact[best_axis] > v[best_axis] ? 1 : -1;
+    keep(v);
+  }
+  return error;
+}
+
+void Encoder::choose_root_position_details(DetailChoice& choice, double step, std::size_t f,
+                                           const Eigen::VectorXd& prediction,
+                                           Eigen::Ref<const Eigen::VectorXd> value,
+                                           std::span<std::int32_t> symbols) const {
+  motion::ErrorProbe& probe = choice.probe;
+  const double limit = choice.tolerance;
+  std::int32_t* v = symbols.data();
+  // The root's position with symbols w, as the pyramid and trial() assemble it.
+  auto position_with = [&](const std::int32_t* w) {
+    return Eigen::Vector3d((prediction[0] + w[0] * 1.0) * step, (prediction[1] + w[1] * 1.0) * step,
+                           (prediction[2] + w[2] * 1.0) * step);
+  };
+  auto error_with = [&](const std::int32_t* w) {
+    return probe.frame_error_with_translation(0, f, position_with(w));
+  };
+  auto keep = [&](const std::int32_t* w) { probe.set_frame_translation(0, f, position_with(w)); };
+  const double error = probe.set_frame_translation(0, f, position_with(v));
+  const Eigen::Vector3d exact = value.head<3>() - prediction.head<3>();
+  repair_three(v, exact, error, limit, error_with, keep);
+  move_towards_zero(
+      v, [&](const std::int32_t* w) { return error_with(w) <= limit; }, keep);
 }
 
 void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t f,
@@ -1811,25 +1883,15 @@ void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t
   std::int32_t* v = symbols.data();
   const int root[1] = {0};
   const Eigen::Quaterniond rounded = rotation_with(v);
-  double error = probe.set_frame_rotations(f, root, std::span(&rounded, 1));
+  const double error = probe.set_frame_rotations(f, root, std::span(&rounded, 1));
   // As for the residuals: where the frame as rounded misses, the axis that helps most moves to
   // its other neighbour of the exact value.
   const Eigen::Vector3d exact = math::so3_log(prediction.conjugate() * value) / step;
-  for (int round = 0; error > limit && round < 3; ++round) {
-    int best_axis = -1;
-    for (int a = 0; a < 3; ++a) {
-      std::int32_t w[3] = {v[0], v[1], v[2]};
-      w[a] += exact[a] > w[a] ? 1 : -1;
-      if (const double e = probe.frame_error(0, f, rotation_with(w)); e < error) {
-        error = e;
-        best_axis = a;
-      }
-    }
-    if (best_axis < 0) break;
-    v[best_axis] += exact[best_axis] > v[best_axis] ? 1 : -1;
-    probe.set_frame(0, f, rotation_with(v));
-  }
-  move_towards_zero(probe, 0, f, limit, v, rotation_with);
+  repair_three(
+      v, exact, error, limit,
+      [&](const std::int32_t* w) { return probe.frame_error(0, f, rotation_with(w)); },
+      [&](const std::int32_t* w) { probe.set_frame(0, f, rotation_with(w)); });
+  move_rotation_towards_zero(probe, 0, f, limit, v, rotation_with);
 }
 
 void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<double>& steps,
@@ -1886,8 +1948,8 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
   }
   // Leaves first: a joint near the end of a chain moves the fewest points.
   for (std::size_t g = governed.size(); g-- > 0;) {
-    move_towards_zero(probe, governed[g], f, limit, symbols.data() + 3 * g,
-                      [&](const std::int32_t* w) { return rotation_with(g, w); });
+    move_rotation_towards_zero(probe, governed[g], f, limit, symbols.data() + 3 * g,
+                               [&](const std::int32_t* w) { return rotation_with(g, w); });
   }
 }
 

@@ -98,15 +98,16 @@ double ErrorProbe::max_err() const {
 // The same operations in the same order as ForwardKinematics, so that the figures match
 // ErrorMeter's to the last bit.
 double ErrorProbe::subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
-                                 double stop_above) const {
+                                 double stop_above, const Eigen::Vector3d* translation) const {
   const Eigen::Quaterniond* local = decoded_.frame_rotations(f);
   const Eigen::Vector3d* translations = decoded_.frame_translations(f);
   const Eigen::Quaterniond* cached_rotation = global_rotation_.data() + f * joints_;
   const Eigen::Vector3d* cached_position = global_position_.data() + f * joints_;
   double worst = 0.0;
   for (int d : subtree_[joint]) {
-    const Eigen::Vector3d& t =
-        translated_slot_[d] >= 0 ? translations[translated_slot_[d]] : offset_[d];
+    const Eigen::Vector3d& t = d == joint && translation != nullptr ? *translation
+                               : translated_slot_[d] >= 0 ? translations[translated_slot_[d]]
+                                                          : offset_[d];
     const Eigen::Quaterniond& r = d == joint ? rotation : local[d];
     const int p = parent_[d];
     if (p < 0) {
@@ -225,6 +226,29 @@ double ErrorProbe::set_frame_rotations(std::size_t f, std::span<const int> joint
     subtree_frame(j, f, local[j]);
     store_frame(j, f);
   }
+  return frame_max_[f];
+}
+
+bool ErrorProbe::translated_root(int joint, std::size_t f) const {
+  return joint >= 0 && joint < joints_ && f < decoded_.frame_count && parent_[joint] < 0 &&
+         translated_slot_[joint] >= 0;
+}
+
+double ErrorProbe::frame_error_with_translation(int joint, std::size_t f,
+                                                const Eigen::Vector3d& translation) const {
+  if (!translated_root(joint, f)) return std::numeric_limits<double>::infinity();
+  const Eigen::Quaterniond& rotation = decoded_.frame_rotations(f)[joint];
+  return std::max(
+      outside_error(joint, f),
+      subtree_frame(joint, f, rotation, std::numeric_limits<double>::infinity(), &translation));
+}
+
+double ErrorProbe::set_frame_translation(int joint, std::size_t f,
+                                         const Eigen::Vector3d& translation) {
+  if (!translated_root(joint, f)) return std::numeric_limits<double>::infinity();
+  decoded_.frame_translations(f)[translated_slot_[joint]] = translation;
+  subtree_frame(joint, f, decoded_.frame_rotations(f)[joint]);
+  store_frame(joint, f);  // as in set_frame: point_max_ only grows
   return frame_max_[f];
 }
 

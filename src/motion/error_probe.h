@@ -41,14 +41,24 @@ class ErrorProbe {
   double set_frame_rotations(std::size_t f, std::span<const int> joints,
                              std::span<const Eigen::Quaterniond> rotations);
 
+  // The same for the translation of a root joint (no parent) that has a translation slot:
+  // frame f's largest error with `translation` there, and making it so (returning that error).
+  // Infinite for a joint that is not such a root.
+  double frame_error_with_translation(int joint, std::size_t f,
+                                      const Eigen::Vector3d& translation) const;
+  double set_frame_translation(int joint, std::size_t f, const Eigen::Vector3d& translation);
+
   const Clip& decoded() const { return decoded_; }
 
  private:
   // Recomputes the subtree of `joint` on frame f from the cached parent into the scratch
   // arrays; returns the largest error of the subtree's points, or, as soon as one exceeds
   // `stop_above`, that error (the scratch then holds part of the frame).
+  // `translation`, when given, stands for joint's own.
   double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
-                       double stop_above = std::numeric_limits<double>::infinity()) const;
+                       double stop_above = std::numeric_limits<double>::infinity(),
+                       const Eigen::Vector3d* translation = nullptr) const;
+  bool translated_root(int joint, std::size_t f) const;
   // Largest current error on frame f among the points of joint's subtree, and among the others.
   double subtree_error(int joint, std::size_t f) const;
   double outside_error(int joint, std::size_t f) const;

@@ -137,6 +137,41 @@ TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
   EXPECT_TRUE(std::isinf(probe.set_frame_rotations(12, joints, rotations)));
 }
 
+// The root's translation moves every point of its frame: the translation setters agree with the
+// meter too, and refuse a joint that is not a translated root.
+TEST(ErrorProbe, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {
+  const Skeleton s = testing::small_skeleton();
+  const Clip original = swinging_clip(s, 12, 20.0);
+  const ErrorMeter meter(s, original);
+  std::mt19937 rng(6);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  Clip current = with_rotations(original, 2, jittered(original, 2, 0.003, rng));
+  ErrorProbe probe(s, meter, current);
+  ASSERT_EQ(s.translated_joints().front(), 0);
+  for (std::size_t f : {0u, 4u, 11u}) {
+    for (int round = 0; round < 3; ++round) {
+      const Eigen::Vector3d moved =
+          current.frame_translations(f)[0] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      Clip candidate = current;
+      candidate.frame_translations(f)[0] = moved;
+      const double truth = frame_truth(s, original, candidate, f);
+      EXPECT_EQ(probe.frame_error_with_translation(0, f, moved), truth) << f;
+      EXPECT_EQ(probe.set_frame_translation(0, f, moved), truth) << f;
+      current = candidate;
+      EXPECT_EQ(probe.decoded().frame_translations(f)[0], moved);
+      // The rotation setters see the new translation.
+      EXPECT_EQ(probe.frame_error(1, f, current.frame_rotations(f)[1]), truth) << f;
+      EXPECT_GE(probe.max_err(), meter.measure(current).max_err) << f;
+    }
+  }
+  // The hand has a translation but a parent; joint 1 has none; frame 12 does not exist.
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  EXPECT_TRUE(std::isinf(probe.frame_error_with_translation(4, 0, zero)));
+  EXPECT_TRUE(std::isinf(probe.set_frame_translation(1, 0, zero)));
+  EXPECT_TRUE(std::isinf(probe.set_frame_translation(0, 12, zero)));
+  EXPECT_EQ(probe.decoded().frame_translations(0)[0], current.frame_translations(0)[0]);
+}
+
 TEST(ErrorProbe, TooFewRotationsOrABadJointAreNotWithin) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 10, 10.0);
