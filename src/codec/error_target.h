@@ -16,7 +16,9 @@ struct ErrorTarget {
 
   Status validate() const;
   std::string describe() const;  // "tolerance 0.01" or "d 5"
-  const char* kind_name() const { return kind == ErrorTargetKind::kTolerance ? "tolerance" : "distortion"; }
+  const char* kind_name() const {
+    return kind == ErrorTargetKind::kTolerance ? "tolerance" : "distortion";
+  }
 };
 
 }  // namespace mocarc::codec

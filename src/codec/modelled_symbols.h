@@ -24,18 +24,23 @@ struct SymbolContext {
   std::int32_t previous = -1;
   std::int32_t parent = -1;
   std::uint8_t kind = 0;  // < kSymbolKinds
+  // Format 6: the symbol's component in its section, whose share of nonzero symbols so far is a
+  // context; -1 for none.
+  std::int32_t component = -1;
 };
 using SymbolPlan = std::vector<SymbolContext>;
 
-// How the contexts' probabilities adapt (codec/range_coder.h): kFixedRate in block format 5,
-// kCounting from format 6.
-enum class Adaptation { kFixedRate, kCounting };
+// The modelled code of a block format (docs/codec.md, "Entropy coding of the symbols").
+// kFormat5: probabilities that adapt at a fixed rate, magnitudes in unary up to 14 then raw
+// Exp-Golomb bits. kFormat6: probabilities that count first (codec/range_coder.h), magnitudes in
+// an Exp-Golomb code with a modelled prefix, and the component's activity as a context.
+enum class ModelledCode { kFormat5, kFormat6 };
 
 Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan,
-                      Adaptation adaptation);
+                      ModelledCode code);
 // Resizes `symbols` to the plan's size. Fails (kCorrupt, naming `what`) on a plan that does not
 // fit, or a coded magnitude outside int32.
-Status decode_modelled(ByteView data, const SymbolPlan& plan, Adaptation adaptation,
+Status decode_modelled(ByteView data, const SymbolPlan& plan, ModelledCode code,
                        std::vector<std::int32_t>& symbols, std::string_view what);
 
 }  // namespace mocarc::codec

@@ -41,8 +41,8 @@ constexpr std::uint16_t kFormatV1 = 1;
 constexpr std::uint16_t kFormatV2 = 2;
 constexpr std::uint16_t kFormatV3 = 3;
 constexpr std::uint16_t kFormatV4 = 4;
-// Version 5: sections may be context-modelled, at a fixed adaptation rate. Version 6: the
-// modelled sections' probabilities adapt by counting first (codec/range_coder.h).
+// Version 5: sections may be context-modelled. Version 6: the modelled sections in the code of
+// ModelledCode::kFormat6 (codec/modelled_symbols.h).
 constexpr std::uint16_t kFormatV5 = 5;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
@@ -831,6 +831,9 @@ void append_plan(std::size_t offset, std::size_t n, int dimension, int dropped,
         sc.parent =
             parent_level > 0 && m / 2 < count[parent_level] ? at(parent_level, c, m / 2) : -1;
         sc.kind = kind;
+        // The residuals' components (joint axes) differ most in how often they move, so their
+        // activity is a context (format 6).
+        if (component_major) sc.component = static_cast<std::int32_t>(c);
         plan.push_back(sc);
       }
     }
@@ -878,7 +881,7 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
   w.u8(stream_mask(streams));
   for (const StreamLayout& s : streams)
     write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr,
-                  Adaptation::kCounting, w);
+                  ModelledCode::kFormat6, w);
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
 }
 
@@ -943,8 +946,8 @@ Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, st
       MOCARC_RETURN_IF_ERROR(read_section(
           r, stream_symbol_count(stream, n, dropped),
           [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); },
-          version == kFormatV5 ? Adaptation::kFixedRate : Adaptation::kCounting, symbols[stream.id],
-          section));
+          version == kFormatV5 ? ModelledCode::kFormat5 : ModelledCode::kFormat6,
+          symbols[stream.id], section));
     }
   }
   if (!r.at_end()) return corrupt(where + ": trailing bytes");

@@ -91,7 +91,7 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
 }
 
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
-                   Adaptation adaptation, ByteWriter& out) {
+                   ModelledCode code, ByteWriter& out) {
   Bytes best = zigzag_varints(symbols);
   SectionMode mode = kRawVarints;
   if (auto body = zstd_body_if_smaller(best, zstd_level)) {
@@ -99,7 +99,7 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
     mode = kZstd;
   }
   if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
-    Bytes modelled = encode_modelled(symbols, *plan, adaptation);
+    Bytes modelled = encode_modelled(symbols, *plan, code);
     if (modelled.size() < best.size()) {
       best = std::move(modelled);
       mode = kModelled;
@@ -110,7 +110,7 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
 }
 
 Status read_section(ByteReader& in, std::size_t count,
-                    const std::function<const SymbolPlan&()>& plan, Adaptation adaptation,
+                    const std::function<const SymbolPlan&()>& plan, ModelledCode code,
                     std::vector<std::int32_t>& symbols, std::string_view what) {
   std::uint64_t head = 0;
   ByteView body;
@@ -126,7 +126,7 @@ Status read_section(ByteReader& in, std::size_t count,
         return make_error(ErrorCode::kCorrupt,
                           std::string(what) + ": symbol plan does not fit its section");
       }
-      return decode_modelled(body, p, adaptation, symbols, what);
+      return decode_modelled(body, p, code, symbols, what);
     }
     default:
       return make_error(ErrorCode::kCorrupt,

@@ -30,14 +30,14 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
 
 // Block formats 5 and 6's section coding: one varint holds the byte length and a two-bit mode,
 // then the zigzag varints as they are (mode 0), as a zstd frame without its magic number (1),
-// or the symbols context-modelled by `plan` under `adaptation` (2, codec/modelled_symbols.h);
+// or the symbols context-modelled by `plan` in the format's `code` (2, codec/modelled_symbols.h);
 // the writer keeps the smallest. Without a plan the writer does not try mode 2.
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
-                   Adaptation adaptation, ByteWriter& out);
+                   ModelledCode code, ByteWriter& out);
 // Reads exactly `count` symbols; `plan` (of `count` symbols) is asked for only by a modelled
 // section.
 Status read_section(ByteReader& in, std::size_t count,
-                    const std::function<const SymbolPlan&()>& plan, Adaptation adaptation,
+                    const std::function<const SymbolPlan&()>& plan, ModelledCode code,
                     std::vector<std::int32_t>& symbols, std::string_view what);
 // Skips the section at `in`'s position: its head holds `mode_bits` mode bits (1 up to format 4,
 // 2 from format 5) below the byte length.

@@ -13,8 +13,9 @@ namespace mocarc::codec {
 namespace {
 
 // A two-level plan over n symbols: the first half "coarse" (kind 0), the second half details
-// (kind 1) whose parent is the coarse symbol at half their position.
-SymbolPlan two_level_plan(std::size_t n) {
+// (kind 1) whose parent is the coarse symbol at half their position. With `components`, symbol
+// i is of component i % components (a format 6 context).
+SymbolPlan two_level_plan(std::size_t n, int components = 0) {
   SymbolPlan plan;
   const std::size_t half = n / 2;
   for (std::size_t i = 0; i < n; ++i) {
@@ -25,6 +26,7 @@ SymbolPlan two_level_plan(std::size_t n) {
     c.previous = i > first ? static_cast<std::int32_t>(i - 1) : -1;
     c.parent = detail ? static_cast<std::int32_t>((i - half) / 2) : -1;
     c.kind = detail ? 1 : 0;
+    if (components > 0) c.component = static_cast<std::int32_t>(i % components);
     plan.push_back(c);
   }
   return plan;
@@ -48,14 +50,14 @@ Bytes zstd_of_varints(const std::vector<std::int32_t>& s) {
   return zstd_compress(w.buffer(), 19);
 }
 
-// Block format 5 codes with the fixed-rate adaptation, format 6 with the counting one.
-constexpr Adaptation kAdaptations[] = {Adaptation::kFixedRate, Adaptation::kCounting};
+// Each test runs with the modelled code of block format 5 and with that of format 6.
+constexpr ModelledCode kCodes[] = {ModelledCode::kFormat5, ModelledCode::kFormat6};
 
 TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
   const std::size_t n = 20000;
   const std::vector<std::int32_t> symbols = detail_like(n, 1);
   const SymbolPlan plan = two_level_plan(n);
-  for (const Adaptation a : kAdaptations) {
+  for (const ModelledCode a : kCodes) {
     const Bytes coded = encode_modelled(symbols, plan, a);
     std::vector<std::int32_t> back;
     ASSERT_TRUE(decode_modelled(coded, plan, a, back, "test").ok());
@@ -64,16 +66,42 @@ TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
   }
 }
 
-// The two adaptations are two codes: a section decoded under the other one gives other symbols.
-TEST(ModelledSymbols, TheAdaptationIsPartOfTheCode) {
+// The two formats are two codes: a section decoded as the other gives other symbols.
+TEST(ModelledSymbols, EachFormatHasItsOwnCode) {
   const std::vector<std::int32_t> symbols = detail_like(2000, 5);
   const SymbolPlan plan = two_level_plan(symbols.size());
-  const Bytes fixed = encode_modelled(symbols, plan, Adaptation::kFixedRate);
-  const Bytes counting = encode_modelled(symbols, plan, Adaptation::kCounting);
+  const Bytes fixed = encode_modelled(symbols, plan, ModelledCode::kFormat5);
+  const Bytes counting = encode_modelled(symbols, plan, ModelledCode::kFormat6);
   EXPECT_NE(fixed, counting);
   std::vector<std::int32_t> back;
-  const Status st = decode_modelled(fixed, plan, Adaptation::kCounting, back, "test");
+  const Status st = decode_modelled(fixed, plan, ModelledCode::kFormat6, back, "test");
   EXPECT_TRUE(!st || back != symbols);
+}
+
+// Format 6 counts each component's share of nonzero symbols: where one component rarely moves
+// and another often does, telling them apart codes smaller, and both plans round trip.
+TEST(ModelledSymbols, FormatSixLearnsEachComponentsActivity) {
+  std::mt19937 rng(3);
+  std::vector<std::int32_t> symbols(12000, 0);
+  for (std::size_t i = 0; i < symbols.size(); ++i) {
+    const bool busy = i % 2 == 1;
+    if (rng() % 100 < (busy ? 60u : 2u)) symbols[i] = static_cast<std::int32_t>(rng() % 9) - 4;
+  }
+  const SymbolPlan mixed = two_level_plan(symbols.size());
+  const SymbolPlan apart = two_level_plan(symbols.size(), 2);
+  std::size_t sizes[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const SymbolPlan& plan = i == 0 ? mixed : apart;
+    const Bytes coded = encode_modelled(symbols, plan, ModelledCode::kFormat6);
+    std::vector<std::int32_t> back;
+    ASSERT_TRUE(decode_modelled(coded, plan, ModelledCode::kFormat6, back, "test").ok());
+    EXPECT_EQ(back, symbols);
+    sizes[i] = coded.size();
+  }
+  EXPECT_LT(static_cast<double>(sizes[1]), 0.95 * static_cast<double>(sizes[0]));
+  // Format 5 has no such context: the components change nothing.
+  EXPECT_EQ(encode_modelled(symbols, mixed, ModelledCode::kFormat5),
+            encode_modelled(symbols, apart, ModelledCode::kFormat5));
 }
 
 TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
@@ -92,7 +120,7 @@ TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
                                              std::numeric_limits<std::int32_t>::min() + 1,
                                              0};
   const SymbolPlan plan = two_level_plan(symbols.size());
-  for (const Adaptation a : kAdaptations) {
+  for (const ModelledCode a : kCodes) {
     std::vector<std::int32_t> back;
     ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan, a), plan, a, back, "test").ok());
     EXPECT_EQ(back, symbols);
@@ -107,8 +135,7 @@ TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
     Bytes data(rng() % 64);
     for (auto& b : data) b = static_cast<std::uint8_t>(round % 4 < 2 ? 0xFF : rng());
     std::vector<std::int32_t> out;
-    const Status st =
-        decode_modelled(data, plan, kAdaptations[round % 2], out, "block 7 residuals");
+    const Status st = decode_modelled(data, plan, kCodes[round % 2], out, "block 7 residuals");
     if (!st) {
       ++errors;
       EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
@@ -125,12 +152,15 @@ TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
   SymbolPlan plan = two_level_plan(10);
   plan[3].parent = 10;
   std::vector<std::int32_t> out;
-  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, Adaptation::kCounting, out, "section");
+  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, ModelledCode::kFormat6, out, "section");
   ASSERT_FALSE(st);
   EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
   plan = two_level_plan(10);
+  plan[5].component = 10;
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, ModelledCode::kFormat6, out, "section"));
+  plan = two_level_plan(10);
   plan[0].kind = kSymbolKinds;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, Adaptation::kFixedRate, out, "section"));
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, ModelledCode::kFormat5, out, "section"));
 }
 
 // Block format 5 and 6 sections: the writer keeps the smallest of raw varints, zstd and the
@@ -149,7 +179,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   for (const Case& c : cases) {
     const SymbolPlan plan = two_level_plan(c.symbols.size());
     ByteWriter w;
-    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, Adaptation::kCounting, w);
+    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, ModelledCode::kFormat6, w);
     ByteReader peek(w.buffer(), "test");
     std::uint64_t head = 0;
     ASSERT_TRUE(peek.varint(head));
@@ -157,7 +187,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
     ByteReader r(w.buffer(), "test");
     std::vector<std::int32_t> back;
     const Status st = read_section(
-        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, Adaptation::kCounting,
+        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, ModelledCode::kFormat6,
         back, "test");
     ASSERT_TRUE(st.ok()) << st.error().message;
     EXPECT_EQ(back, c.symbols);
@@ -171,7 +201,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   std::vector<std::int32_t> back;
   const SymbolPlan one = two_level_plan(1);
   const Status st = read_section(
-      r, 1, [&]() -> const SymbolPlan& { return one; }, Adaptation::kCounting, back,
+      r, 1, [&]() -> const SymbolPlan& { return one; }, ModelledCode::kFormat6, back,
       "block 0 root");
   ASSERT_FALSE(st);
   EXPECT_NE(st.error().message.find("unknown section mode 3"), std::string::npos);
