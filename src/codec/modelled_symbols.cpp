@@ -16,6 +16,7 @@ namespace {
 constexpr int kClasses = 3;  // |s| = 0, 1, 2 or more
 
 int size_class(std::int32_t s) { return s == 0 ? 0 : (s == 1 || s == -1) ? 1 : 2; }
+int sign_class(std::int32_t s) { return s == 0 ? 0 : s > 0 ? 1 : 2; }
 
 // Block format 5: |s| - 1 in unary up to 14, each bit in a model of its own; larger magnitudes
 // escape to an Exp-Golomb code of raw bits (its width in 5 bits, then the bits below the top).
@@ -24,11 +25,12 @@ struct Format5 {
   static constexpr int kActivityClasses = 1;
   static constexpr std::uint32_t kUnary = 14;
   static constexpr std::size_t kMagnitudeModels = kUnary;
+  static constexpr bool kSignContexts = false;
 };
 
 // Block format 6: one model for |s| > 1, then |s| - 2 in an Exp-Golomb code whose prefix (the
 // width of |s| - 1, in unary) is modelled bit by bit and whose suffix bits are raw. The models
-// also see the activity of the symbol's component.
+// also see the activity of the symbol's component, and signs have contexts of their own.
 struct Format6 {
   using Model = CountingBitModel;
   static constexpr int kActivityClasses = 5;
@@ -36,6 +38,8 @@ struct Format6 {
   // corrupt.
   static constexpr int kWidths = 31;
   static constexpr std::size_t kMagnitudeModels = 1 + kWidths;
+  // The sign is modelled by the kind and the signs of the previous symbol and the parent.
+  static constexpr bool kSignContexts = true;
 };
 
 template <class Code>
@@ -59,7 +63,8 @@ template <class Code>
 class Contexts {
  public:
   explicit Contexts(const SymbolPlan& plan)
-      : models_(kSymbolKinds * kClasses * kClasses * Code::kActivityClasses) {
+      : models_(kSymbolKinds * kClasses * kClasses * Code::kActivityClasses),
+        signs_(Code::kSignContexts ? kSymbolKinds * kClasses * kClasses : 0) {
     if constexpr (Code::kActivityClasses > 1) {
       std::int32_t components = 0;
       for (const SymbolContext& c : plan) components = std::max(components, c.component + 1);
@@ -77,6 +82,16 @@ class Contexts {
     return models_[((c.kind * kClasses + previous) * kClasses + parent) * Code::kActivityClasses +
                    activity];
   }
+  typename Code::Model& sign(const SymbolContext& c, std::span<const std::int32_t> symbols,
+                             SymbolModels<Code>& m) {
+    if constexpr (!Code::kSignContexts) {
+      return m.sign;
+    } else {
+      const int previous = c.previous >= 0 ? sign_class(symbols[c.previous]) : 0;
+      const int parent = c.parent >= 0 ? sign_class(symbols[c.parent]) : 0;
+      return signs_[(c.kind * kClasses + previous) * kClasses + parent];
+    }
+  }
   // Counts symbol s (just coded) in its component's activity.
   void count(const SymbolContext& c, std::int32_t s) {
     if constexpr (Code::kActivityClasses > 1) {
@@ -88,6 +103,7 @@ class Contexts {
 
  private:
   std::vector<SymbolModels<Code>> models_;
+  std::vector<typename Code::Model> signs_;
   std::vector<std::uint32_t> nonzero_, seen_;
 };
 
@@ -178,7 +194,7 @@ Bytes encode_with(std::span<const std::int32_t> symbols, const SymbolPlan& plan)
     const std::int32_t s = symbols[c.index];
     rc.bit(m.zero, s != 0);
     if (s != 0) {
-      rc.bit(m.sign, s < 0);
+      rc.bit(contexts.sign(c, symbols, m), s < 0);
       put_magnitude(rc, m, static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(s)) - 1));
     }
     contexts.count(c, s);
@@ -202,7 +218,7 @@ Status decode_with(ByteView data, const SymbolPlan& plan, std::vector<std::int32
       contexts.count(c, 0);
       continue;
     }
-    const bool negative = rc.bit(m.sign) != 0;
+    const bool negative = rc.bit(contexts.sign(c, symbols, m)) != 0;
     std::uint64_t magnitude = 0;
     // |s| = magnitude + 1 must fit an int32 of the sign read.
     const std::uint64_t limit = negative ? std::uint64_t{1} << 31 : (std::uint64_t{1} << 31) - 1;

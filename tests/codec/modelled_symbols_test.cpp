@@ -104,6 +104,31 @@ TEST(ModelledSymbols, FormatSixLearnsEachComponentsActivity) {
             encode_modelled(symbols, apart, ModelledCode::kFormat5));
 }
 
+// Format 6 models a sign by the signs of the previous symbol and the parent: where signs come
+// in runs they cost less than independent ones; format 5 pays about a bit for either.
+TEST(ModelledSymbols, FormatSixModelsSignsByTheirNeighbours) {
+  std::mt19937 rng(8);
+  std::vector<std::int32_t> runs(12000, 0), independent;
+  int sign = 1;
+  for (auto& v : runs) {
+    if (rng() % 20 == 0) sign = -sign;
+    if (rng() % 3 != 0) v = sign * static_cast<std::int32_t>(1 + rng() % 3);
+  }
+  independent = runs;
+  for (auto& v : independent) v = rng() % 2 ? v : -v;
+  const SymbolPlan plan = two_level_plan(runs.size());
+  const auto size = [&](const std::vector<std::int32_t>& s, ModelledCode code) {
+    return static_cast<double>(encode_modelled(s, plan, code).size());
+  };
+  EXPECT_LT(size(runs, ModelledCode::kFormat6), 0.9 * size(independent, ModelledCode::kFormat6));
+  EXPECT_GT(size(runs, ModelledCode::kFormat5), 0.97 * size(independent, ModelledCode::kFormat5));
+  std::vector<std::int32_t> back;
+  ASSERT_TRUE(decode_modelled(encode_modelled(runs, plan, ModelledCode::kFormat6), plan,
+                              ModelledCode::kFormat6, back, "test")
+                  .ok());
+  EXPECT_EQ(back, runs);
+}
+
 TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
   const std::vector<std::int32_t> symbols = {0,
                                              1,
