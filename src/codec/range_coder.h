@@ -1,7 +1,8 @@
 // An adaptive binary range coder: each bit is coded with a probability that follows the bits
 // seen so far in its context, so a skewed stream costs close to its entropy (a zero that is 95%
 // likely costs 0.07 bits, where a Huffman code spends at least one). The arithmetic is the
-// classic carry-propagating range coder with 32-bit range and 12-bit probabilities.
+// classic carry-propagating range coder with 32-bit range; the probability models (below) hold
+// 12 or 15 bits.
 #pragma once
 
 #include <array>
@@ -54,14 +55,14 @@ class CountingBitModel {
     } else {
       p0_ -= (p0_ * reciprocal) >> 16;
     }
-    if (p0_ < kFloor) p0_ = kFloor;
-    if (p0_ > kOne - kFloor) p0_ = kOne - kFloor;
     if (seen_ + 1 < kSteps) ++seen_;
   }
 
  private:
-  static constexpr int kSteps = 31;  // divisors 2 .. 32
-  static constexpr std::uint32_t kFloor = 32;
+  // Divisors 2 .. 32. A step moves at most half the way, so p0 stays within [1, kOne - 1] and
+  // neither outcome's range is ever empty; the 1/32 step stops moving p0 within about 31 of
+  // either end.
+  static constexpr int kSteps = 31;
   // kReciprocals[n] = 2^16 / (n + 2).
   static constexpr std::array<std::uint32_t, kSteps> kReciprocals = [] {
     std::array<std::uint32_t, kSteps> r{};

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "codec/block_sections.h"
 #include "codec/codec.h"
 #include "core/bytes.h"
 #include "io/bvh_reader.h"
@@ -98,6 +99,10 @@ struct GoldenCase {
   int version;
   bool current;             // written by this build (MOCARC_WRITE_GOLDEN)
   const char* suffix = "";  // told apart by what else changed (the pose model format)
+  const char* clip = "dataset-1_dash_normal_001.bvh";
+  double tolerance = 0.5;
+  // Holds context-modelled sections (formats 5 on): the short default clip's stay raw or zstd.
+  bool modelled = false;
 };
 
 class Golden : public ::testing::TestWithParam<GoldenCase> {};
@@ -107,12 +112,13 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
   const std::string version = "_v" + std::to_string(GetParam().version) + GetParam().suffix;
   const bool write = GetParam().current && std::getenv("MOCARC_WRITE_GOLDEN");
   const auto codec = make_codec(codec_name);
-  auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
+  auto source = io::read_bvh_file(test::data_file(GetParam().clip).string());
   ASSERT_TRUE(source.ok());
   const fs::path blob_file = golden(codec_name + version + ".bin");
   const fs::path frames_file = golden(codec_name + version + "_frames.txt");
   if (write) {
-    auto e = codec->encode(source->skeleton, source->clip, {ErrorTargetKind::kTolerance, 0.5});
+    auto e = codec->encode(source->skeleton, source->clip,
+                           {ErrorTargetKind::kTolerance, GetParam().tolerance});
     ASSERT_TRUE(e.ok());
     const Bytes packed = pack(*e);
     test::write_text(blob_file, std::string(packed.begin(), packed.end()));
@@ -124,6 +130,11 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
     refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
   std::vector<ModelRef> models;
   for (const auto& m : u.models) models.push_back({m.content_hash, m.payload});
+  if (GetParam().modelled) {
+    std::array<int, 4> modes = {0, 0, 0, 0};
+    for (const auto& b : u.blocks) test::count_section_modes(b.payload, modes);
+    EXPECT_GT(modes[2], 0) << "no modelled section";
+  }
   auto decoded = codec->decode(source->skeleton, u.header, models, refs, source->clip.frame_count,
                                0, source->clip.frame_count);
   ASSERT_TRUE(decoded.ok()) << decoded.error().message;
@@ -142,17 +153,20 @@ TEST(GoldenPga, FormatFourHeadersAreSmallerThanFormatThreesForTheSameClip) {
       << new_clip.header.size() << " against " << old_clip.header.size();
 }
 
-INSTANTIATE_TEST_SUITE_P(Codecs, Golden,
-                         ::testing::Values(GoldenCase{"reference", 1, true},
-                                           GoldenCase{"pga", 1, false}, GoldenCase{"pga", 2, false},
-                                           GoldenCase{"pga", 3, false},  // pose models v1
-                                           GoldenCase{"pga", 3, false, "_models_v2"},
-                                           GoldenCase{"pga", 4, false}, GoldenCase{"pga", 5, false},
-                                           GoldenCase{"pga", 6, true}),
-                         [](const auto& info) {
-                           return std::string(info.param.codec) + "_v" +
-                                  std::to_string(info.param.version) + info.param.suffix;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Codecs, Golden,
+    ::testing::Values(GoldenCase{"reference", 1, true}, GoldenCase{"pga", 1, false},
+                      GoldenCase{"pga", 2, false}, GoldenCase{"pga", 3, false},  // pose models v1
+                      GoldenCase{"pga", 3, false, "_models_v2"}, GoldenCase{"pga", 4, false},
+                      GoldenCase{"pga", 5, false},
+                      // Written by the build of 992f1d5.
+                      GoldenCase{"pga", 5, false, "_modelled", "02_01.bvh", 0.177, true},
+                      GoldenCase{"pga", 6, true},
+                      GoldenCase{"pga", 6, true, "_modelled", "02_01.bvh", 0.177, true}),
+    [](const auto& info) {
+      return std::string(info.param.codec) + "_v" + std::to_string(info.param.version) +
+             info.param.suffix;
+    });
 
 }  // namespace
 }  // namespace mocarc::codec

@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "codec/block_sections.h"
 #include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "support/test_support.h"
@@ -552,23 +553,12 @@ TEST(PgaCodec, CurrentBlocksCodeLongSectionsContextModelled) {
   const io::MotionFile m = test::load_data_bvh("02_01.bvh");
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
   ASSERT_TRUE(e.ok()) << e.error().message;
-  int modes[4] = {0, 0, 0, 0};
+  std::array<int, 4> modes = {0, 0, 0, 0};
   for (const EncodedBlock& block : e->blocks) {
     auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
     ASSERT_TRUE(opened.ok());
     EXPECT_EQ(opened->format_version, 6);
-    ByteReader r(opened->payload, "test");
-    std::uint64_t first = 0, count = 0;
-    std::uint8_t mask = 0;
-    ASSERT_TRUE(r.varint(first) && r.varint(count) && r.u8(mask));
-    for (int id = 0; id < 8; ++id) {
-      if (!(mask & (1u << id))) continue;
-      std::uint64_t head = 0;
-      ByteView body;
-      ASSERT_TRUE(r.varint(head) && r.bytes(head >> 2, body));
-      ++modes[head & 3];
-    }
-    EXPECT_TRUE(r.at_end());
+    test::count_section_modes(block.payload, modes);
   }
   EXPECT_GT(modes[2], 0);
   EXPECT_EQ(modes[3], 0);
