@@ -1023,6 +1023,7 @@ struct DetailChoice {
   motion::ErrorProbe probe;
   double tolerance = 0.0;
   int levels = 0;
+  int rounds = 1;                             // of moves towards 0 per frame, at most (zero_rounds)
   std::vector<Eigen::Quaterniond> rotations;  // scratch: one per governed joint
 };
 
@@ -1769,56 +1770,90 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
       options_.chosen_detail_levels <= 0) {
     return e;
   }
-  DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
-                      target.value,
-                      options_.chosen_detail_levels,
-                      {}};
-  Trial t = trial(e.params, options_.zstd_level, true, false, &choice);
-  // The meter has the last word: should it disagree with the probe, `e` stands.
-  const std::size_t bytes = t.bytes + segment_bytes(e.params) + e.model_bytes;
-  if (!passes(t.stats, target) || bytes >= e.bytes) return e;
-  e.blocks = std::move(t.blocks);
-  e.decoded = std::move(t.decoded);
-  e.bytes = bytes;
+  // Rounds of moves first. A frame they leave past the tolerance, which the repair could not
+  // bring back, fails the meter's measure; the choice is then made again in a single round,
+  // which stays closer to the rounded symbols. Should the meter still disagree, `e` stands.
+  for (const int rounds : {std::max(options_.detail_choice_rounds, 1), 1}) {
+    DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
+                        target.value,
+                        options_.chosen_detail_levels,
+                        rounds,
+                        {}};
+    Trial t = trial(e.params, options_.zstd_level, true, false, &choice);
+    if (!passes(t.stats, target)) continue;
+    const std::size_t bytes = t.bytes + segment_bytes(e.params) + e.model_bytes;
+    if (bytes >= e.bytes) return e;
+    e.blocks = std::move(t.blocks);
+    e.decoded = std::move(t.decoded);
+    e.bytes = bytes;
+    return e;
+  }
   return e;
 }
 
-// Moves three symbols `v` (a joint's rotation or the root's position) towards 0 where their
-// frame stays within: all three to 0 at once, or else axis by axis, smallest symbol first, to 0
-// or one step nearer 0. `fits(w)` says whether symbols w keep the frame within; `keep(w)` makes
-// them the probe's.
+// What the detail choice tries on three symbols `v` (a joint's rotation or the root's
+// position), keeping a move where the frame stays within.
+enum class ZeroMove {
+  kAll,           // all three to 0 at once
+  kAxisOrNearer,  // each axis to 0, or else one step nearer 0, smallest symbol first
+};
+
+// `fits(w)` says whether symbols w keep the frame within; `keep(w)` makes them the probe's.
+// Returns whether a move was kept.
 template <typename Fits, typename Keep>
-void move_towards_zero(std::int32_t* v, const Fits& fits, const Keep& keep) {
-  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return;
-  const std::int32_t none[3] = {0, 0, 0};
-  if (fits(none)) {
+bool move_towards_zero(ZeroMove move, std::int32_t* v, const Fits& fits, const Keep& keep) {
+  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return false;
+  if (move == ZeroMove::kAll) {
+    const std::int32_t none[3] = {0, 0, 0};
+    if (!fits(none)) return false;
     keep(none);
     v[0] = v[1] = v[2] = 0;
-    return;
+    return true;
   }
+  bool moved = false;
   int axes[3] = {0, 1, 2};
   std::sort(axes, axes + 3, [&](int a, int b) { return std::abs(v[a]) < std::abs(v[b]); });
   for (int a : axes) {
+    if (v[a] == 0) continue;
     const std::int32_t nearer = v[a] > 0 ? v[a] - 1 : v[a] + 1;
     for (const std::int32_t candidate : {std::int32_t{0}, nearer}) {
-      if (v[a] == 0 || (candidate != 0 && nearer == 0)) break;
+      if (candidate != 0 && nearer == 0) break;
       std::int32_t w[3] = {v[0], v[1], v[2]};
       w[a] = candidate;
       if (fits(w)) {
         keep(w);
         v[a] = candidate;
+        moved = true;
         break;
       }
     }
+  }
+  return moved;
+}
+
+// The choice makes rounds of both moves over every set of three symbols (leaves first) until a
+// round keeps none: a move often lowers the frame's error (the rounded symbols are each nearest
+// their value, not jointly best), which makes room for moves that failed before. On four CMU
+// clips at 1 cm, 8 rounds at most took 14% off the bytes of a single one.
+// At most `rounds` rounds of moves over sets 0..count-1 in that order; `move(m, i)` makes move
+// m on set i and returns whether it kept it.
+template <typename Move>
+void zero_rounds(int rounds, std::size_t count, const Move& move) {
+  for (int round = 0; round < rounds; ++round) {
+    bool moved = false;
+    for (const ZeroMove m : {ZeroMove::kAll, ZeroMove::kAxisOrNearer}) {
+      for (std::size_t i = 0; i < count; ++i) moved = move(m, i) || moved;
+    }
+    if (!moved) return;
   }
 }
 
 // The rotation form: `rotation_with(w)` is joint's rotation with symbols w.
 template <typename RotationWith>
-void move_rotation_towards_zero(motion::ErrorProbe& probe, int joint, std::size_t f, double limit,
-                                std::int32_t* v, const RotationWith& rotation_with) {
-  move_towards_zero(
-      v,
+bool move_rotation_towards_zero(ZeroMove move, motion::ErrorProbe& probe, int joint, std::size_t f,
+                                double limit, std::int32_t* v, const RotationWith& rotation_with) {
+  return move_towards_zero(
+      move, v,
       [&](const std::int32_t* w) { return probe.frame_within(joint, f, rotation_with(w), limit); },
       [&](const std::int32_t* w) { probe.set_frame(joint, f, rotation_with(w)); });
 }
@@ -1865,8 +1900,10 @@ void Encoder::choose_root_position_details(DetailChoice& choice, double step, st
   const double error = probe.set_frame_translation(0, f, position_with(v));
   const Eigen::Vector3d exact = value.head<3>() - prediction.head<3>();
   repair_three(v, exact, error, limit, error_with, keep);
-  move_towards_zero(
-      v, [&](const std::int32_t* w) { return error_with(w) <= limit; }, keep);
+  zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
+    return move_towards_zero(
+        move, v, [&](const std::int32_t* w) { return error_with(w) <= limit; }, keep);
+  });
 }
 
 void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t f,
@@ -1894,7 +1931,9 @@ void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t
       v, exact, error, limit,
       [&](const std::int32_t* w) { return probe.frame_error(0, f, rotation_with(w)); },
       [&](const std::int32_t* w) { probe.set_frame(0, f, rotation_with(w)); });
-  move_rotation_towards_zero(probe, 0, f, limit, v, rotation_with);
+  zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
+    return move_rotation_towards_zero(move, probe, 0, f, limit, v, rotation_with);
+  });
 }
 
 void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<double>& steps,
@@ -1950,10 +1989,11 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
     error = best;
   }
   // Leaves first: a joint near the end of a chain moves the fewest points.
-  for (std::size_t g = governed.size(); g-- > 0;) {
-    move_rotation_towards_zero(probe, governed[g], f, limit, symbols.data() + 3 * g,
-                               [&](const std::int32_t* w) { return rotation_with(g, w); });
-  }
+  zero_rounds(choice.rounds, governed.size(), [&](ZeroMove move, std::size_t i) {
+    const std::size_t g = governed.size() - 1 - i;
+    return move_rotation_towards_zero(move, probe, governed[g], f, limit, symbols.data() + 3 * g,
+                                      [&](const std::int32_t* w) { return rotation_with(g, w); });
+  });
 }
 
 // Mean squared tangent-space distance of the poses from the model's subspace (a sample of

@@ -74,6 +74,9 @@ struct PgaOptions {
   // within the tolerance (0: every symbol stays rounded). 3 measured smallest
   // (docs/benchmarks.md section 11).
   int chosen_detail_levels = 3;
+  // A frame's moves towards 0 go in rounds over its joints until a round moves nothing, at most
+  // this many; should the result miss the tolerance, the choice is made again in one round.
+  int detail_choice_rounds = 8;
   // Cut long clips at behaviour changes (otherwise one segment per clip).
   bool segment = true;
   SegmentationOptions segmentation;

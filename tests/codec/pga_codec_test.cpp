@@ -415,6 +415,27 @@ TEST(PgaCodec, ChoosingFineDetailsPerFrameShrinksAndKeepsEveryFrameWithin) {
   }
 }
 
+// Rounds of moves find room that one pass leaves: a move can lower the frame's error.
+TEST(PgaCodec, RoundsOfDetailMovesShrinkMoreThanOneAndKeepEveryFrameWithin) {
+  PgaOptions one_round;
+  one_round.detail_choice_rounds = 1;
+  const PgaCodec single(one_round);
+  const PgaCodec rounds;
+  ASSERT_GT(PgaOptions{}.detail_choice_rounds, 1);
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  const ErrorTarget target{ErrorTargetKind::kTolerance, 0.177};
+  auto once = single.encode(m.skeleton, m.clip, target);
+  auto more = rounds.encode(m.skeleton, m.clip, target);
+  ASSERT_TRUE(once.ok() && more.ok());
+  // It measured 0.89 of the single round's bytes.
+  EXPECT_LT(total_bytes(*more), 0.95 * static_cast<double>(total_bytes(*once)));
+  const motion::Clip decoded = decode_all(rounds, m, *more);
+  for (std::size_t f = 0; f < m.clip.frame_count; ++f) {
+    const auto frame = motion::measure_error(m.skeleton, m.clip.slice(f, 1), decoded.slice(f, 1));
+    ASSERT_LE(frame.max_err, 0.177) << "frame " << f;
+  }
+}
+
 // Joints of one or two rotation channels have their rotations projected on what the channels
 // can express: the choice must judge the projected rotation, as the decoder builds it.
 TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithin) {
