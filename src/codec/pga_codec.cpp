@@ -1770,14 +1770,20 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
       options_.chosen_detail_levels <= 0) {
     return e;
   }
-  // Rounds of moves first. A frame they leave past the tolerance, which the repair could not
-  // bring back, fails the meter's measure; the choice is then made again in a single round,
-  // which stays closer to the rounded symbols. Should the meter still disagree, `e` stands.
-  for (const int rounds : {std::max(options_.detail_choice_rounds, 1), 1}) {
+  // Rounds of moves on the finest `levels` first. A frame they leave past the tolerance, which
+  // the repair could not bring back, fails the meter's measure: the choice is then made again on
+  // one level fewer, then in a single round, each staying closer to the rounded symbols. Should
+  // the meter still disagree, `e` stands.
+  const int levels = options_.chosen_detail_levels;
+  const int rounds = std::max(options_.detail_choice_rounds, 1);
+  const std::pair<int, int> tries[] = {
+      {levels, rounds}, {std::max(levels - 1, 1), rounds}, {std::max(levels - 1, 1), 1}};
+  for (std::size_t i = 0; i < std::size(tries); ++i) {
+    if (i > 0 && tries[i] == tries[i - 1]) continue;
     DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
                         target.value,
-                        options_.chosen_detail_levels,
-                        rounds,
+                        tries[i].first,
+                        tries[i].second,
                         {}};
     Trial t = trial(e.params, options_.zstd_level, true, false, &choice);
     if (!passes(t.stats, target)) continue;

@@ -71,11 +71,12 @@ struct PgaOptions {
   bool refine_steps = true;
   // Under a tolerance, then choose the residual symbols of this many of the finest pyramid
   // levels frame by frame: 0, or one step nearer 0, wherever every point of the frame stays
-  // within the tolerance (0: every symbol stays rounded). 3 measured smallest
-  // (docs/benchmarks.md section 11).
-  int chosen_detail_levels = 3;
+  // within the tolerance (0: every symbol stays rounded). 4 measured smallest at 1 cm
+  // (docs/benchmarks.md section 12).
+  int chosen_detail_levels = 4;
   // A frame's moves towards 0 go in rounds over its joints until a round moves nothing, at most
-  // this many; should the result miss the tolerance, the choice is made again in one round.
+  // this many. Should the result miss the tolerance, the choice is made again on one level
+  // fewer, then on that in one round.
   int detail_choice_rounds = 8;
   // Cut long clips at behaviour changes (otherwise one segment per clip).
   bool segment = true;
