@@ -7,7 +7,7 @@
 // skeleton of the same topology, whichever costs fewer bytes at the target.
 // Header (formats 4 to 6): the models named by content hash, and per segment its frame count,
 // model, variant, k, the steps of its streams (residual steps per joint axis) and the translation
-// slots that are not the skeleton's offsets. Per block of about eight seconds (at most 512 frames)
+// slots that are not the skeleton's offsets. Per block of about eight seconds (at most 1024 frames)
 // of a segment, independently decodable, one blob holding a section per stream:
 //   "root"         root position (R^3 pyramid) and orientation (SO(3) pyramid)
 //   "coefficients" variant kCoefficients: the k PGA coordinates t (R^k pyramid)
@@ -60,7 +60,9 @@ struct PgaOptions {
   // Blocks of about block_seconds (a power of two frames, at most max_block_frames): a range
   // decodes whole blocks, and every block restarts its pyramids and costs a row.
   double block_seconds = 8.0;
-  std::uint32_t max_block_frames = 512;
+  // 1024 takes 120 fps clips to 8.5 s blocks: 3% fewer bytes for the corpus at 1 cm than 512,
+  // for twice the frames an uncached range decodes (docs/benchmarks.md section 12).
+  std::uint32_t max_block_frames = 1024;
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
   double new_model_weight = 0.5;
