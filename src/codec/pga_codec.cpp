@@ -1019,11 +1019,18 @@ std::string describe_variant(const Params& p) {
 // The residual symbols of a trial's finest `levels`, chosen frame by frame in decoding order:
 // `probe` starts with the decoded segment as rounded and follows the choices, and a frame's
 // symbols move towards 0 where its points stay within `tolerance`.
+// 10% past the tolerance measured 1.5% fewer bytes on four CMU clips at 1 cm; 25% made the
+// residuals' repair fail on some frames (docs/benchmarks.md section 12).
+constexpr double kRootSlack = 1.1;
+
 struct DetailChoice {
   motion::ErrorProbe probe;
   double tolerance = 0.0;
   int levels = 0;
-  int rounds = 1;                             // of moves towards 0 per frame, at most (zero_rounds)
+  int rounds = 1;  // of moves towards 0 per frame, at most (zero_rounds)
+  // The root's symbols are chosen first, against tolerance * root_slack: the residuals' repair,
+  // chosen next, brings a frame the root took past the tolerance back within it.
+  double root_slack = 1.0;
   std::vector<Eigen::Quaterniond> rotations;  // scratch: one per governed joint
 };
 
@@ -1770,27 +1777,32 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
       options_.chosen_detail_levels <= 0) {
     return e;
   }
-  // Rounds of moves on the finest `levels` first. A frame they leave past the tolerance, which
-  // the repair could not bring back, fails the meter's measure: the choice is then made again on
-  // one level fewer, then in a single round, each staying closer to the rounded symbols. Should
-  // the meter still disagree, `e` stands.
+  // Rounds of moves on the finest `levels` first, the root's allowed past the tolerance by
+  // kRootSlack. A frame they leave past the tolerance, which the residuals' repair could not
+  // bring back, fails the meter's measure: the choice is then made again on one level fewer
+  // with the root held to the tolerance, then in a single round, each staying closer to the
+  // rounded symbols. Should the meter still disagree, `e` stands.
+  struct Try {
+    int levels, rounds;
+    double root_slack;
+  };
   const int levels = options_.chosen_detail_levels;
+  const int fewer = std::max(levels - 1, 1);
   const int rounds = std::max(options_.detail_choice_rounds, 1);
-  const std::pair<int, int> tries[] = {
-      {levels, rounds}, {std::max(levels - 1, 1), rounds}, {std::max(levels - 1, 1), 1}};
-  for (std::size_t i = 0; i < std::size(tries); ++i) {
-    if (i > 0 && tries[i] == tries[i - 1]) continue;
+  const Try tries[] = {{levels, rounds, kRootSlack}, {fewer, rounds, 1.0}, {fewer, 1, 1.0}};
+  for (const Try& t : tries) {
     DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
                         target.value,
-                        tries[i].first,
-                        tries[i].second,
+                        t.levels,
+                        t.rounds,
+                        t.root_slack,
                         {}};
-    Trial t = trial(e.params, options_.zstd_level, true, false, &choice);
-    if (!passes(t.stats, target)) continue;
-    const std::size_t bytes = t.bytes + segment_bytes(e.params) + e.model_bytes;
+    Trial chosen = trial(e.params, options_.zstd_level, true, false, &choice);
+    if (!passes(chosen.stats, target)) continue;
+    const std::size_t bytes = chosen.bytes + segment_bytes(e.params) + e.model_bytes;
     if (bytes >= e.bytes) return e;
-    e.blocks = std::move(t.blocks);
-    e.decoded = std::move(t.decoded);
+    e.blocks = std::move(chosen.blocks);
+    e.decoded = std::move(chosen.decoded);
     e.bytes = bytes;
     return e;
   }
@@ -1892,7 +1904,7 @@ void Encoder::choose_root_position_details(DetailChoice& choice, double step, st
                                            Eigen::Ref<const Eigen::VectorXd> value,
                                            std::span<std::int32_t> symbols) const {
   motion::ErrorProbe& probe = choice.probe;
-  const double limit = choice.tolerance;
+  const double limit = choice.tolerance * choice.root_slack;
   std::int32_t* v = symbols.data();
   // The root's position with symbols w, as the pyramid and trial() assemble it.
   auto position_with = [&](const std::int32_t* w) {
@@ -1925,7 +1937,7 @@ void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t
     return subset ? Assembler::expressible(order, q) : q;
   };
   motion::ErrorProbe& probe = choice.probe;
-  const double limit = choice.tolerance;
+  const double limit = choice.tolerance * choice.root_slack;
   std::int32_t* v = symbols.data();
   const int root[1] = {0};
   const Eigen::Quaterniond rounded = rotation_with(v);
