@@ -61,6 +61,9 @@ Status parse_zstd_body(ByteView body, std::size_t count, std::vector<std::int32_
 
 enum SectionMode : std::uint64_t { kRawVarints = 0, kZstd = 1, kModelled = 2 };
 
+constexpr int kFastZstdLevel = 1;
+constexpr double kZstdHope = 1.25;
+
 }  // namespace
 
 void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
@@ -94,15 +97,26 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
                    ModelledCode code, ByteWriter& out) {
   Bytes best = zigzag_varints(symbols);
   SectionMode mode = kRawVarints;
-  if (auto body = zstd_body_if_smaller(best, zstd_level)) {
-    best = std::move(*body);
-    mode = kZstd;
-  }
-  if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
-    Bytes modelled = encode_modelled(symbols, *plan, code);
-    if (modelled.size() < best.size()) {
-      best = std::move(modelled);
+  const bool modelled = plan != nullptr && plan->size() == symbols.size() && !symbols.empty();
+  // zstd at a high level is slow, and beside the modelled code it seldom wins (no section of the
+  // corpus at 1 cm): it is tried only where a fast zstd comes within kZstdHope of the best.
+  bool try_zstd = true;
+  Bytes varints = best;
+  if (modelled) {
+    Bytes m = encode_modelled(symbols, *plan, code);
+    if (m.size() < best.size()) {
+      best = std::move(m);
       mode = kModelled;
+    }
+    if (zstd_level > kFastZstdLevel) {
+      const auto fast = zstd_body_if_smaller(varints, kFastZstdLevel);
+      try_zstd = fast && static_cast<double>(fast->size()) < kZstdHope * best.size();
+    }
+  }
+  if (try_zstd) {
+    if (auto body = zstd_body_if_smaller(varints, zstd_level); body && body->size() < best.size()) {
+      best = std::move(*body);
+      mode = kZstd;
     }
   }
   out.varint((best.size() << 2) | mode);
