@@ -31,7 +31,8 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
 // Block formats 5 and 6's section coding: one varint holds the byte length and a two-bit mode,
 // then the zigzag varints as they are (mode 0), as a zstd frame without its magic number (1),
 // or the symbols context-modelled by `plan` in the format's `code` (2, codec/modelled_symbols.h);
-// the writer keeps the smallest. Without a plan the writer does not try mode 2.
+// the writer keeps the smallest. Without a plan the writer does not try mode 2; with one, it
+// tries zstd at `zstd_level` only where zstd at a fast level comes within 25% of the best.
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ModelledCode code, ByteWriter& out);
 // Reads exactly `count` symbols; `plan` (of `count` symbols) is asked for only by a modelled
