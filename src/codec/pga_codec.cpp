@@ -1031,6 +1031,7 @@ struct DetailChoice {
   // The root's symbols are chosen first, against tolerance * root_slack: the residuals' repair,
   // chosen next, brings a frame the root took past the tolerance back within it.
   double root_slack = 1.0;
+  bool missed = false;                        // a frame stays past the tolerance: the trial fails
   std::vector<Eigen::Quaterniond> rotations;  // scratch: one per governed joint
 };
 
@@ -1423,14 +1424,14 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
         choose = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
                             Eigen::Ref<const Eigen::VectorXd> value,
                             std::span<std::int32_t> symbols) {
-          if (level <= choice->levels) {
+          if (level <= choice->levels && !choice->missed) {
             choose_frame_details(*choice, residual_steps, first + i, prediction, value, decoded,
                                  symbols);
           }
         };
       }
       code_rows(kResiduals, residual, residual_steps, s.residuals, choose);
-      if (failed) {
+      if (failed || (choice && choice->missed)) {
         out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
         return out;
       }
@@ -1796,6 +1797,7 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
                         t.levels,
                         t.rounds,
                         t.root_slack,
+                        false,
                         {}};
     Trial chosen = trial(e.params, options_.zstd_level, true, false, &choice);
     if (!passes(chosen.stats, target)) continue;
@@ -2005,6 +2007,11 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
     const std::size_t g = best_c / 3;
     probe.set_frame(governed[g], f, rotation_with(g, symbols.data() + 3 * g));
     error = best;
+  }
+  if (error > limit) {
+    // No move brings the frame back: the meter would refuse the trial, so it stops here.
+    choice.missed = true;
+    return;
   }
   // Leaves first: a joint near the end of a chain moves the fewest points.
   zero_rounds(choice.rounds, governed.size(), [&](ZeroMove move, std::size_t i) {
