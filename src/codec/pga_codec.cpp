@@ -2008,17 +2008,15 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
     probe.set_frame(governed[g], f, rotation_with(g, symbols.data() + 3 * g));
     error = best;
   }
-  if (error > limit) {
-    // No move brings the frame back: the meter would refuse the trial, so it stops here.
-    choice.missed = true;
-    return;
-  }
   // Leaves first: a joint near the end of a chain moves the fewest points.
   zero_rounds(choice.rounds, governed.size(), [&](ZeroMove move, std::size_t i) {
     const std::size_t g = governed.size() - 1 - i;
     return move_rotation_towards_zero(move, probe, governed[g], f, limit, symbols.data() + 3 * g,
                                       [&](const std::int32_t* w) { return rotation_with(g, w); });
   });
+  // A frame the repair and the moves left past the tolerance fails the meter's measure: the
+  // trial stops here.
+  if (error > limit && probe.frame_max_err(f) > limit) choice.missed = true;
 }
 
 // Mean squared tangent-space distance of the poses from the model's subspace (a sample of

@@ -48,6 +48,11 @@ class ErrorProbe {
                                       const Eigen::Vector3d& translation) const;
   double set_frame_translation(int joint, std::size_t f, const Eigen::Vector3d& translation);
 
+  // The largest error of frame f as it now is.
+  double frame_max_err(std::size_t f) const {
+    return f < frame_max_.size() ? frame_max_[f] : std::numeric_limits<double>::infinity();
+  }
+
   const Clip& decoded() const { return decoded_; }
 
  private:
