@@ -44,6 +44,23 @@ std::uint64_t get_raw(RangeDecoder& rc, int count) {
   return rc.direct_bits(count);
 }
 
+// |s| - 1 of a nonzero symbol.
+std::uint32_t magnitude_of(std::int32_t s) {
+  return static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(s)) - 1);
+}
+
+// Codes min(magnitude, N) in unary, bit i in models[i]; true when that ends the magnitude's code
+// (magnitude < N).
+template <class Model, std::size_t N>
+bool put_unary(RangeEncoder& rc, std::array<Model, N>& models, std::uint32_t magnitude) {
+  for (std::uint32_t i = 0; i < N; ++i) {
+    const int more = magnitude > i;
+    rc.bit(models[i], more);
+    if (!more) return true;
+  }
+  return false;
+}
+
 // Each code codes one symbol at a time in its contexts: put(rc, c, symbols) codes
 // symbols[c.index]; get(rc, c, symbols, magnitude, negative) reads a nonzero symbol's sign and
 // |s| - 1 after zero() said it is not 0, and returns false when the magnitude leaves 32 bits.
@@ -61,12 +78,8 @@ class Format5Code {
     rc.bit(m.zero, s != 0);
     if (s == 0) return;
     rc.bit(m.sign, s < 0);
-    const auto magnitude = static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(s)) - 1);
-    for (std::uint32_t i = 0; i < kUnary; ++i) {
-      const int more = magnitude > i;
-      rc.bit(m.magnitude[i], more);
-      if (!more) return;
-    }
+    const std::uint32_t magnitude = magnitude_of(s);
+    if (put_unary(rc, m.magnitude, magnitude)) return;
     const std::uint64_t excess = static_cast<std::uint64_t>(magnitude - kUnary) + 1;
     const int width = std::bit_width(excess);
     rc.direct_bits(static_cast<std::uint32_t>(width - 1), 5);
@@ -127,12 +140,8 @@ class Format6Code {
     if (s == 0) return;
     rc.bit(sign_[neighbour_context(c, symbols, sign_class)], s < 0);
     Magnitude& m = magnitude_[neighbours];
-    const auto magnitude = static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(s)) - 1);
-    for (std::uint32_t i = 0; i < kUnary; ++i) {
-      const int more = magnitude > i;
-      rc.bit(m.unary[i], more);
-      if (!more) return;
-    }
+    const std::uint32_t magnitude = magnitude_of(s);
+    if (put_unary(rc, m.unary, magnitude)) return;
     const std::uint64_t excess = static_cast<std::uint64_t>(magnitude - kUnary) + 1;
     const int width = std::bit_width(excess) - 1;
     for (int i = 0; i < width; ++i) rc.bit(m.prefix[prefix_model(i)], 1);
