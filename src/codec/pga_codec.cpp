@@ -1016,13 +1016,14 @@ std::string describe_variant(const Params& p) {
          (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
 }
 
+// How far past the tolerance the root's choice may take a frame (DetailChoice::root_slack):
+// 10% measured 1.5% fewer bytes on four CMU clips at 1 cm; 25% made the residuals' repair fail
+// on some frames (docs/benchmarks.md section 12).
+constexpr double kRootSlack = 1.1;
+
 // The residual symbols of a trial's finest `levels`, chosen frame by frame in decoding order:
 // `probe` starts with the decoded segment as rounded and follows the choices, and a frame's
 // symbols move towards 0 where its points stay within `tolerance`.
-// 10% past the tolerance measured 1.5% fewer bytes on four CMU clips at 1 cm; 25% made the
-// residuals' repair fail on some frames (docs/benchmarks.md section 12).
-constexpr double kRootSlack = 1.1;
-
 struct DetailChoice {
   motion::ErrorProbe probe;
   double tolerance = 0.0;
@@ -1851,12 +1852,11 @@ bool move_towards_zero(ZeroMove move, std::int32_t* v, const Fits& fits, const K
   return moved;
 }
 
-// The choice makes rounds of both moves over every set of three symbols (leaves first) until a
-// round keeps none: a move often lowers the frame's error (the rounded symbols are each nearest
-// their value, not jointly best), which makes room for moves that failed before. On four CMU
-// clips at 1 cm, 8 rounds at most took 14% off the bytes of a single one.
-// At most `rounds` rounds of moves over sets 0..count-1 in that order; `move(m, i)` makes move
-// m on set i and returns whether it kept it.
+// At most `rounds` rounds of both moves over sets 0..count-1 in that order, until a round keeps
+// none; `move(m, i)` makes move m on set i and returns whether it kept it. A move often lowers
+// the frame's error (the rounded symbols are each nearest their value, not jointly best), which
+// makes room for moves that failed before: on four CMU clips at 1 cm, 8 rounds at most took 14%
+// off the bytes of a single one.
 template <typename Move>
 void zero_rounds(int rounds, std::size_t count, const Move& move) {
   for (int round = 0; round < rounds; ++round) {
