@@ -95,30 +95,30 @@ Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::
 
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ModelledCode code, ByteWriter& out) {
-  Bytes best = zigzag_varints(symbols);
+  const Bytes varints = zigzag_varints(symbols);
+  // The smallest coding other than the varints themselves, when there is one.
+  std::optional<Bytes> coded;
   SectionMode mode = kRawVarints;
-  const bool modelled = plan != nullptr && plan->size() == symbols.size() && !symbols.empty();
+  const auto best_size = [&] { return coded ? coded->size() : varints.size(); };
+  const auto offer = [&](Bytes candidate, SectionMode candidate_mode) {
+    if (candidate.size() >= best_size()) return;
+    coded = std::move(candidate);
+    mode = candidate_mode;
+  };
   // zstd at a high level is slow, and beside the modelled code it seldom wins (no section of the
   // corpus at 1 cm): it is tried only where a fast zstd comes within kZstdHope of the best.
   bool try_zstd = true;
-  Bytes varints = best;
-  if (modelled) {
-    Bytes m = encode_modelled(symbols, *plan, code);
-    if (m.size() < best.size()) {
-      best = std::move(m);
-      mode = kModelled;
-    }
+  if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
+    offer(encode_modelled(symbols, *plan, code), kModelled);
     if (zstd_level > kFastZstdLevel) {
       const auto fast = zstd_body_if_smaller(varints, kFastZstdLevel);
-      try_zstd = fast && static_cast<double>(fast->size()) < kZstdHope * best.size();
+      try_zstd = fast && static_cast<double>(fast->size()) < kZstdHope * best_size();
     }
   }
   if (try_zstd) {
-    if (auto body = zstd_body_if_smaller(varints, zstd_level); body && body->size() < best.size()) {
-      best = std::move(*body);
-      mode = kZstd;
-    }
+    if (auto body = zstd_body_if_smaller(varints, zstd_level)) offer(std::move(*body), kZstd);
   }
+  const Bytes& best = coded ? *coded : varints;
   out.varint((best.size() << 2) | mode);
   out.bytes(best);
 }
