@@ -1878,25 +1878,30 @@ bool move_rotation_towards_zero(ZeroMove move, motion::ErrorProbe& probe, int jo
       [&](const std::int32_t* w) { probe.set_frame(joint, f, rotation_with(w)); });
 }
 
-// Where frame f misses `limit` with symbols v (error `error`), moves the axis that lowers the
-// error most to its other neighbour of `exact`, up to three times. `error_with(w)` is the frame's
-// error with symbols w, `keep(w)` makes them the probe's. Returns the error left.
-template <typename ErrorWith, typename Keep>
-double repair_three(std::int32_t* v, const Eigen::Vector3d& exact, double error, double limit,
-                    const ErrorWith& error_with, const Keep& keep) {
-  for (int round = 0; error > limit && round < 3; ++round) {
-    int best_axis = -1;
-    for (int a = 0; a < 3; ++a) {
-      std::int32_t w[3] = {v[0], v[1], v[2]};
-      w[a] += exact[a] > w[a] ? 1 : -1;
-      if (const double e = error_with(w); e < error) {
+// Where the frame misses `limit` (its error `error`), moves the symbol of v[0..count) that lowers
+// the error most to its other neighbour of its exact value (`exact(i)`, in steps), one at a time
+// and at most `rounds` times. Symbols come in groups of three (a joint's rotation, the root's
+// position): `error_with(i, w)` is the frame's error with w in place of symbol i's group, and
+// `keep(i)` makes the group's symbols the probe's. Returns the error left.
+template <typename Exact, typename ErrorWith, typename Keep>
+double repair(std::int32_t* v, std::size_t count, std::size_t rounds, const Exact& exact,
+              double error, double limit, const ErrorWith& error_with, const Keep& keep) {
+  for (std::size_t round = 0; error > limit && round < rounds; ++round) {
+    std::size_t best = count;
+    std::int32_t best_symbol = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::int32_t* group = v + i / 3 * 3;
+      std::int32_t w[3] = {group[0], group[1], group[2]};
+      w[i % 3] += exact(i) > w[i % 3] ? 1 : -1;
+      if (const double e = error_with(i, w); e < error) {
         error = e;
-        best_axis = a;
+        best = i;
+        best_symbol = w[i % 3];
       }
     }
-    if (best_axis < 0) break;
-    v[best_axis] += exact[best_axis] > v[best_axis] ? 1 : -1;
-    keep(v);
+    if (best == count) break;
+    v[best] = best_symbol;
+    keep(best);
   }
   return error;
 }
@@ -1919,7 +1924,10 @@ void Encoder::choose_root_position_details(DetailChoice& choice, double step, st
   auto keep = [&](const std::int32_t* w) { probe.set_frame_translation(0, f, position_with(w)); };
   const double error = probe.set_frame_translation(0, f, position_with(v));
   const Eigen::Vector3d exact = value.head<3>() - prediction.head<3>();
-  repair_three(v, exact, error, limit, error_with, keep);
+  repair(
+      v, 3, 3, [&](std::size_t i) { return exact[static_cast<Eigen::Index>(i)]; }, error, limit,
+      [&](std::size_t, const std::int32_t* w) { return error_with(w); },
+      [&](std::size_t) { keep(v); });
   zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
     return move_towards_zero(
         move, v, [&](const std::int32_t* w) { return error_with(w) <= limit; }, keep);
@@ -1947,10 +1955,10 @@ void Encoder::choose_root_details(DetailChoice& choice, double step, std::size_t
   // As for the residuals: where the frame as rounded misses, the axis that helps most moves to
   // its other neighbour of the exact value.
   const Eigen::Vector3d exact = math::so3_log(prediction.conjugate() * value) / step;
-  repair_three(
-      v, exact, error, limit,
-      [&](const std::int32_t* w) { return probe.frame_error(0, f, rotation_with(w)); },
-      [&](const std::int32_t* w) { probe.set_frame(0, f, rotation_with(w)); });
+  repair(
+      v, 3, 3, [&](std::size_t i) { return exact[static_cast<Eigen::Index>(i)]; }, error, limit,
+      [&](std::size_t, const std::int32_t* w) { return probe.frame_error(0, f, rotation_with(w)); },
+      [&](std::size_t) { probe.set_frame(0, f, rotation_with(v)); });
   zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
     return move_rotation_towards_zero(move, probe, 0, f, limit, v, rotation_with);
   });
@@ -1985,29 +1993,19 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
   for (std::size_t g = 0; g < governed.size(); ++g)
     choice.rotations[g] = rotation_with(g, symbols.data() + 3 * g);
   double error = probe.set_frame_rotations(f, governed, choice.rotations);
-  for (std::size_t round = 0; error > limit && round < symbols.size(); ++round) {
-    double best = error;
-    std::size_t best_c = symbols.size();
-    std::int32_t best_symbol = 0;
-    for (std::size_t c = 0; c < symbols.size(); ++c) {
-      const std::size_t g = c / 3;
-      const double exact =
-          value[static_cast<Eigen::Index>(c)] - prediction[static_cast<Eigen::Index>(c)];
-      std::int32_t w[3] = {symbols[3 * g], symbols[3 * g + 1], symbols[3 * g + 2]};
-      w[c % 3] += exact > w[c % 3] ? 1 : -1;
-      const double e = probe.frame_error(governed[g], f, rotation_with(g, w));
-      if (e < best) {
-        best = e;
-        best_c = c;
-        best_symbol = w[c % 3];
-      }
-    }
-    if (best_c == symbols.size()) break;
-    symbols[best_c] = best_symbol;
-    const std::size_t g = best_c / 3;
-    probe.set_frame(governed[g], f, rotation_with(g, symbols.data() + 3 * g));
-    error = best;
-  }
+  error = repair(
+      symbols.data(), symbols.size(), symbols.size(),
+      [&](std::size_t c) {
+        return value[static_cast<Eigen::Index>(c)] - prediction[static_cast<Eigen::Index>(c)];
+      },
+      error, limit,
+      [&](std::size_t c, const std::int32_t* w) {
+        return probe.frame_error(governed[c / 3], f, rotation_with(c / 3, w));
+      },
+      [&](std::size_t c) {
+        const std::size_t g = c / 3;
+        probe.set_frame(governed[g], f, rotation_with(g, symbols.data() + 3 * g));
+      });
   // Leaves first: a joint near the end of a chain moves the fewest points.
   zero_rounds(choice.rounds, governed.size(), [&](ZeroMove move, std::size_t i) {
     const std::size_t g = governed.size() - 1 - i;
