@@ -35,7 +35,8 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # cli -> server -> service -> {store, codec, io} -> {motion, math} -> core.
 function(mocarc_module name)
   cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  # Rooms of a module (src/io/text/) belong to its library.
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   list(FILTER sources EXCLUDE REGEX "_test\\.cpp$")
   if(NOT sources)  # a module whose first source is not written yet
     file(WRITE ${PROJECT_BINARY_DIR}/empty_${name}.cpp "")

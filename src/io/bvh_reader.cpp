@@ -10,7 +10,8 @@
 #include <vector>
 
 #include "io/file_text.h"
-#include "io/text_number.h"
+#include "io/text/diagnostics.h"
+#include "io/text/number.h"
 #include "motion/pose_channels.h"
 #include "motion/skeleton.h"
 
@@ -21,8 +22,10 @@ namespace {
 using motion::ChannelType;
 using motion::Joint;
 using motion::SkeletonLimits;
+using text::hex_byte;
 using text::NumberStatus;
 using text::parse_number;
+using text::quoted;
 
 // Separators between tokens on one line. CR counts as one, so CRLF files need no special case.
 inline bool is_line_space(char c) { return c == ' ' || c == '\t' || c == '\r'; }
@@ -41,32 +44,6 @@ bool equals_ignoring_case(std::string_view a, std::string_view b) {
     if (x != y) return false;
   }
   return true;
-}
-
-// A token as messages show it: quoted, control bytes escaped, long tokens cut.
-std::string quoted(std::string_view token) {
-  constexpr std::size_t kShown = 40;
-  std::string out = "'";
-  for (std::size_t i = 0; i < token.size() && i < kShown; ++i) {
-    const auto u = static_cast<unsigned char>(token[i]);
-    if (u < 0x20 || u == 0x7f) {
-      static constexpr char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    } else {
-      out += token[i];
-    }
-  }
-  if (token.size() > kShown) out += "...";
-  out += "'";
-  return out;
-}
-
-std::string hex_byte(char c) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  const auto u = static_cast<unsigned char>(c);
-  return std::string("0x") + kHex[u >> 4] + kHex[u & 15];
 }
 
 std::optional<ChannelType> parse_channel(std::string_view token) {
@@ -99,30 +76,14 @@ class BvhParser {
 
  private:
   // --- positions and errors ---
-  struct Location {
-    std::size_t line = 1;
-    std::size_t column = 1;
-  };
   // Computed on demand (errors only), so that the fast path counts no lines.
-  Location locate(const char* where) const {
-    Location loc;
-    const char* line_start = begin_;
-    for (const char* p = begin_; p < where;) {
-      const void* nl = std::memchr(p, '\n', static_cast<std::size_t>(where - p));
-      if (!nl) break;
-      ++loc.line;
-      p = static_cast<const char*>(nl) + 1;
-      line_start = p;
-    }
-    loc.column = static_cast<std::size_t>(where - line_start) + 1;
-    return loc;
+  text::TextPosition locate(const char* where) const {
+    return text::position_of({begin_, static_cast<std::size_t>(end_ - begin_)},
+                             static_cast<std::size_t>(where - begin_));
   }
   std::string line_of(const char* where) const { return std::to_string(locate(where).line); }
   Error error_at(const char* where, const std::string& message) const {
-    const Location loc = locate(where);
-    return make_error(ErrorCode::kInvalidInput, std::string(file_name_) + ":" +
-                                                    std::to_string(loc.line) + ":" +
-                                                    std::to_string(loc.column) + ": " + message);
+    return text::error_at(file_name_, locate(where), message);
   }
   // A token that is not what the grammar wants here; control bytes are named as such.
   Error unexpected(std::string_view token, const std::string& expected) const {
@@ -202,6 +163,7 @@ Error BvhParser::number_error(NumberStatus status, const char* first, const char
   switch (status) {
     case NumberStatus::kNotFinite:
       return error_at(first, what + " " + quoted(token) + " is not a finite number");
+    case NumberStatus::kOverflow:
     case NumberStatus::kOutOfRange:
       return error_at(first, what + " " + quoted(token) + " is out of range (the limit is +-" +
                                  std::to_string(static_cast<long long>(ReadLimits::kMaxAbsValue)) +

@@ -12,7 +12,7 @@ namespace mocarc::io {
 struct MotionFile {
   motion::Skeleton skeleton;
   motion::Clip clip;
-  std::string format;           // "bvh" or "asf-amc"
+  std::string format;            // "bvh" or "asf-amc"
   int source_channel_count = 0;  // channels per frame in the source file (raw_f32_bytes basis)
 };
 

@@ -681,6 +681,16 @@ TEST(AsfAmcReader, RejectsMissingAndUnknownSections) {
             "t.asf:1:1: expected a section keyword such as :bonedata, found 'hello'");
 }
 
+// One quoting rule for every reader (io/text/diagnostics.h): control bytes as \xNN, as the BVH
+// reader shows them.
+TEST(AsfAmcReader, ShowsControlBytesInATokenAsHex) {
+  EXPECT_EQ(error_of(replaced(kSmallAsf, "  mass 1.0", "  ma\x01ss 1.0"), kSmallAmc),
+            "t.asf:4:3: unknown keyword 'ma\\x01ss' in :units");
+  EXPECT_EQ(error_of(kSmallAsf,
+                     replaced(kSmallAmc, "upper 1 2 3\nlower 4\n2", "upper 1 2 3\nlo\x1bwer 4\n2")),
+            "t.amc:6:1: unknown bone 'lo\\x1bwer'");
+}
+
 TEST(AsfAmcReader, RejectsBadBonedata) {
   EXPECT_EQ(error_of(replaced(kSmallAsf, "    length 1.5\n", "    length 1.5\n    colour red\n"),
                      kSmallAmc),

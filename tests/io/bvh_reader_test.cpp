@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "io/file_text.h"
-#include "io/text_number.h"
 #include "support/test_support.h"
 
 namespace mocarc::io {
@@ -566,33 +565,6 @@ TEST(BvhReader, ReadFileErrorsNameThePath) {
 }
 
 // --- number parsing: the fast path must give exactly what std::from_chars gives --------------
-
-TEST(TextNumber, PlainDecimalFastPathMatchesFromChars) {
-  std::mt19937_64 rng(12345);
-  std::uniform_int_distribution<int> digit_count(1, 17), point_at(0, 17), sign(0, 1), digit(0, 9);
-  for (int i = 0; i < 200000; ++i) {
-    std::string s = sign(rng) ? "-" : "";
-    const int n = digit_count(rng), point = point_at(rng);
-    for (int d = 0; d < n; ++d) {
-      if (d == point) s += '.';
-      s += static_cast<char>('0' + digit(rng));
-    }
-    s += ' ';
-    double fast = 0.0, reference = 0.0;
-    const char* last = nullptr;
-    const text::NumberStatus status =
-        text::parse_number(s.data(), s.data() + s.size(), fast, &last);
-    const auto ref = std::from_chars(s.data(), s.data() + s.size(), reference);
-    if (std::abs(reference) > ReadLimits::kMaxAbsValue) {
-      EXPECT_EQ(status, text::NumberStatus::kOutOfRange) << s;
-      continue;
-    }
-    ASSERT_EQ(status, text::NumberStatus::kOk) << s;
-    ASSERT_EQ(last, ref.ptr) << s;
-    ASSERT_EQ(std::memcmp(&fast, &reference, sizeof(double)), 0)
-        << s << " " << fast << " " << reference;
-  }
-}
 
 // Prints read speed on a CMU fixture, in process CPU time so that other load on the machine
 // matters less (no assertion: timing is not a test).

@@ -1,4 +1,4 @@
-// Number parsing for the text readers (private to io): what real motion files write ("-1.5",
+// Number parsing for the text readers (private to io/): what real motion files write ("-1.5",
 // ".5", "+2", "1.2e-05", "3E+2"), exactly as std::from_chars would, within ReadLimits.
 #pragma once
 
@@ -13,7 +13,13 @@
 
 namespace mocarc::io::text {
 
-enum class NumberStatus { kOk, kMalformed, kNotFinite, kOutOfRange };
+enum class NumberStatus {
+  kOk,
+  kMalformed,
+  kNotFinite,   // nan, inf
+  kOverflow,    // beyond what a double holds ("1e999")
+  kOutOfRange,  // a double, but |value| > ReadLimits::kMaxAbsValue
+};
 
 inline bool is_separator(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 
@@ -53,7 +59,8 @@ inline bool parse_plain_decimal(const char* first, const char* end, double& valu
 }
 
 // Parses the number that starts at `first`; `*last_out` is where it stops (callers check that a
-// separator follows). Rejects NaN, infinities and |value| > ReadLimits::kMaxAbsValue.
+// separator follows). Rejects NaN, infinities and |value| > ReadLimits::kMaxAbsValue. An underflow
+// ("1e-400") is the nearest double, as strtod gives it.
 inline NumberStatus parse_number(const char* first, const char* end, double& value,
                                  const char** last_out) {
   if (parse_plain_decimal(first, end, value, last_out)) {
@@ -75,11 +82,11 @@ inline NumberStatus parse_number(const char* first, const char* end, double& val
     // Overflow or underflow; strtod tells them apart (an underflow to about 0 is harmless).
     char buffer[128];
     const std::size_t n = static_cast<std::size_t>(last - first);
-    if (n >= sizeof(buffer)) return NumberStatus::kOutOfRange;
+    if (n >= sizeof(buffer)) return NumberStatus::kOverflow;
     std::memcpy(buffer, first, n);
     buffer[n] = '\0';
     value = std::strtod(buffer, nullptr);
-    if (!std::isfinite(value)) return NumberStatus::kOutOfRange;
+    if (!std::isfinite(value)) return NumberStatus::kOverflow;
   }
   if (!std::isfinite(value)) return NumberStatus::kNotFinite;
   if (std::abs(value) > ReadLimits::kMaxAbsValue) return NumberStatus::kOutOfRange;
