@@ -1,4 +1,4 @@
-// mocarc_bench: figures for docs/benchmarks.md. Prints one JSON object per measure.
+// mocarc_bench: figures for docs/performance.md. Prints one JSON object per measure.
 //   mocarc_bench [CORPUS_DIR]   (default ../shared/corpus)
 // BVH parse MB/s (one core), FK frames/s (one core), reference encode and decode frames/s (one
 // core), and ingest frames/s of the whole folder with the default jobs.

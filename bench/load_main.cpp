@@ -1,4 +1,4 @@
-// mocarc_load: a load generator for `mocarc serve`, for docs/benchmarks.md.
+// mocarc_load: a load generator for `mocarc serve`, for docs/performance.md.
 //   mocarc_load [--url http://127.0.0.1:8080] [--connections N] [--duration S] [--warmup S]
 //               [--format json|bvh|csv|mixed] [--range-seconds S] [--pid PID] [--seed N] [--json]
 // N keep-alive connections, each on its own thread, ask for ranges of --range-seconds (one

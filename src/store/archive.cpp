@@ -271,9 +271,9 @@ Result<int> prepare_archive(const Connection& c, bool in_memory) {
   }
 
   if (*user_version == 0) {
-    // A new archive gets 1 kB pages: PGA blocks are blobs of 1 to 3 kB, which left about a
-    // fifth of each 4 kB page unused (docs/benchmarks.md, section 9e). It only takes effect
-    // before the file's first page is written, so existing archives keep theirs.
+    // A new archive gets small pages (kNewArchivePageSize): most rows are a few hundred bytes,
+    // which left a third of some b-trees unused with larger pages (docs/format.md). It only takes
+    // effect before the file's first page is written, so existing archives keep theirs.
     MOCARC_RETURN_IF_ERROR(exec(c, "PRAGMA page_size = " + std::to_string(kNewArchivePageSize),
                                 "setting the page size"));
   }
