@@ -1,5 +1,6 @@
-// mocarc ingest [--db FILE] [--collection NAME] [--units U] [--tolerance T | --target-distortion D]
-//               [--codec pga|reference] [--shared-models on|off] [--jobs N] [--replace] PATH...
+// mocarc ingest [--db FILE] [--collection NAME] [--units U] [--tolerance T] [--shell-distance S]
+//               [--target-distortion D] [--codec pga|reference] [--shared-models on|off]
+//               [--jobs N] [--replace] PATH...
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,7 @@ struct IngestArgs {
   std::string units;
   std::string tolerance;
   std::string distortion;
+  std::string shell_distance;
   std::string codec = "pga";
   std::string shared_models = "on";
   std::string asf;
@@ -49,7 +51,8 @@ int run_ingest(const IngestArgs& args, Io& io) {
   options.jobs = args.jobs;
   options.shared_models = args.shared_models == "on";
   if (!args.asf.empty()) options.asf = args.asf;
-  auto target = service::TargetSpec::parse_options(args.tolerance, args.distortion);
+  auto target =
+      service::TargetSpec::parse_options(args.tolerance, args.distortion, args.shell_distance);
   if (!target) return fail(io, target.error());
   options.target = *target;
   if (Status st = options.validate(); !st) return fail(io, st.error());
@@ -98,6 +101,8 @@ int run_ingest(const IngestArgs& args, Io& io) {
           f.outcome == service::IngestOutcome::kReplaced) {
         j["max_err"] = f.max_err;
         j["d"] = f.distortion;
+        j["shell_distance"] = f.shell_distance;
+        j["metric_max_err"] = f.metric_max_err;
       }
       files.push_back(std::move(j));
     }
@@ -146,12 +151,15 @@ CommandBody setup_ingest(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--units", args->units, "length unit of the files: cm, mm, m, in or cmu")
       ->check(CLI::IsMember({"cm", "mm", "m", "in", "cmu"}));
-  auto* tol =
-      sub->add_option("--tolerance", args->tolerance,
-                      "max global joint-position error on every frame, in source units or with "
-                      "a unit (1cm) when --units is given (default: 0.01 source units)");
-  sub->add_option("--target-distortion", args->distortion, "max distortion d per clip (percent)")
-      ->excludes(tol);
+  sub->add_option("--tolerance", args->tolerance,
+                  "max error on every frame, in source units or with a unit (1cm) when --units "
+                  "is given (default: 0.01 source units on joint positions, or 0.01cm on a 3cm "
+                  "shell when --units is given)");
+  sub->add_option("--shell-distance", args->shell_distance,
+                  "the tolerance's metric: ACL's shell at this distance, along each joint's "
+                  "axes (default 3cm when --units is given; 0: joint positions)");
+  sub->add_option("--target-distortion", args->distortion,
+                  "max distortion d per clip (percent; with --tolerance: both hold)");
   sub->add_option("--codec", args->codec, "codec")
       ->check(CLI::IsMember({"reference", "pga"}))
       ->capture_default_str();

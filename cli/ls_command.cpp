@@ -36,19 +36,21 @@ int run_ls(const LsArgs& args, Io& io) {
     return kExitOk;
   }
   char line[512];
-  std::snprintf(line, sizeof line, "%6s  %-12s %-40s %8s %6s %6s %12s %10s %9s %10s\n", "id",
-                "collection", "name", "frames", "fps", "joints", "raw_f32", "stored", "ratio",
-                "max_err");
+  // metric: what the tolerance held (joints or ACL's shell), metric_err the error reached on it.
+  std::snprintf(line, sizeof line, "%6s  %-12s %-40s %8s %6s %6s %12s %10s %9s %10s %-12s %10s\n",
+                "id", "collection", "name", "frames", "fps", "joints", "raw_f32", "stored", "ratio",
+                "max_err", "metric", "metric_err");
   io.out << line;
   for (const auto& c : clips) {
     const double ratio =
         c.stored_bytes > 0 ? static_cast<double>(c.raw_f32_bytes) / c.stored_bytes : 0.0;
-    std::snprintf(line, sizeof line,
-                  "%6lld  %-12s %-40s %8lld %6.1f %6d %12lld %10lld  1:%-6.1f %10.4g\n",
-                  static_cast<long long>(c.id), c.collection.c_str(), c.name.c_str(),
-                  static_cast<long long>(c.frames), fps_of(c), c.joints,
-                  static_cast<long long>(c.raw_f32_bytes), static_cast<long long>(c.stored_bytes),
-                  ratio, c.max_err);
+    std::snprintf(
+        line, sizeof line,
+        "%6lld  %-12s %-40s %8lld %6.1f %6d %12lld %10lld  1:%-6.1f %10.4g %-12s %10.4g\n",
+        static_cast<long long>(c.id), c.collection.c_str(), c.name.c_str(),
+        static_cast<long long>(c.frames), fps_of(c), c.joints,
+        static_cast<long long>(c.raw_f32_bytes), static_cast<long long>(c.stored_bytes), ratio,
+        c.max_err, service::metric_label(c).c_str(), c.metric_max_err);
     io.out << line;
   }
   return kExitOk;

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "command.h"
+#include "service/clip_json.h"
 #include "service/report_json.h"
 #include "service/storage_report.h"
 
@@ -57,6 +58,15 @@ std::string compact(double v, int decimals) {
 }
 
 std::string ratio_text(double ratio) { return "1:" + fixed(ratio, 1); }
+
+// "tolerance 0.01", "distortion 5", "distortion 5 + tolerance 0.1" (source units).
+std::string target_text(const std::string& kind, double value, double tolerance_cap) {
+  return kind + " " + number(value) +
+         (tolerance_cap > 0.0 ? " + tolerance " + number(tolerance_cap) : std::string());
+}
+std::string target_text(const store::ClipRecord& c) {
+  return target_text(c.error_target_kind, c.error_target, c.tolerance_cap);
+}
 
 // ---- The terminal table ----
 
@@ -106,11 +116,12 @@ void print_distribution(Table& t, const std::string& name, const store::Distribu
 }
 
 void print_clip_list(std::ostream& out, const std::vector<store::ClipRecord>& clips) {
-  Table t({"clip", "id", "frames", "stored", "ratio", "target", "max_err", "d", "target use"});
+  Table t({"clip", "id", "frames", "stored", "ratio", "target", "metric", "metric_err", "max_err",
+           "d", "target use"});
   for (const auto& c : clips) {
     t.add({label(c), integer(c.id), integer(c.frames), integer(c.stored_bytes),
-           ratio_text(ratio_of(c.raw_f32_bytes, c.stored_bytes)),
-           c.error_target_kind + " " + number(c.error_target), fixed(c.max_err, 4),
+           ratio_text(ratio_of(c.raw_f32_bytes, c.stored_bytes)), target_text(c),
+           service::metric_label(c), fixed(c.metric_max_err, 4), fixed(c.max_err, 4),
            fixed(c.distortion, 2), fixed(store::target_use(c), 3)});
   }
   t.print(out);
@@ -126,9 +137,19 @@ void print_clip_detail(std::ostream& out, const store::ClipDetail& d) {
       << ratio_text(ratio_of(c.raw_f32_bytes, c.stored_bytes)) << " (vs source "
       << ratio_text(ratio_of(c.source_bytes, c.stored_bytes)) << "), "
       << fixed(bytes_per_second(c.stored_bytes, duration_s), 0) << " bytes per second\n";
-  out << "  target " << c.error_target_kind << " " << number(c.error_target) << ": max_err "
-      << fixed(c.max_err, 4) << ", mean_err " << fixed(c.mean_err, 4) << ", d "
-      << fixed(c.distortion, 2) << " (target use " << fixed(store::target_use(c), 3) << ")\n";
+  // Each figure against its own target.
+  out << "  target " << target_text(c) << ":";
+  if (const std::string metric = service::metric_label(c); !metric.empty()) {
+    out << " error on " << metric << " " << fixed(c.metric_max_err, 4) << " (tolerance use "
+        << fixed(store::tolerance_use(c), 3) << "),";
+  }
+  if (c.error_target_kind == "distortion") {
+    out << " d " << fixed(c.distortion, 2) << " (target use " << fixed(store::distortion_use(c), 3)
+        << "),";
+  }
+  out << " max_err " << fixed(c.max_err, 4) << ", mean_err " << fixed(c.mean_err, 4);
+  if (c.error_target_kind != "distortion") out << ", d " << fixed(c.distortion, 2);
+  out << '\n';
   Table parts({"part", "blocks", "bytes", "share"});
   for (const auto& s : d.streams) {
     parts.add({s.stream, integer(s.blocks), integer(s.bytes), percent(s.bytes, c.stored_bytes)});
@@ -234,14 +255,17 @@ void print_text(const store::StorageReport& r, const std::string& db, std::ostre
 
   out << "\nerror targets:";
   for (const auto& t : r.errors.targets) {
-    out << (&t == &r.errors.targets.front() ? " " : ", ") << t.kind << " " << number(t.value)
+    out << (&t == &r.errors.targets.front() ? " " : ", ")
+        << target_text(t.kind, t.value, t.tolerance_cap)
+        << (t.shell_distance > 0.0 ? " on shell " + number(t.shell_distance) : std::string())
         << " (" << t.clips << " clips)";
   }
   out << '\n';
   Table errors({"achieved", "clips", "min", "median", "p90", "max"});
   print_distribution(errors, "d", r.errors.distortion, 2);
   print_distribution(errors, "max_err", r.errors.max_err, 4);
-  print_distribution(errors, "max_err / tolerance", r.errors.tolerance_use, 3);
+  print_distribution(errors, "error on own metric", r.errors.metric_max_err, 4);
+  print_distribution(errors, "that / tolerance", r.errors.tolerance_use, 3);
   print_distribution(errors, "d / target", r.errors.distortion_use, 3);
   errors.print(out);
 
@@ -326,6 +350,9 @@ void csv_clip(CsvWriter& csv, const std::string& section, std::size_t rank,
   csv.row(section, item, "ratio", ratio_of(c.raw_f32_bytes, c.stored_bytes));
   csv.row(section, item, "error_target_kind", c.error_target_kind);
   csv.row(section, item, "error_target", c.error_target);
+  csv.row(section, item, "tolerance_cap", c.tolerance_cap);
+  csv.row(section, item, "error_metric", service::metric_label(c));
+  csv.row(section, item, "metric_max_err", c.metric_max_err);
   csv.row(section, item, "max_err", c.max_err);
   csv.row(section, item, "d", c.distortion);
   csv.row(section, item, "target_use", store::target_use(c));
@@ -405,13 +432,18 @@ void print_csv(const store::StorageReport& r, std::ostream& out) {
   for (const auto& u : m.most_shared) csv_model(csv, "model", u);
 
   for (const auto& t : r.errors.targets) {
-    const std::string item = t.kind + " " + number(t.value);
+    const std::string item =
+        target_text(t.kind, t.value, t.tolerance_cap) +
+        (t.shell_distance > 0.0 ? " shell " + number(t.shell_distance) : std::string());
     csv.row("error_target", item, "kind", t.kind);
     csv.row("error_target", item, "value", t.value);
+    csv.row("error_target", item, "tolerance_cap", t.tolerance_cap);
+    csv.row("error_target", item, "shell_distance", t.shell_distance);
     csv.row("error_target", item, "clips", t.clips);
   }
   csv_distribution(csv, "d", r.errors.distortion);
   csv_distribution(csv, "max_err", r.errors.max_err);
+  csv_distribution(csv, "metric_max_err", r.errors.metric_max_err);
   csv_distribution(csv, "tolerance_use", r.errors.tolerance_use);
   csv_distribution(csv, "distortion_use", r.errors.distortion_use);
   for (std::size_t i = 0; i < r.top_clips.size(); ++i) {

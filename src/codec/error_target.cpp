@@ -31,11 +31,26 @@ Status ErrorTarget::validate() const {
     return make_error(ErrorCode::kUsage,
                       "distortion must be at most 100 (percent), got " + shortest(value));
   }
+  if (!std::isfinite(shell_distance) || shell_distance < 0.0) {
+    return make_error(ErrorCode::kUsage, "shell distance must be a finite number >= 0, got " +
+                                             shortest(shell_distance));
+  }
+  if (!std::isfinite(tolerance_cap) || tolerance_cap < 0.0 ||
+      (tolerance_cap > 0.0 && kind != ErrorTargetKind::kDistortion)) {
+    return make_error(ErrorCode::kUsage,
+                      "a tolerance beside a target distortion must be a finite number > 0, got " +
+                          shortest(tolerance_cap));
+  }
   return Status::success();
 }
 
 std::string ErrorTarget::describe() const {
-  return (kind == ErrorTargetKind::kTolerance ? "tolerance " : "d ") + shortest(value);
+  const auto tolerance = [&](double t) {
+    return "tolerance " + shortest(t) +
+           (shell_distance > 0.0 ? " shell " + shortest(shell_distance) : std::string());
+  };
+  if (kind == ErrorTargetKind::kTolerance) return tolerance(value);
+  return "d " + shortest(value) + (tolerance_cap > 0.0 ? " and " + tolerance(tolerance_cap) : "");
 }
 
 }  // namespace mocarc::codec

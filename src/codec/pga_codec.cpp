@@ -1055,7 +1055,8 @@ class Encoder {
   SegmentEncoding refined(SegmentEncoding e, const ErrorTarget& target) const;
 
  private:
-  Status prepare();
+  // `shell_distance`: the metric a tolerance holds (0: joint positions).
+  Status prepare(double shell_distance);
   void classify_slots(double threshold);
   Params params_for(PgaVariant variant, int k, bool residuals, const ErrorTarget& target,
                     double multiplier) const;
@@ -1088,9 +1089,7 @@ class Encoder {
     return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
   }
   double rms_spread() const { return source_.meter->rms_spread(); }
-  bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const {
-    return t.kind == ErrorTargetKind::kTolerance ? s.max_err <= t.value : s.d <= t.value;
-  }
+  bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const { return t.met_by(s); }
   // The largest multiplier (on a doubling/bisection grid) whose trial meets the target.
   std::optional<std::pair<double, Trial>> search(PgaVariant variant, int k, bool residuals,
                                                  const ErrorTarget& target) const;
@@ -1114,7 +1113,7 @@ class Encoder {
   double min_position_step_ = 0.0;
 };
 
-Status Encoder::prepare() {
+Status Encoder::prepare(double shell_distance) {
   const motion::Clip& clip = source_.clip;
   const motion::Skeleton& skeleton = source_.skeleton;
   const SkeletonLayout& l = source_.layout;
@@ -1130,7 +1129,7 @@ Status Encoder::prepare() {
   while (block < max_block && block * 1.5 < frames_per_block) block *= 2;
   base_.block_frames = block;
 
-  source_.meter.emplace(skeleton, clip);
+  source_.meter.emplace(skeleton, clip, shell_distance);
   const motion::ErrorMeter& meter = *source_.meter;
 
   source_.root_position.resize(F);
@@ -1180,7 +1179,7 @@ Status Encoder::prepare() {
       source_.coefficients.col(f) = t;
     }
   }
-  reach_ = rotation_reach(skeleton, clip);
+  reach_ = rotation_reach(skeleton, clip, shell_distance);
   // Which points each joint's rotation moves: every point whose chain passes below the joint.
   const int joints = skeleton.joint_count();
   std::vector<int> point_joint(meter.point_count());
@@ -1401,7 +1400,8 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
     if (source_.translations.rows() > 0)
       code_rows(kTranslations, cols(source_.translations), translation_steps, s.translations);
     if (failed) {
-      out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
+      out.stats.max_err = out.stats.metric_max_err = out.stats.d =
+          std::numeric_limits<double>::infinity();
       return out;
     }
     assembler.base(s, n, decoded, first);
@@ -1433,7 +1433,8 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
       }
       code_rows(kResiduals, residual, residual_steps, s.residuals, choose);
       if (failed || (choice && choice->missed)) {
-        out.stats.max_err = out.stats.d = std::numeric_limits<double>::infinity();
+        out.stats.max_err = out.stats.metric_max_err = out.stats.d =
+            std::numeric_limits<double>::infinity();
         return out;
       }
       assembler.add_residuals(s, n, decoded, first);
@@ -1643,16 +1644,20 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
 
 Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
   MOCARC_RETURN_IF_ERROR(clip_target.validate());
-  MOCARC_RETURN_IF_ERROR(prepare());
+  // The shell matters only where a tolerance holds on every frame.
+  const double shell = clip_target.frame_tolerance() > 0.0 ? clip_target.shell_distance : 0.0;
+  MOCARC_RETURN_IF_ERROR(prepare(shell));
   ErrorTarget target = clip_target;
   if (target.kind == ErrorTargetKind::kDistortion && rms_spread() > 0 && reference_spread > 0)
     target.value *= reference_spread / rms_spread();
   // The bound's steps: for a distortion target, for the tolerance of an error as large as d
   // allows on average (the rate search scales them).
-  const double tolerance = target.kind == ErrorTargetKind::kTolerance
-                               ? target.value
-                               : std::max(target.value / 100.0 * rms_spread(), 1e-9);
-  tolerance_steps_ = tolerance_steps(source_.skeleton, source_.clip, tolerance);
+  // With both targets, from the smaller tolerance.
+  double tolerance = target.kind == ErrorTargetKind::kTolerance
+                         ? target.value
+                         : std::max(target.value / 100.0 * rms_spread(), 1e-9);
+  if (target.tolerance_cap > 0.0) tolerance = std::min(tolerance, target.tolerance_cap);
+  tolerance_steps_ = tolerance_steps(source_.skeleton, source_.clip, tolerance, shell);
   // Per joint, the bound's rotation step in tangent form: a rotation vector quantised with
   // step s per component errs by at most sqrt(3) s / 2, as an Euler triple of step s / sqrt(3).
   // A joint whose rotation moves no measured point keeps a fixed step (not scaled).
@@ -1675,7 +1680,7 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
                             ? rotation_step_[j] * to_rad * std::sqrt(3.0)
                             : kFreeRotationStepDeg * to_rad;
   }
-  if (!std::isfinite(min_position_step_)) min_position_step_ = target.value;
+  if (!std::isfinite(min_position_step_)) min_position_step_ = tolerance;
   classify_slots(0.01 * tolerance);
   // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
   // the model alone at each k, and with residuals where the model alone falls short.
@@ -2248,7 +2253,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
       out.variant = std::to_string(out.segments.size()) + " segments, " + out.variant;
   }
   out.header = write_header(header);
-  out.achieved = motion::measure_error(skeleton, clip, decoded);
+  out.achieved = motion::measure_error(
+      skeleton, clip, decoded, target.frame_tolerance() > 0.0 ? target.shell_distance : 0.0);
   return out;
 }
 

@@ -301,12 +301,15 @@ Status check_clip(const motion::Skeleton& skeleton, const motion::Clip& clip) {
   return Status::success();
 }
 
-// What a trial's measured stats must meet: max_err <= limit, or d <= limit.
+// What a trial's measured stats must meet: the metric's max error <= limit, or d <= limit, and
+// then the metric's max error <= cap when a cap is set.
 struct Goal {
   bool on_max_err = true;
   double limit = 0.0;
+  double cap = 0.0;
   bool met(const motion::ErrorStats& s) const {
-    return on_max_err ? s.max_err <= limit : s.d <= limit;
+    if (on_max_err) return s.metric_max_err <= limit;
+    return s.d <= limit && (cap <= 0.0 || s.metric_max_err <= cap);
   }
 };
 
@@ -349,9 +352,8 @@ struct Plan {
   Goal goal;
 };
 
-Plan plan_for(const motion::Skeleton& skeleton, const motion::Clip& clip,
-              const ErrorTarget& target) {
-  if (target.kind == ErrorTargetKind::kTolerance) return {target.value, {true, target.value}};
+Plan plan_for_distortion(const motion::Skeleton& skeleton, const motion::Clip& clip,
+                         const ErrorTarget& target) {
   const Spread spread = measure_spread(skeleton, clip);
   const double samples = static_cast<double>(clip.frame_count) * skeleton.point_count();
   // Below this RMS spread (relative to the pose's size) the motion is rounding noise: a clip
@@ -369,6 +371,22 @@ Plan plan_for(const motion::Skeleton& skeleton, const motion::Clip& clip,
   return {tolerance, {true, tolerance}};
 }
 
+Plan plan_for(const motion::Skeleton& skeleton, const motion::Clip& clip,
+              const ErrorTarget& target) {
+  if (target.kind == ErrorTargetKind::kTolerance) return {target.value, {true, target.value}};
+  Plan plan = plan_for_distortion(skeleton, clip, target);
+  if (target.tolerance_cap > 0.0) {
+    // Both: the bound's steps start from the smaller tolerance; the search meets both.
+    plan.tolerance = std::min(plan.tolerance, target.tolerance_cap);
+    if (plan.goal.on_max_err) {
+      plan.goal.limit = std::min(plan.goal.limit, target.tolerance_cap);
+    } else {
+      plan.goal.cap = target.tolerance_cap;
+    }
+  }
+  return plan;
+}
+
 struct Trial {
   bool quantized = false;       // false: some value is beyond the quantizer's range at these steps
   std::size_t bad_channel = 0;  // the channel that was, when !quantized
@@ -380,8 +398,14 @@ struct Trial {
 class RateSearch {
  public:
   RateSearch(const motion::Skeleton& skeleton, const motion::Clip& clip,
-             const std::vector<double>& rows, const ChannelSteps& base, const Goal& goal)
-      : skeleton_(skeleton), clip_(clip), rows_(rows), base_(base), goal_(goal) {}
+             const std::vector<double>& rows, const ChannelSteps& base, const Goal& goal,
+             double shell_distance)
+      : skeleton_(skeleton),
+        clip_(clip),
+        rows_(rows),
+        base_(base),
+        goal_(goal),
+        shell_distance_(shell_distance) {}
 
   Trial run(double multiplier) const {
     Trial trial;
@@ -410,7 +434,7 @@ class RateSearch {
     trial.quantized = true;
     const motion::Clip clip =
         motion::clip_from_rows(skeleton_, clip_.frame_time_s, decoded, clip_.frame_count);
-    trial.stats = motion::measure_error(skeleton_, clip_, clip);
+    trial.stats = motion::measure_error(skeleton_, clip_, clip, shell_distance_);
     return trial;
   }
 
@@ -459,6 +483,7 @@ class RateSearch {
   const std::vector<double>& rows_;
   const ChannelSteps& base_;
   Goal goal_;
+  double shell_distance_ = 0.0;
 };
 
 Header make_header(const Trial& trial, const motion::Clip& clip, std::size_t channels,
@@ -511,15 +536,15 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
   }
 
   const Plan plan = plan_for(skeleton, clip, target);
-  const ChannelSteps base = tolerance_steps(skeleton, clip, plan.tolerance);
-  const RateSearch search(skeleton, clip, rows, base, plan.goal);
+  const ChannelSteps base = tolerance_steps(skeleton, clip, plan.tolerance, target.shell_distance);
+  const RateSearch search(skeleton, clip, rows, base, plan.goal, target.shell_distance);
   std::optional<std::pair<double, Trial>> found = search.best();
   if (!found) {
     const Trial bound = search.run(1.0);
     const std::string why =
         bound.quantized
             ? "steps 2^-" + std::to_string(kMaxHalvings) + " of the bound still give max_err " +
-                  std::to_string(search.run(std::ldexp(1.0, -kMaxHalvings)).stats.max_err)
+                  std::to_string(search.run(std::ldexp(1.0, -kMaxHalvings)).stats.metric_max_err)
             : "channel " + channel_label(skeleton, bound.bad_channel) +
                   " would need a step too fine for its values";
     return make_error(ErrorCode::kToleranceMissed,
@@ -552,7 +577,7 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
     Result<motion::Clip> decoded =
         decode(skeleton, ByteView(out.header), refs, clip.frame_count, 0, clip.frame_count);
     if (!decoded) return decoded.error();
-    out.achieved = motion::measure_error(skeleton, clip, *decoded);
+    out.achieved = motion::measure_error(skeleton, clip, *decoded, target.shell_distance);
     if (plan.goal.met(out.achieved)) return out;
     const double multiplier = found->first / 2.0;
     Trial smaller = search.run(multiplier);

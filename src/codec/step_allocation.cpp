@@ -42,9 +42,8 @@ int position_channel_count(const motion::Skeleton& skeleton, int joint) {
   return n;
 }
 
-}  // namespace
-
-std::vector<double> rotation_reach(const motion::Skeleton& skeleton, const motion::Clip& clip) {
+// reach(a) on joint and End Site positions (rotation_reach without a shell).
+std::vector<double> joint_reach(const motion::Skeleton& skeleton, const motion::Clip& clip) {
   const int joints = skeleton.joint_count();
   const std::vector<Point> points = measured_points(skeleton);
   std::vector<double> reach(joints, 0.0);
@@ -74,10 +73,23 @@ std::vector<double> rotation_reach(const motion::Skeleton& skeleton, const motio
   return reach;
 }
 
+}  // namespace
+
+std::vector<double> rotation_reach(const motion::Skeleton& skeleton, const motion::Clip& clip,
+                                   double shell_distance) {
+  std::vector<double> reach = joint_reach(skeleton, clip);
+  if (shell_distance > 0.0) {
+    for (double& r : reach) r += shell_distance;
+  }
+  return reach;
+}
+
 ChannelSteps tolerance_steps(const motion::Skeleton& skeleton, const motion::Clip& clip,
-                             double tolerance) {
+                             double tolerance, double shell_distance) {
   const int joints = skeleton.joint_count();
-  const std::vector<double> reach = rotation_reach(skeleton, clip);
+  const std::vector<double> reach = rotation_reach(skeleton, clip, shell_distance);
+  // On the shell metric a joint's rotation moves its own (shell) points too.
+  const bool shell = shell_distance > 0.0;
   const std::vector<Point> points = measured_points(skeleton);
 
   // Terms of the bound: a joint's rotation (when it moves something) and its translation.
@@ -92,11 +104,12 @@ ChannelSteps tolerance_steps(const motion::Skeleton& skeleton, const motion::Cli
     int terms = 0;
     for (int a = p.joint; a >= 0; a = skeleton.joints[a].parent) {
       terms += translation_term[a] ? 1 : 0;
-      if (rotation_term[a] && (a != p.joint || p.end_site)) ++terms;
+      if (rotation_term[a] && (shell || a != p.joint || p.end_site)) ++terms;
     }
     for (int a = p.joint; a >= 0; a = skeleton.joints[a].parent) {
       translation_chain[a] = std::max(translation_chain[a], terms);
-      if (a != p.joint || p.end_site) rotation_chain[a] = std::max(rotation_chain[a], terms);
+      if (shell || a != p.joint || p.end_site)
+        rotation_chain[a] = std::max(rotation_chain[a], terms);
     }
   }
 

@@ -32,12 +32,15 @@ inline constexpr double kFreeRotationStepDeg = 1.0;
 
 // reach(a) per joint: the largest distance, over every frame of `clip`, from joint a to any point
 // (joint or End Site) that a's rotation moves. For a clip without frames, the summed bone lengths
-// of the rest pose (also a bound).
-std::vector<double> rotation_reach(const motion::Skeleton& skeleton, const motion::Clip& clip);
+// of the rest pose (also a bound). With a shell distance s > 0 the measured points are the shell
+// points (motion/shell.h), s further out, and a joint's rotation moves its own: reach(a) + s.
+std::vector<double> rotation_reach(const motion::Skeleton& skeleton, const motion::Clip& clip,
+                                   double shell_distance = 0.0);
 
 // Steps that keep every point of every frame within `tolerance` (source units) of the original
-// when every channel value errs by at most half its step.
+// when every channel value errs by at most half its step (on the shell metric when
+// `shell_distance` > 0).
 ChannelSteps tolerance_steps(const motion::Skeleton& skeleton, const motion::Clip& clip,
-                             double tolerance);
+                             double tolerance, double shell_distance = 0.0);
 
 }  // namespace mocarc::codec

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "motion/shell.h"
+
 namespace mocarc::motion {
 
 namespace {
@@ -15,6 +17,7 @@ constexpr double kBoundMargin = 1e-9;
 
 ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, const Clip& decoded)
     : original_(original),
+      shell_(original.shell_distance()),
       decoded_(decoded),
       joints_(skeleton.joint_count()),
       points_(original.point_count()) {
@@ -63,7 +66,7 @@ ErrorProbe::ErrorProbe(const Skeleton& skeleton, const ErrorMeter& original, con
         subtree_points_[a].push_back(s);
         in_subtree_[a][s] = true;
       }
-      reach_[a] = std::max(reach_[a], cum[d] - cum[a] + tip);
+      reach_[a] = std::max(reach_[a], cum[d] - cum[a] + tip + shell_);
     }
   }
   global_rotation_.resize(frames * joints_);
@@ -120,18 +123,24 @@ double ErrorProbe::subtree_frame(int joint, std::size_t f, const Eigen::Quaterni
       rotation_[d] = parent_rotation * r;
       position_[d] = parent_position + parent_rotation * t;
     }
-    const double e = std::sqrt((original_.position(f, d) - position_[d]).squaredNorm());
+    const double e = point_error(f, d, position_[d], rotation_[d]);
     point_error_[d] = e;
     worst = std::max(worst, e);
     if (const int s = end_site_point_[d]; s >= 0) {
       const Eigen::Vector3d end = position_[d] + rotation_[d] * end_site_offset_[d];
-      const double es = std::sqrt((original_.position(f, s) - end).squaredNorm());
+      const double es = point_error(f, s, end, rotation_[d]);
       point_error_[s] = es;
       worst = std::max(worst, es);
     }
     if (worst > stop_above) return worst;
   }
   return worst;
+}
+
+double ErrorProbe::point_error(std::size_t f, int p, const Eigen::Vector3d& position,
+                               const Eigen::Quaterniond& rotation) const {
+  if (shell_ > 0.0) return shell_error(original_.shell_points(f, p), position, rotation, shell_);
+  return std::sqrt((original_.position(f, p) - position).squaredNorm());
 }
 
 double ErrorProbe::subtree_error(int joint, std::size_t f) const {

@@ -1,6 +1,8 @@
 // The max_err of a decoded clip when the local rotations of one joint change, computed over that
 // joint's subtree only: what lets an encoder raise each joint's quantisation step on its own
-// while every frame stays within a tolerance (codec/pga_codec.cpp, docs/codec.md).
+// while every frame stays within a tolerance (codec/pga_codec.cpp, docs/codec.md). A point's
+// error is on the meter's metric: its position, or with a shell distance its shell points
+// (motion/shell.h), as the meter's metric_max_err.
 #pragma once
 
 #include <Eigen/Core>
@@ -74,7 +76,12 @@ class ErrorProbe {
   // Stores the scratch arrays of subtree_frame(joint, f, ...) as frame f's state.
   void store_frame(int joint, std::size_t f);
 
+  // Point p's error on frame f at `position` turned by `rotation`, on the meter's metric.
+  double point_error(std::size_t f, int p, const Eigen::Vector3d& position,
+                     const Eigen::Quaterniond& rotation) const;
+
   const ErrorMeter& original_;
+  double shell_ = 0.0;
   Clip decoded_;
   int joints_ = 0;
   int points_ = 0;
@@ -87,7 +94,8 @@ class ErrorProbe {
   std::vector<std::vector<int>> subtree_points_;  // per joint: the points those move
   std::vector<std::vector<bool>> in_subtree_;     // per joint, per point
   // Per joint: an upper bound on the distance from the joint to any point below it on any
-  // frame (bone lengths summed along each chain, with the longest decoded translations).
+  // frame (bone lengths summed along each chain, with the longest decoded translations, plus
+  // the shell distance).
   std::vector<double> reach_;
   std::vector<Eigen::Quaterniond> global_rotation_;  // frame-major, per joint
   std::vector<Eigen::Vector3d> global_position_;     // frame-major, per joint

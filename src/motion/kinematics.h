@@ -28,6 +28,16 @@ class ForwardKinematics {
   // All frames, frame-major (frame_count x point_count).
   std::vector<Eigen::Vector3d> all_positions(const Clip& clip) const;
 
+  // After positions(): the global rotation of point p's frame (an End Site turns with its joint).
+  const Eigen::Quaterniond& point_rotation(int p) const {
+    return global_rotation_[p < joint_count() ? p : end_site_joint_[p - joint_count()]];
+  }
+  int joint_count() const { return static_cast<int>(parent_.size()); }
+  // The joint a point belongs to: itself, or the joint of an End Site.
+  int point_joint(int p) const {
+    return p < joint_count() ? p : end_site_joint_[p - joint_count()];
+  }
+
  private:
   std::vector<int> parent_;
   std::vector<Eigen::Vector3d> offset_;

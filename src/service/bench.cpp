@@ -70,7 +70,8 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
       summary.clips.push_back(std::move(c));
       continue;
     }
-    const motion::ErrorStats stats = motion::measure_error(motion->skeleton, clip, *decoded);
+    const motion::ErrorStats stats =
+        motion::measure_error(motion->skeleton, clip, *decoded, target->shell_distance);
     c.variant = encoded->variant;
     c.frames = static_cast<std::int64_t>(clip.frame_count);
     c.fps = clip.frame_time_s > 0 ? 1.0 / clip.frame_time_s : 0.0;
@@ -79,6 +80,12 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
     c.d = stats.d;
     c.max_err = stats.max_err;
     c.mean_err = stats.mean_err;
+    c.shell_distance = target->shell_distance;
+    c.metric_max_err = stats.metric_max_err;
+    if (const auto cm = centimetres_per_unit(options.units)) {
+      c.shell_distance_cm = c.shell_distance * *cm;
+      c.metric_max_err_cm = c.metric_max_err * *cm;
+    }
     const double frames = std::max<double>(1.0, static_cast<double>(c.frames));
     c.encode_us_per_frame = 1e6 * e_s / frames;
     c.decode_us_per_frame = 1e6 * d_s / frames;
@@ -90,6 +97,10 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
     t.stored_bytes += c.stored_bytes;
     t.d = std::max(t.d, c.d);
     t.max_err = std::max(t.max_err, c.max_err);
+    t.metric_max_err = std::max(t.metric_max_err, c.metric_max_err);
+    t.metric_max_err_cm = std::max(t.metric_max_err_cm, c.metric_max_err_cm);
+    t.shell_distance = std::max(t.shell_distance, c.shell_distance);
+    t.shell_distance_cm = std::max(t.shell_distance_cm, c.shell_distance_cm);
     t.mean_err += c.mean_err * c.frames;
     summary.clips.push_back(std::move(c));
   }

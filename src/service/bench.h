@@ -26,6 +26,10 @@ struct BenchClip {
   std::int64_t raw_f32_bytes = 0;
   std::int64_t stored_bytes = 0;  // header + blocks (the skeleton and row metadata excluded)
   double ratio = 0.0, d = 0.0, max_err = 0.0, mean_err = 0.0;
+  // The metric the tolerance held (shell distance in source units, 0: joint positions) and the
+  // largest error on it; in centimetres too where the units are known (else negative).
+  double shell_distance = 0.0, metric_max_err = 0.0;
+  double shell_distance_cm = -1.0, metric_max_err_cm = -1.0;
   double encode_us_per_frame = 0.0, decode_us_per_frame = 0.0;
   std::string error;  // set when the file failed
 };

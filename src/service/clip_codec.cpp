@@ -14,6 +14,7 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
   // and that must not carry an extracted file past the bound the archive promises.
   codec::ErrorTarget aim = target;
   if (aim.kind == codec::ErrorTargetKind::kTolerance) aim.value *= 1.0 - 1e-3;
+  aim.tolerance_cap *= 1.0 - 1e-3;
   auto encoded = codec.encode(skeleton, clip, aim, context);
   if (!encoded) return encoded.error();
   const auto refs = codec::block_refs(*encoded);
@@ -24,12 +25,20 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
     return make_error(ErrorCode::kToleranceMissed,
                       "the encoder's output does not decode: " + decoded.error().message);
   }
-  const motion::ErrorStats stats = motion::measure_error(skeleton, clip, *decoded);
-  char text[160];
-  if (target.kind == codec::ErrorTargetKind::kTolerance && !(stats.max_err <= target.value)) {
-    std::snprintf(text, sizeof text,
-                  "encoder missed the tolerance: max_err %.6g > %.6g at frame %zu", stats.max_err,
-                  target.value, stats.worst_frame);
+  const motion::ErrorStats stats =
+      motion::measure_error(skeleton, clip, *decoded, target.shell_distance);
+  char text[200];
+  if (const double t = target.frame_tolerance(); t > 0.0 && !(stats.metric_max_err <= t)) {
+    if (target.shell_distance > 0.0) {
+      std::snprintf(text, sizeof text,
+                    "encoder missed the tolerance: shell error %.6g > %.6g at frame %zu (shell "
+                    "distance %.6g)",
+                    stats.metric_max_err, t, stats.metric_worst_frame, target.shell_distance);
+    } else {
+      std::snprintf(text, sizeof text,
+                    "encoder missed the tolerance: max_err %.6g > %.6g at frame %zu", stats.max_err,
+                    t, stats.worst_frame);
+    }
     return make_error(ErrorCode::kToleranceMissed, text);
   }
   if (target.kind == codec::ErrorTargetKind::kDistortion && !(stats.d <= target.value)) {

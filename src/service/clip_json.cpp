@@ -1,6 +1,9 @@
 #include "service/clip_json.h"
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
+
+#include "service/units.h"
 
 namespace mocarc::service {
 
@@ -28,10 +31,26 @@ nlohmann::json clip_json(const store::ClipRecord& c) {
           {"units", c.units},
           {"error_target_kind", c.error_target_kind},
           {"error_target", c.error_target},
+          {"tolerance_cap", c.tolerance_cap},
+          {"error_metric", metric_label(c)},
+          {"shell_distance", c.shell_distance},
+          {"metric_max_err", c.metric_max_err},
           {"max_err", c.max_err},
           {"mean_err", c.mean_err},
           {"d", c.distortion},
           {"source_path", c.source_path}};
+}
+
+std::string metric_label(const store::ClipRecord& c) {
+  if (c.error_target_kind != "tolerance" && !(c.tolerance_cap > 0.0)) return "";
+  if (!(c.shell_distance > 0.0)) return "joints";
+  char text[64];
+  if (const auto cm = centimetres_per_unit(c.units)) {
+    std::snprintf(text, sizeof text, "shell %.4gcm", c.shell_distance * *cm);
+  } else {
+    std::snprintf(text, sizeof text, "shell %.4g", c.shell_distance);
+  }
+  return text;
 }
 
 nlohmann::json clip_detail_json(const store::ClipRecord& c,

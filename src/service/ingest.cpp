@@ -116,6 +116,9 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   r.max_err = encoded->achieved.max_err;
   r.mean_err = encoded->achieved.mean_err;
   r.distortion = encoded->achieved.d;
+  r.shell_distance = target->shell_distance;
+  r.tolerance_cap = target->tolerance_cap;
+  r.metric_max_err = encoded->achieved.metric_max_err;
   clip.skeleton = std::move(motion->skeleton);
   clip.header = std::move(encoded->header);
   for (codec::EncodedBlock& b : encoded->blocks) {
@@ -133,6 +136,8 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   out.result.raw_f32_bytes = r.raw_f32_bytes;
   out.result.max_err = r.max_err;
   out.result.distortion = r.distortion;
+  out.result.shell_distance = r.shell_distance;
+  out.result.metric_max_err = r.metric_max_err;
   out.clip = std::move(clip);
   return out;
 }

@@ -40,6 +40,8 @@ struct IngestFileResult {
   std::int64_t stored_bytes = 0;
   double max_err = 0.0;
   double distortion = 0.0;
+  double shell_distance = 0.0;  // the tolerance's metric (0: joint positions)
+  double metric_max_err = 0.0;  // the error reached on it
 };
 
 struct IngestSummary {

@@ -30,12 +30,16 @@ nlohmann::json ranked_clip_json(const store::ClipRecord& c) {
   j["ratio"] = ratio_of(c.raw_f32_bytes, c.stored_bytes);
   j["ratio_vs_source"] = ratio_of(c.source_bytes, c.stored_bytes);
   j["target_use"] = store::target_use(c);
+  j["tolerance_use"] = store::tolerance_use(c);
+  j["distortion_use"] = store::distortion_use(c);
   return j;
 }
 
 nlohmann::json clip_usage_json(const store::ClipDetail& d) {
   nlohmann::json j = clip_detail_json(d.record, {});  // segments: the fuller list below
   j["target_use"] = store::target_use(d.record);
+  j["tolerance_use"] = store::tolerance_use(d.record);
+  j["distortion_use"] = store::distortion_use(d.record);
   j["header_bytes"] = d.header_bytes;
   j["metadata_bytes"] = d.metadata_bytes;
   j["shared_bytes"] = d.shared_bytes;
@@ -84,7 +88,11 @@ void add_collection_figures(const store::StorageReport& r, nlohmann::json& j) {
   for (const auto& u : m.most_shared) most_shared.push_back(model_json(u));
   nlohmann::json targets = nlohmann::json::array();
   for (const auto& t : r.errors.targets) {
-    targets.push_back({{"kind", t.kind}, {"value", t.value}, {"clips", t.clips}});
+    targets.push_back({{"kind", t.kind},
+                       {"value", t.value},
+                       {"tolerance_cap", t.tolerance_cap},
+                       {"shell_distance", t.shell_distance},
+                       {"clips", t.clips}});
   }
   nlohmann::json btrees = nlohmann::json::array();
   for (const auto& b : r.sqlite.btrees) {
@@ -113,6 +121,7 @@ void add_collection_figures(const store::StorageReport& r, nlohmann::json& j) {
   j["errors"] = {{"targets", std::move(targets)},
                  {"d", distribution_json(r.errors.distortion)},
                  {"max_err", distribution_json(r.errors.max_err)},
+                 {"metric_max_err", distribution_json(r.errors.metric_max_err)},
                  {"tolerance_use", distribution_json(r.errors.tolerance_use)},
                  {"distortion_use", distribution_json(r.errors.distortion_use)}};
   j["sqlite"] = {{"page_size", r.sqlite.page_size},

@@ -119,7 +119,8 @@ std::string record_columns() {
          "c.distortion, c.stored_bytes, c.ingested_at, length(s.definition), c.codec_variant, "
          "(SELECT COALESCE(SUM(length(m.payload) * (" +
          rank + " + 1) / " + users + " - length(m.payload) * " + rank + " / " + users +
-         "), 0) FROM models m WHERE m.id IN (SELECT model_id FROM segments WHERE clip_id = c.id))";
+         "), 0) FROM models m WHERE m.id IN (SELECT model_id FROM segments WHERE clip_id = c.id)), "
+         "c.shell_distance, c.tolerance_cap, c.metric_max_err";
 }
 
 // For one clip: its rank among the skeleton's sharers by two index lookups.
@@ -169,10 +170,13 @@ ClipRecord read_record(const Statement& q) {
   r.mean_err = q.column_double(18);
   r.distortion = q.column_double(19);
   r.stored_bytes = q.column_int64(20) +
-                   share_of(q.column_int64(22), q.column_int64(25), q.column_int64(26)) +
+                   share_of(q.column_int64(22), q.column_int64(28), q.column_int64(29)) +
                    q.column_int64(24);
   r.ingested_at = q.column_text(21);
   r.codec_variant = q.column_text(23);
+  r.shell_distance = q.column_double(25);
+  r.tolerance_cap = q.column_double(26);
+  r.metric_max_err = q.column_double(27);
   return r;
 }
 
@@ -718,9 +722,10 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         " source_hash, source_bytes, frames, frame_time_s, channels, raw_f32_bytes, units,"
         " codec, error_target_kind, error_target, max_err, mean_err, distortion, header,"
         " header_format_version, header_checksum, metadata_bytes, stored_bytes, codec_variant,"
-        " ingested_at)"
+        " shell_distance, tolerance_cap, metric_max_err, ingested_at)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
-        " ?18, ?19, ?20, ?21, ?22, ?23, ?24, strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+        " ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27,"
+        " strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
         doing);
     if (!insert) return insert.error();
     insert->bind(1, collection_id)
@@ -746,7 +751,10 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         .bind(21, to_sql_bits(checksum64(clip.header)))
         .bind(22, std::int64_t{0})
         .bind(23, payload_bytes)
-        .bind(24, r.codec_variant);
+        .bind(24, r.codec_variant)
+        .bind(25, r.shell_distance)
+        .bind(26, r.tolerance_cap)
+        .bind(27, r.metric_max_err);
     MOCARC_RETURN_IF_ERROR(insert->run());
     clip_id = sqlite3_last_insert_rowid(db_);
   }

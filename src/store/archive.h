@@ -41,11 +41,16 @@ struct ClipRecord {
   std::string codec_variant;      // what the codec chose ("k=3 -2 levels"), "" if it has none
   std::string error_target_kind;  // "tolerance" or "distortion"
   double error_target = 0.0;
-  double max_err = 0.0;
+  double max_err = 0.0;  // joint and End Site positions
   double mean_err = 0.0;
   double distortion = 0.0;
   std::int64_t stored_bytes = 0;  // header + blocks + this row's share of metadata
   std::string ingested_at;
+  // The metric the tolerance held: ACL's shell at this distance (source units), 0 for joint
+  // positions; a tolerance beside a target distortion (0: none); the error reached on the metric.
+  double shell_distance = 0.0;
+  double tolerance_cap = 0.0;
+  double metric_max_err = 0.0;
 };
 
 struct NewBlock {
@@ -198,6 +203,8 @@ struct Distribution {
 struct ErrorTargetUsage {
   std::string kind;  // "tolerance" or "distortion"
   double value = 0.0;
+  double shell_distance = 0.0;  // the tolerance's metric (ClipRecord::shell_distance)
+  double tolerance_cap = 0.0;   // a tolerance beside a distortion (0: none)
   std::int64_t clips = 0;
 };
 
@@ -205,14 +212,21 @@ struct ErrorSummary {
   std::vector<ErrorTargetUsage> targets;  // by kind, then value
   Distribution distortion;                // achieved d
   Distribution max_err;                   // source units (mixed when clips' units differ)
-  // target_use() of the clips with each kind of target.
+  Distribution metric_max_err;            // on each clip's own metric, source units
+  // tolerance_use() of the clips held to a tolerance (alone or beside a distortion), and
+  // d / target of those with a target distortion.
   Distribution tolerance_use;
   Distribution distortion_use;
 };
 
-// How much of its error target a clip uses: max_err / tolerance, or d / target distortion
-// (1 = exactly at the target); 0 when the target is not positive.
+// How much of its error target a clip uses: metric_max_err / tolerance, or d / target
+// distortion (1 = exactly at the target), the larger share when it has both; 0 when the target
+// is not positive.
 double target_use(const ClipRecord& record);
+// metric_max_err / the tolerance every frame meets (0 when there is none).
+double tolerance_use(const ClipRecord& record);
+// d / the target distortion (0 when there is none).
+double distortion_use(const ClipRecord& record);
 
 struct SegmentUsage {
   std::int64_t segment_id = 0;

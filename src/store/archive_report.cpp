@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "store/archive.h"
@@ -95,8 +96,8 @@ std::string model_usage_query(std::string_view where) {
 Status read_totals(const Connection& c, const std::vector<ClipRecord>& records,
                    StorageReport& report) {
   std::map<std::int64_t, SkeletonUsage> by_skeleton;
-  std::map<std::pair<std::string, double>, std::int64_t> targets;
-  std::vector<double> distortion, max_err, tolerance_use, distortion_use;
+  std::map<std::tuple<std::string, double, double, double>, std::int64_t> targets;
+  std::vector<double> distortion, max_err, metric_max_err, tolerance_uses, distortion_uses;
   for (const ClipRecord& r : records) {
     report.clips += 1;
     report.frames += r.frames;
@@ -130,12 +131,14 @@ Status read_totals(const Connection& c, const std::vector<ClipRecord>& records,
     s.frames += r.frames;
     s.raw_f32_bytes += r.raw_f32_bytes;
     s.stored_bytes += r.stored_bytes;
-    targets[{r.error_target_kind, r.error_target}] += 1;
+    targets[{r.error_target_kind, r.error_target, r.shell_distance, r.tolerance_cap}] += 1;
     distortion.push_back(r.distortion);
     max_err.push_back(r.max_err);
+    metric_max_err.push_back(r.metric_max_err);
     if (r.error_target > 0.0) {
-      (r.error_target_kind == "distortion" ? distortion_use : tolerance_use)
-          .push_back(target_use(r));
+      if (r.error_target_kind == "distortion") distortion_uses.push_back(distortion_use(r));
+      if (r.error_target_kind == "tolerance" || r.tolerance_cap > 0.0)
+        tolerance_uses.push_back(tolerance_use(r));
     }
   }
   std::sort(report.variants.begin(), report.variants.end(),
@@ -147,12 +150,14 @@ Status read_totals(const Connection& c, const std::vector<ClipRecord>& records,
       }));
   for (auto& [id, usage] : by_skeleton) report.skeleton_usage.push_back(std::move(usage));
   for (const auto& [target, clips] : targets) {
-    report.errors.targets.push_back({target.first, target.second, clips});
+    const auto& [kind, value, shell, cap] = target;
+    report.errors.targets.push_back({kind, value, shell, cap, clips});
   }
   report.errors.distortion = distribution_of(std::move(distortion));
   report.errors.max_err = distribution_of(std::move(max_err));
-  report.errors.tolerance_use = distribution_of(std::move(tolerance_use));
-  report.errors.distortion_use = distribution_of(std::move(distortion_use));
+  report.errors.metric_max_err = distribution_of(std::move(metric_max_err));
+  report.errors.tolerance_use = distribution_of(std::move(tolerance_uses));
+  report.errors.distortion_use = distribution_of(std::move(distortion_uses));
   return Status::success();
 }
 
@@ -381,11 +386,21 @@ Status read_sqlite_usage(const Connection& c, SqliteUsage& usage) {
 
 }  // namespace
 
+double tolerance_use(const ClipRecord& record) {
+  const double tolerance =
+      record.error_target_kind == "tolerance" ? record.error_target : record.tolerance_cap;
+  return tolerance > 0.0 ? record.metric_max_err / tolerance : 0.0;
+}
+
+double distortion_use(const ClipRecord& record) {
+  return record.error_target_kind == "distortion" && record.error_target > 0.0
+             ? record.distortion / record.error_target
+             : 0.0;
+}
+
 double target_use(const ClipRecord& record) {
   if (!(record.error_target > 0.0)) return 0.0;
-  const double achieved =
-      record.error_target_kind == "distortion" ? record.distortion : record.max_err;
-  return achieved / record.error_target;
+  return std::max(tolerance_use(record), distortion_use(record));
 }
 
 Result<StorageReport> Archive::report(const ReportOptions& options) {

@@ -49,5 +49,38 @@ TEST(ErrorTarget, DescribesItselfShortly) {
   EXPECT_STREQ(distortion(1).kind_name(), "distortion");
 }
 
+TEST(ErrorTarget, AShellAndAToleranceBesideADistortion) {
+  ErrorTarget shell = tolerance(0.5);
+  shell.shell_distance = 3;
+  EXPECT_TRUE(shell.validate().ok());
+  EXPECT_EQ(shell.describe(), "tolerance 0.5 shell 3");
+  EXPECT_EQ(shell.frame_tolerance(), 0.5);
+  ErrorTarget both = distortion(5);
+  both.tolerance_cap = 0.5;
+  both.shell_distance = 3;
+  EXPECT_TRUE(both.validate().ok());
+  EXPECT_EQ(both.describe(), "d 5 and tolerance 0.5 shell 3");
+  EXPECT_EQ(both.frame_tolerance(), 0.5);
+  EXPECT_EQ(distortion(5).frame_tolerance(), 0.0);
+  // Each part is checked on its own.
+  motion::ErrorStats s;
+  s.d = 4;
+  s.metric_max_err = 0.4;
+  EXPECT_TRUE(both.met_by(s));
+  s.metric_max_err = 0.6;
+  EXPECT_FALSE(both.met_by(s));
+  EXPECT_TRUE(distortion(5).met_by(s));
+  s.metric_max_err = 0.4;
+  s.d = 6;
+  EXPECT_FALSE(both.met_by(s));
+  EXPECT_TRUE(shell.met_by(s));
+  // A negative shell, or a cap on a tolerance, is a usage error.
+  shell.shell_distance = -1;
+  EXPECT_EQ(shell.validate().error().code, ErrorCode::kUsage);
+  ErrorTarget capped_tolerance = tolerance(1);
+  capped_tolerance.tolerance_cap = 0.5;
+  EXPECT_EQ(capped_tolerance.validate().error().code, ErrorCode::kUsage);
+}
+
 }  // namespace
 }  // namespace mocarc::codec

@@ -37,6 +37,63 @@ TEST(PgaCodec, MeetsToleranceOnEveryFrame) {
   }
 }
 
+// ACL's shell metric (3 cm: 0.53 CMU units, 3 Bandai centimetres): every frame's shell points
+// within the tolerance, which the joint bound alone does not give.
+TEST(PgaCodec, MeetsAShellToleranceOnEveryFrame) {
+  const PgaCodec codec;
+  struct Case {
+    const char* file;
+    double tolerance, shell;
+  };
+  for (const auto& [file, t, shell] : {Case{"02_01.bvh", 0.177, 3.0 * 0.45 / 2.54},
+                                       Case{"dataset-1_walk_normal_002.bvh", 1.0, 3.0}}) {
+    const io::MotionFile m = test::load_data_bvh(file);
+    ErrorTarget target{ErrorTargetKind::kTolerance, t};
+    target.shell_distance = shell;
+    auto e = codec.encode(m.skeleton, m.clip, target);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    const motion::Clip decoded = decode_all(codec, m, *e);
+    const auto stats = motion::measure_error(m.skeleton, m.clip, decoded, shell);
+    EXPECT_LE(stats.metric_max_err, t) << file;
+    EXPECT_GT(stats.metric_max_err, 0.5 * t) << file;  // the search uses the budget
+    EXPECT_EQ(stats.metric_max_err, e->achieved.metric_max_err) << file;
+    EXPECT_EQ(e->achieved.shell_distance, shell) << file;
+    for (std::size_t f = 0; f < m.clip.frame_count; f += 5) {
+      const auto frame =
+          motion::measure_error(m.skeleton, m.clip.slice(f, 1), decoded.slice(f, 1), shell);
+      ASSERT_LE(frame.metric_max_err, t) << file << " frame " << f;
+    }
+    // The joint bound at the same tolerance leaves the shell points further off.
+    auto joints = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, t});
+    ASSERT_TRUE(joints.ok());
+    EXPECT_GT(motion::measure_error(m.skeleton, m.clip, decode_all(codec, m, *joints), shell)
+                  .metric_max_err,
+              t)
+        << file;
+  }
+}
+
+// A distortion target and a tolerance together: d per clip and the bound on every frame.
+TEST(PgaCodec, MeetsADistortionTargetAndAToleranceTogether) {
+  const PgaCodec codec;
+  const io::MotionFile m = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
+  const ErrorTarget alone{ErrorTargetKind::kDistortion, 5.0};
+  auto free = codec.encode(m.skeleton, m.clip, alone);
+  ASSERT_TRUE(free.ok()) << free.error().message;
+  const double loose = free->achieved.max_err;
+  ErrorTarget both = alone;
+  both.tolerance_cap = 0.4 * loose;
+  both.shell_distance = 3.0;
+  auto capped = codec.encode(m.skeleton, m.clip, both);
+  ASSERT_TRUE(capped.ok()) << capped.error().message;
+  const auto stats = motion::measure_error(m.skeleton, m.clip, decode_all(codec, m, *capped), 3.0);
+  EXPECT_LE(stats.d, 5.0);
+  EXPECT_LE(stats.metric_max_err, both.tolerance_cap);
+  EXPECT_TRUE(both.met_by(stats));
+  EXPECT_FALSE(
+      both.met_by(motion::measure_error(m.skeleton, m.clip, decode_all(codec, m, *free), 3.0)));
+}
+
 TEST(PgaCodec, MeetsDistortionTargetAndBeatsTheReferenceThere) {
   const PgaCodec pga;
   const auto reference = make_codec("reference");

@@ -186,6 +186,28 @@ TEST_F(ReferenceOn0201, MeetsEveryToleranceOnEveryFrame) {
   }
 }
 
+TEST_F(ReferenceOn0201, MeetsAShellToleranceAndBothTargets) {
+  const ReferenceCodec codec;
+  const std::size_t frames = file().clip.frame_count;
+  const double shell = 3.0 * 0.45 / 2.54;  // 3 cm in CMU units
+  ErrorTarget on_shell = tolerance(0.1);
+  on_shell.shell_distance = shell;
+  ErrorTarget both = distortion(5.0);
+  both.tolerance_cap = 0.1;
+  both.shell_distance = shell;
+  for (const ErrorTarget& target : {on_shell, both}) {
+    Result<EncodedClip> e = codec.encode(file().skeleton, file().clip, target);
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    Result<motion::Clip> d = decode_all(codec, file().skeleton, *e, frames);
+    ASSERT_TRUE(d.ok()) << d.error().message;
+    const motion::ErrorStats stats = motion::measure_error(file().skeleton, file().clip, *d, shell);
+    EXPECT_LE(stats.metric_max_err, 0.1) << target.describe();
+    EXPECT_GT(stats.metric_max_err, 0.1 / 4) << target.describe();
+    EXPECT_EQ(stats.metric_max_err, e->achieved.metric_max_err) << target.describe();
+    EXPECT_LE(stats.d, 5.0);
+  }
+}
+
 TEST_F(ReferenceOn0201, MeetsDistortionTargets) {
   const ReferenceCodec codec;
   const std::size_t frames = file().clip.frame_count;

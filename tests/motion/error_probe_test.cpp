@@ -37,21 +37,26 @@ Clip with_rotations(Clip clip, int joint, const std::vector<Eigen::Quaterniond>&
   return clip;
 }
 
-TEST(ErrorProbe, StartsAtTheMetersMaxError) {
+// Every test runs on joint positions (shell distance 0) and on ACL's shell metric (3 units), where
+// the probe must agree with the meter's metric_max_err as it does with max_err.
+class ErrorProbeOnMetric : public ::testing::TestWithParam<double> {};
+INSTANTIATE_TEST_SUITE_P(JointsAndShell, ErrorProbeOnMetric, ::testing::Values(0.0, 3.0));
+
+TEST_P(ErrorProbeOnMetric, StartsAtTheMetersMaxError) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 40, 20.0);
   std::mt19937 rng(1);
   const Clip decoded = with_rotations(original, 1, jittered(original, 1, 0.01, rng));
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   const ErrorProbe probe(s, meter, decoded);
   EXPECT_GT(probe.max_err(), 0.0);
-  EXPECT_EQ(probe.max_err(), meter.measure(decoded).max_err);
+  EXPECT_EQ(probe.max_err(), meter.measure(decoded).metric_max_err);
 }
 
-TEST(ErrorProbe, WithinAgreesWithMeasuringTheChangedClip) {
+TEST_P(ErrorProbeOnMetric, WithinAgreesWithMeasuringTheChangedClip) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 40, 20.0);
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   std::mt19937 rng(2);
   ErrorProbe probe(s, meter, original);
   Clip current = original;
@@ -62,7 +67,7 @@ TEST(ErrorProbe, WithinAgreesWithMeasuringTheChangedClip) {
       const std::vector<Eigen::Quaterniond> changed =
           jittered(current, joint, 0.002 * (round + 1), rng);
       const Clip candidate = with_rotations(current, joint, changed);
-      const double truth = meter.measure(candidate).max_err;
+      const double truth = meter.measure(candidate).metric_max_err;
       EXPECT_TRUE(probe.within(joint, changed, truth)) << joint;
       EXPECT_FALSE(probe.within(joint, changed, truth * (1 - 1e-9))) << joint;
       probe.set(joint, changed);
@@ -72,16 +77,16 @@ TEST(ErrorProbe, WithinAgreesWithMeasuringTheChangedClip) {
   }
 }
 
-TEST(ErrorProbe, AChangeBelowAJointLeavesTheOtherPointsAlone) {
+TEST_P(ErrorProbeOnMetric, AChangeBelowAJointLeavesTheOtherPointsAlone) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 10, 10.0);
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   const ErrorProbe probe(s, meter, original);
   std::mt19937 rng(3);
   // The arm (joint 3) moves only itself and the hand: a change there is measured, and the
   // probe's copy of the decoded clip is not changed by asking.
   const std::vector<Eigen::Quaterniond> changed = jittered(original, 3, 0.05, rng);
-  const double truth = meter.measure(with_rotations(original, 3, changed)).max_err;
+  const double truth = meter.measure(with_rotations(original, 3, changed)).metric_max_err;
   EXPECT_GT(truth, 0.0);
   EXPECT_FALSE(probe.within(3, changed, truth / 2));
   EXPECT_EQ(probe.max_err(), 0.0);
@@ -90,14 +95,15 @@ TEST(ErrorProbe, AChangeBelowAJointLeavesTheOtherPointsAlone) {
 }
 
 // The largest error of frame f of `decoded`, as the meter measures that frame alone.
-double frame_truth(const Skeleton& s, const Clip& original, const Clip& decoded, std::size_t f) {
-  return ErrorMeter(s, original.slice(f, 1)).measure(decoded.slice(f, 1)).max_err;
+double frame_truth(const Skeleton& s, const Clip& original, const Clip& decoded, std::size_t f,
+                   double shell) {
+  return ErrorMeter(s, original.slice(f, 1), shell).measure(decoded.slice(f, 1)).metric_max_err;
 }
 
-TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
+TEST_P(ErrorProbeOnMetric, FrameSettersAgreeWithMeasuringTheChangedFrame) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 12, 20.0);
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   std::mt19937 rng(4);
   Clip current = with_rotations(original, 1, jittered(original, 1, 0.003, rng));
   ErrorProbe probe(s, meter, current);
@@ -106,7 +112,7 @@ TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
       const Eigen::Quaterniond changed = jittered(current, joint, 0.004, rng)[f];
       Clip candidate = current;
       candidate.frame_rotations(f)[joint] = changed;
-      const double truth = frame_truth(s, original, candidate, f);
+      const double truth = frame_truth(s, original, candidate, f, GetParam());
       EXPECT_EQ(probe.frame_error(joint, f, changed), truth) << f << " " << joint;
       EXPECT_TRUE(probe.frame_within(joint, f, changed, truth)) << f << " " << joint;
       EXPECT_FALSE(probe.frame_within(joint, f, changed, truth * (1 - 1e-9))) << f << " " << joint;
@@ -116,7 +122,7 @@ TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
       // maximum over frames is not lowered by one frame's change).
       EXPECT_EQ(probe.frame_error(joint, f, changed), truth) << f << " " << joint;
       EXPECT_EQ(probe.decoded().frame_rotations(f)[joint].coeffs(), changed.coeffs());
-      EXPECT_GE(probe.max_err(), meter.measure(current).max_err) << f << " " << joint;
+      EXPECT_GE(probe.max_err(), meter.measure(current).metric_max_err) << f << " " << joint;
     }
   }
   // Setting several joints of one frame at once.
@@ -125,7 +131,7 @@ TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
   for (int j : joints) rotations.push_back(jittered(current, j, 0.01, rng)[7]);
   for (std::size_t i = 0; i < joints.size(); ++i)
     current.frame_rotations(7)[joints[i]] = rotations[i];
-  const double truth7 = frame_truth(s, original, current, 7);
+  const double truth7 = frame_truth(s, original, current, 7, GetParam());
   EXPECT_EQ(probe.set_frame_rotations(7, joints, rotations), truth7);
   EXPECT_EQ(probe.frame_error(0, 7, current.frame_rotations(7)[0]), truth7);
   // A frame whose points outside the changed joint's subtree miss the limit is not within.
@@ -139,10 +145,10 @@ TEST(ErrorProbe, FrameSettersAgreeWithMeasuringTheChangedFrame) {
 
 // The root's translation moves every point of its frame: the translation setters agree with the
 // meter too, and refuse a joint that is not a translated root.
-TEST(ErrorProbe, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {
+TEST_P(ErrorProbeOnMetric, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 12, 20.0);
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   std::mt19937 rng(6);
   std::normal_distribution<double> noise(0.0, 0.05);
   Clip current = with_rotations(original, 2, jittered(original, 2, 0.003, rng));
@@ -154,14 +160,14 @@ TEST(ErrorProbe, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {
           current.frame_translations(f)[0] + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
       Clip candidate = current;
       candidate.frame_translations(f)[0] = moved;
-      const double truth = frame_truth(s, original, candidate, f);
+      const double truth = frame_truth(s, original, candidate, f, GetParam());
       EXPECT_EQ(probe.frame_error_with_translation(0, f, moved), truth) << f;
       EXPECT_EQ(probe.set_frame_translation(0, f, moved), truth) << f;
       current = candidate;
       EXPECT_EQ(probe.decoded().frame_translations(f)[0], moved);
       // The rotation setters see the new translation.
       EXPECT_EQ(probe.frame_error(1, f, current.frame_rotations(f)[1]), truth) << f;
-      EXPECT_GE(probe.max_err(), meter.measure(current).max_err) << f;
+      EXPECT_GE(probe.max_err(), meter.measure(current).metric_max_err) << f;
     }
   }
   // The hand has a translation but a parent; joint 1 has none; frame 12 does not exist.
@@ -172,10 +178,10 @@ TEST(ErrorProbe, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {
   EXPECT_EQ(probe.decoded().frame_translations(0)[0], current.frame_translations(0)[0]);
 }
 
-TEST(ErrorProbe, TooFewRotationsOrABadJointAreNotWithin) {
+TEST_P(ErrorProbeOnMetric, TooFewRotationsOrABadJointAreNotWithin) {
   const Skeleton s = testing::small_skeleton();
   const Clip original = swinging_clip(s, 10, 10.0);
-  const ErrorMeter meter(s, original);
+  const ErrorMeter meter(s, original, GetParam());
   const ErrorProbe probe(s, meter, original);
   const std::vector<Eigen::Quaterniond> short_list(5, Eigen::Quaterniond::Identity());
   EXPECT_FALSE(probe.within(1, short_list, 1e9));

@@ -53,6 +53,7 @@ NewClip clip_of(const std::string& collection, const std::string& name, const Sk
   r.error_target_kind = "tolerance";
   r.error_target = 0.5;
   r.max_err = 0.25;
+  r.metric_max_err = 0.25;
   r.mean_err = 0.1;
   r.distortion = 2.0;
   clip.skeleton = skeleton;
@@ -112,13 +113,13 @@ class ArchiveReport : public ::testing::Test {
     const Skeleton small = chain_skeleton(4), large = chain_skeleton(9, 2.0);
     NewClip a = clip_of("cmu", "walk", large, 40);
     NewClip b = clip_of("cmu", "run", large, 25);
-    b.record.max_err = 0.45;  // 0.9 of its tolerance
+    b.record.max_err = b.record.metric_max_err = 0.45;  // 0.9 of its tolerance
     NewClip c = clip_of("bandai", "dash", small, 60);
     c.record.error_target_kind = "distortion";
     c.record.error_target = 5.0;
     c.record.distortion = 4.9;  // 0.98 of its target: the worst
     NewClip d = clip_of("xia", "angry", small, 12);
-    d.record.max_err = 0.05;
+    d.record.max_err = d.record.metric_max_err = 0.05;
     for (const NewClip* clip : {&a, &b, &c, &d}) inserted_.push_back(*clip);
     for (const NewClip& clip : inserted_) ids_.push_back(insert_or_die(*archive_, clip));
   }
@@ -311,6 +312,9 @@ TEST_F(ArchiveReport, MetadataIsTheRecordBytesOfEachClipsRows) {
     NewClip c = clip_of(i % 2 ? "cmu" : "bandai",
                         "clip_" + std::string(i % 7, 'x') + std::to_string(i), s, 20 + i % 50);
     c.record.max_err = 0.001 * i;  // reals with and without a fractional part
+    c.record.shell_distance = i % 5 ? 0.0 : 3.0 * 0.45 / 2.54;
+    c.record.metric_max_err = 0.002 * i;
+    c.record.tolerance_cap = i % 6 ? 0.0 : 0.25;
     c.record.error_target = i % 3 ? 0.5 : 1.0;
     if (i % 4 == 0) {
       c.models = {walk};

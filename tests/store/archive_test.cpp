@@ -55,6 +55,8 @@ NewClip make_clip(const std::string& collection, const std::string& name, const 
   r.error_target_kind = "tolerance";
   r.error_target = 0.01;
   r.max_err = 0.009;
+  r.shell_distance = 3.0;
+  r.metric_max_err = 0.0095;
   r.mean_err = 0.004;
   r.distortion = 1.5;
   clip.skeleton = skeleton;
@@ -343,6 +345,9 @@ TEST_P(ArchiveClips, InsertThenFindReturnsTheRecord) {
   EXPECT_EQ(r.error_target_kind, "tolerance");
   EXPECT_DOUBLE_EQ(r.error_target, 0.01);
   EXPECT_DOUBLE_EQ(r.max_err, 0.009);
+  EXPECT_DOUBLE_EQ(r.shell_distance, 3.0);
+  EXPECT_DOUBLE_EQ(r.metric_max_err, 0.0095);
+  EXPECT_DOUBLE_EQ(r.tolerance_cap, 0.0);
   EXPECT_DOUBLE_EQ(r.mean_err, 0.004);
   EXPECT_DOUBLE_EQ(r.distortion, 1.5);
   EXPECT_EQ(r.ingested_at.size(), 20u) << r.ingested_at;
@@ -960,6 +965,45 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
       1);
 }
 
+// The columns schema version 5 adds (schema/005_error_metric.sql): an archive made by this build
+// and then rid of them is as an older build left it.
+constexpr const char* kDropErrorMetricColumns =
+    "ALTER TABLE clips DROP COLUMN shell_distance; ALTER TABLE clips DROP COLUMN tolerance_cap;"
+    " ALTER TABLE clips DROP COLUMN metric_max_err";
+
+// A clip of schema version 4 was held to joint positions: version 5 records that metric, the
+// error reached on it (its max_err), and measures the longer row.
+TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
+  test::TempDir dir;
+  const std::string path = (dir / "v4.db").string();
+  std::int64_t id = 0;
+  {
+    auto archive = Archive::open(path);
+    ASSERT_TRUE(archive.ok()) << archive.error().message;
+    NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
+    clip.record.max_err = 0.0071;
+    id = insert_or_die(**archive, clip);
+  }
+  {
+    RawDb raw(path);
+    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    raw.exec(kDropErrorMetricColumns);
+  }
+  {
+    auto archive = Archive::open(path);
+    ASSERT_TRUE(archive.ok()) << archive.error().message;
+    auto record = (*archive)->resolve_clip(std::to_string(id));
+    ASSERT_TRUE(record.ok()) << record.error().message;
+    EXPECT_EQ(record->shell_distance, 0.0);
+    EXPECT_EQ(record->tolerance_cap, 0.0);
+    EXPECT_EQ(record->metric_max_err, 0.0071);
+  }
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
+  EXPECT_EQ(raw.integer("SELECT metadata_bytes FROM clips"),
+            raw.integer("SELECT metadata_bytes FROM clip_metadata_bytes"));
+}
+
 // An archive of schema version 3 held estimated metadata_bytes: version 4 shortens the default
 // variant's name and measures them, and each clip's stored_bytes moves by the same amount.
 TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
@@ -984,6 +1028,7 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
         " stored_bytes = stored_bytes + 999 - " +
         std::to_string(measured));
     raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    raw.exec(kDropErrorMetricColumns);
   }
   {
     auto archive = Archive::open(path);
