@@ -28,8 +28,12 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
-# Debian builds cpp-httplib as a library; its pkg-config flags match how that library was built.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The HTTP server: Boost.Beast on Boost.Asio (header-only), OpenSSL for TLS and token digests,
+# zlib and brotli for compressed answers.
+find_package(Boost 1.74 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(ZLIB REQUIRED)
+pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
 
 # One library per module; links point one way:
 # cli -> server -> service -> {store, codec, io} -> {motion, math} -> core.
@@ -67,7 +71,14 @@ target_sources(mocarc_store PRIVATE ${schema_cpp})
 
 mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nlohmann_json
               Threads::Threads)
-mocarc_module(server DEPS mocarc_service PRIVATE_DEPS PkgConfig::HTTPLIB)
+mocarc_module(server DEPS mocarc_service PRIVATE_DEPS Boost::headers OpenSSL::SSL OpenSSL::Crypto
+              ZLIB::ZLIB PkgConfig::BROTLI)
+# Full debug information for Beast's templates takes minutes to build; line tables are enough
+# for backtraces.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/server/http_session.cpp
+                            ${PROJECT_SOURCE_DIR}/src/server/server.cpp
+                            ${PROJECT_SOURCE_DIR}/tests/support/http_client.cpp
+                            PROPERTIES COMPILE_OPTIONS -g1)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER cli_sources EXCLUDE REGEX "main\\.cpp$")
@@ -79,10 +90,6 @@ target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
-# The HTTP load generator for `mocarc serve` (docs/benchmarks.md).
-add_executable(mocarc_load ${PROJECT_SOURCE_DIR}/bench/load_main.cpp)
-target_link_libraries(mocarc_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
-                      Threads::Threads)
 
 if(MOCARC_BUILD_TESTS)
   enable_testing()
@@ -106,7 +113,8 @@ if(MOCARC_BUILD_TESTS)
       gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
-  if(TARGET server_tests)  # the tests talk to the server with httplib's client
-    target_link_libraries(server_tests PRIVATE PkgConfig::HTTPLIB)
-  endif()
+  # The tests' HTTP client (tests/support/http_client.h) speaks plain HTTP and TLS and
+  # decodes gzip and br.
+  target_link_libraries(mocarc_test_support PRIVATE Boost::headers OpenSSL::SSL OpenSSL::Crypto
+                        ZLIB::ZLIB PkgConfig::BROTLI)
 endif()

@@ -1,4 +1,4 @@
-// mocarc extract [--db FILE] CLIP [--frames A:B] [--format bvh|csv|json] [-o OUT]
+// mocarc extract [--db FILE] CLIP [--frames A:B] [--format bvh|csv|json|npy] [-o OUT]
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -69,7 +69,7 @@ CommandBody setup_extract(CLI::App& app) {
   sub->add_option("CLIP", args->clip, "clip name or id")->required();
   sub->add_option("--frames", args->frames,
                   "A:B, 0-based, A inclusive, B exclusive (either may be empty)");
-  sub->add_option("--format", args->format, "bvh, csv or json")->capture_default_str();
+  sub->add_option("--format", args->format, "bvh, csv, json or npy")->capture_default_str();
   sub->add_option("-o,--output", args->output, "output file (default: standard output)");
   return [args](Io& io) { return run_extract(*args, io); };
 }

@@ -1,10 +1,13 @@
-// mocarc serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--threads N] [--head-cache-mb M]
-//              [--frame-cache-mb M]
+// mocarc serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--threads N] [--workers N]
+//              [--head-cache-mb M] [--frame-cache-mb M] [limits] [--access-log FILE]
+//              [--tokens FILE | --no-auth] [--open-metrics] [--tls-cert FILE --tls-key FILE]
+// Flags and their defaults: docs/usage.md.
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "command.h"
@@ -19,17 +22,30 @@ struct ServeArgs {
   server::ServerOptions options;
   std::size_t head_cache_mb = 64;
   std::size_t frame_cache_mb = 256;
+  double header_timeout_s = 10;
+  double idle_timeout_s = 30;
+  double write_timeout_s = 30;
+  double drain_timeout_s = 10;
+  std::size_t max_body_mb = 256;
+  bool no_access_log = false;
 };
+
+std::chrono::milliseconds from_seconds(double s) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(s * 1000.0 + 0.5));
+}
 
 // SIGINT and SIGTERM are blocked in every thread and taken by one waiting thread, which stops
 // the server: no work happens in a signal handler, and the mask is restored afterwards.
 class SignalStop {
  public:
-  explicit SignalStop(server::Server& server) {
+  // Blocked before the server starts any thread, so that every thread inherits the mask.
+  SignalStop() {
     sigemptyset(&signals_);
     sigaddset(&signals_, SIGINT);
     sigaddset(&signals_, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &signals_, &previous_);
+  }
+  void stop_on_signal(server::Server& server) {
     waiter_ = std::thread([this, &server] {
       int signal = 0;
       sigwait(&signals_, &signal);
@@ -38,8 +54,10 @@ class SignalStop {
   }
   ~SignalStop() {
     done_ = true;
-    pthread_kill(waiter_.native_handle(), SIGTERM);  // wakes sigwait if no signal came
-    waiter_.join();
+    if (waiter_.joinable()) {
+      pthread_kill(waiter_.native_handle(), SIGTERM);  // wakes sigwait if no signal came
+      waiter_.join();
+    }
     // A signal that arrived while blocked stays pending; drop it rather than die of it.
     timespec none{0, 0};
     while (sigtimedwait(&signals_, nullptr, &none) > 0) {
@@ -68,17 +86,24 @@ int run_serve(ServeArgs& args, Io& io) {
   args.options.db_path = resolve_db_path(args.db);
   args.options.head_cache_bytes = args.head_cache_mb << 20;
   args.options.tile_cache_bytes = args.frame_cache_mb << 20;
-  std::unique_ptr<server::Server> server;
+  server::ServerLimits& limits = args.options.limits;
+  limits.header_timeout = from_seconds(args.header_timeout_s);
+  limits.idle_timeout = from_seconds(args.idle_timeout_s);
+  limits.write_timeout = from_seconds(args.write_timeout_s);
+  limits.drain_timeout = from_seconds(args.drain_timeout_s);
+  limits.max_body_bytes = args.max_body_mb << 20;
+  if (args.no_access_log) args.options.access_log.clear();
+  std::unique_ptr<server::Server> server;  // outlives the signal waiter, which may stop it
+  SignalStop signals;
   {
     auto bound = server::Server::bind(args.options);
     if (!bound) return fail(io, bound.error());
     server = std::move(*bound);
   }
   {
-    // Blocked before run() starts the worker threads, so that they inherit the mask.
-    SignalStop stop_on_signal(*server);
+    signals.stop_on_signal(*server);
     io.out << "mocarc: serving " << args.options.db_path << " on " << server->url() << " with "
-           << server->threads() << " worker threads" << std::endl;
+           << server->threads() << " I/O threads" << std::endl;
     server->run();
   }
   io.err << "mocarc: server stopped\n";
@@ -96,7 +121,11 @@ CommandBody setup_serve(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 65535));
   sub->add_option("--threads", args->options.threads,
-                  "worker threads, each serving one connection at a time (0: one per core)")
+                  "I/O threads, which hold every connection (0: one per core)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  sub->add_option("--workers", args->options.workers,
+                  "threads answering requests: queries, decoding, export (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
   sub->add_option("--head-cache-mb", args->head_cache_mb,
@@ -107,6 +136,55 @@ CommandBody setup_serve(CLI::App& app) {
                   "memory for cached decoded blocks, in MiB (0: decode every range)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  server::ServerLimits& limits = args->options.limits;
+  sub->add_option("--max-header-bytes", limits.max_header_bytes,
+                  "request line and headers, together; past it, 431")
+      ->capture_default_str()
+      ->check(CLI::Range(256, 1 << 24));
+  sub->add_option("--header-timeout", args->header_timeout_s,
+                  "seconds from a request's first byte to the end of its headers")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 3600.0));
+  sub->add_option("--idle-timeout", args->idle_timeout_s,
+                  "seconds a keep-alive connection may wait for its next request")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 86400.0));
+  sub->add_option("--write-timeout", args->write_timeout_s,
+                  "seconds one write to a client may take")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 3600.0));
+  sub->add_option("--max-connections", limits.max_connections,
+                  "connections open at once; past it, 503")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 20));
+  sub->add_option("--max-body-mb", args->max_body_mb, "largest upload, in MiB; past it, 413")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1 << 16));
+  sub->add_option("--max-range-values", limits.max_range_values,
+                  "most values (frames x channels) in one range; past it, 413")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40));
+  sub->add_option("--stream-above-values", args->options.stream_above_values,
+                  "ranges of more values are sent chunked, as they are written")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 40));
+  sub->add_option("--drain-timeout", args->drain_timeout_s,
+                  "seconds SIGTERM waits for requests in flight")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+  args->options.access_log = "-";
+  sub->add_option("--access-log", args->options.access_log,
+                  "a line per request appended to FILE ('-': standard error)")
+      ->capture_default_str();
+  sub->add_flag("--no-access-log", args->no_access_log, "write no access log");
+  sub->add_option("--tokens", args->options.tokens_path,
+                  "access tokens: lines of 'TOKEN read|write NAME'");
+  sub->add_flag("--no-auth", args->options.no_auth,
+                "serve a non-loopback address without tokens, on purpose");
+  sub->add_flag("--open-metrics", args->options.open_metrics, "serve /metrics without a token");
+  sub->add_option("--tls-cert", args->options.tls_cert_path,
+                  "serve HTTPS with this PEM certificate chain");
+  sub->add_option("--tls-key", args->options.tls_key_path, "the certificate's PEM private key");
   return [args](Io& io) { return run_serve(*args, io); };
 }
 

@@ -4,7 +4,8 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libsqlite3-dev libeigen3-dev libzstd-dev libxxhash-dev libcli11-dev libgtest-dev
-  nlohmann-json3-dev libcpp-httplib-dev
+  nlohmann-json3-dev libboost-dev libssl-dev zlib1g-dev libbrotli-dev
+  python3-numpy wrk
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -10,10 +10,12 @@
 #include <optional>
 
 #include "core/hash.h"
+#include "server/clip_writer.h"
 #include "service/clip_codec.h"
 #include "service/clip_filter.h"
 #include "service/clip_json.h"
 #include "service/export.h"
+#include "service/npy_export.h"
 #include "service/report_json.h"
 #include "service/storage_report.h"
 #include "service/version.h"
@@ -193,6 +195,8 @@ std::string content_type_of(service::ExportFormat format) {
       return "text/plain; charset=utf-8";
     case service::ExportFormat::kCsv:
       return "text/csv; charset=utf-8";
+    case service::ExportFormat::kNpy:
+      return "application/octet-stream";
     case service::ExportFormat::kJson:
       break;
   }
@@ -216,8 +220,30 @@ std::size_t estimated_bytes(service::ExportFormat format, const motion::Skeleton
     case service::ExportFormat::kJson:
       per_frame = 19 * (channels + 3 * points);
       break;
+    case service::ExportFormat::kNpy:
+      per_frame = 4 * std::max(channels, 3 * points);
+      break;
   }
   return static_cast<std::size_t>(frames) * per_frame + 64 * skeleton.joints.size() + 1024;
+}
+
+// Names for a response header: comma-separated, with bytes outside printable ASCII, ',' and '%'
+// written %XX (names come from files).
+std::string header_list(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& name : names) {
+    if (!out.empty()) out += ',';
+    for (unsigned char ch : name) {
+      if (ch > 0x20 && ch < 0x7f && ch != ',' && ch != '%') {
+        out += static_cast<char>(ch);
+      } else {
+        char escaped[4];
+        std::snprintf(escaped, sizeof escaped, "%%%02X", ch);
+        out += escaped;
+      }
+    }
+  }
+  return out;
 }
 
 // Appends what is written to a string, which then becomes the body without another copy (as
@@ -272,7 +298,21 @@ ApiResponse Api::handle(const ApiRequest& request) {
   ApiResponse response;
   try {
     const std::size_t n = segments.size();
-    if (n == 1 && segments[0] == "health") {
+    if (request.method == "PUT" && writer_ && n >= 4 && segments[0] == "collections" &&
+        segments[2] == "clips" && !segments[1].empty()) {
+      response = writer_->put(segments[1], join(3, n), request);
+    } else if (request.method == "DELETE" && writer_ && n >= 2 && segments[0] == "clips" &&
+               segments[n - 1] != "frames" && !join(1, n).empty()) {
+      response = writer_->remove(join(1, n), request.params);
+    } else if (request.method != "GET" && request.method != "HEAD") {
+      const bool clip_path = n >= 2 && segments[0] == "clips" && segments[n - 1] != "frames";
+      response = error_response(405, std::string(request.method) + " is not served on " +
+                                         std::string(path) +
+                                         (writer_ && clip_path ? " (it takes GET, HEAD, DELETE)"
+                                                               : " (it takes GET and HEAD)"));
+      response.headers.emplace_back("Allow",
+                                    writer_ && clip_path ? "GET, HEAD, DELETE" : "GET, HEAD");
+    } else if (n == 1 && segments[0] == "health") {
       response = health();
     } else if (n == 1 && segments[0] == "metrics") {
       response = metrics();
@@ -448,11 +488,24 @@ Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip
 
 ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request) {
   auto response = [&]() -> ApiResponse {
-    if (auto bad = check_params(request.params, {"from", "to", "format"})) return *bad;
+    if (auto bad = check_params(request.params, {"from", "to", "format", "values"})) return *bad;
     std::string format_name = param(request.params, "format");
     if (format_name.empty()) format_name = "bvh";  // as extract
     auto format = service::parse_export_format(format_name);
     if (!format) return from_error(format.error());
+    // JSON carries channels and positions both; npy one or the other; BVH and CSV channels.
+    const std::string values = param(request.params, "values");
+    if (!values.empty() && values != "channels" && values != "positions") {
+      return error_response(400, "values '" + values + "': expected channels or positions");
+    }
+    const bool positions = values == "positions";
+    if (positions &&
+        (*format == service::ExportFormat::kBvh || *format == service::ExportFormat::kCsv)) {
+      return error_response(
+          400, "values=positions comes as json or npy; " + format_name + " holds channels");
+    }
+    // Today's tags stay as they were for a request without `values`.
+    const std::string variant = values.empty() ? format_name : format_name + ":" + values;
 
     std::shared_ptr<const CachedClip> cached;
     service::FrameRange range;
@@ -474,7 +527,15 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
         heads_.insert(cached);
       }
       if (auto bad = parse_range(request.params, cached->head.record.frames, range)) return *bad;
-      etag = etag_of(*cached, range, format_name);
+      if (range.count * cached->head.record.channels > max_range_values_) {
+        return error_response(413, "frames " + std::to_string(range.first) + " to " +
+                                       std::to_string(range.first + range.count) + " hold " +
+                                       std::to_string(range.count * cached->head.record.channels) +
+                                       " values, more than this server sends at once (" +
+                                       std::to_string(max_range_values_) +
+                                       ", --max-range-values): ask for a shorter range");
+      }
+      etag = etag_of(*cached, range, variant);
       if (!request.if_none_match.empty() && matches_etag(request.if_none_match, etag)) {
         ApiResponse not_modified;
         not_modified.status = 304;
@@ -493,27 +554,39 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     ApiResponse ok;
     ok.content_type = content_type_of(*format);
     ok.headers.emplace_back("ETag", etag);
-    // cpp-httplib compresses text for a client that asks.
+    // The server compresses text for a client that asks (server/compression.h).
     ok.headers.emplace_back("Vary", "Accept-Encoding");
-    const std::int64_t values = range.count * cached->head.record.channels;
+    const motion::Skeleton& skeleton = cached->head.skeleton;
+    if (*format == service::ExportFormat::kNpy) {
+      ok.headers.emplace_back(positions ? "X-Mocarc-Points" : "X-Mocarc-Channels",
+                              header_list(positions ? service::point_names(skeleton)
+                                                    : service::channel_names(skeleton)));
+    }
+    const std::int64_t value_count = range.count * cached->head.record.channels;
     auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
     ServerMetrics& metrics = metrics_;
     const service::ExportFormat export_format = *format;
     const std::int64_t first = range.first;
-    if (values > stream_above_values_) {
-      ok.stream = [cached, clip, export_format, first, decode_seconds,
-                   &metrics](std::ostream& out) {
-        const auto render_start = Clock::now();
+    auto render = [cached, clip, export_format, first, positions](std::ostream& out) {
+      if (export_format == service::ExportFormat::kNpy && positions) {
+        service::write_npy_positions(out, cached->head.skeleton, *clip);
+      } else {
         service::write_export(out, export_format, cached->head.skeleton, *clip, first);
+      }
+    };
+    if (value_count > stream_above_values_) {
+      ok.stream = [render, clip, decode_seconds, &metrics](std::ostream& out) {
+        const auto render_start = Clock::now();
+        render(out);
         metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
                               seconds_since(render_start));
       };
     } else {
       const auto render_start = Clock::now();
-      ok.body.reserve(estimated_bytes(export_format, cached->head.skeleton, range.count));
+      ok.body.reserve(estimated_bytes(export_format, skeleton, range.count));
       StringAppender appender(ok.body);
       std::ostream out(&appender);
-      service::write_export(out, export_format, cached->head.skeleton, *clip, first);
+      render(out);
       metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
                             seconds_since(render_start));
     }

@@ -4,7 +4,10 @@
 //   GET /metrics                      Prometheus text
 //   GET /clips?collection=&name=&skeleton=&min_frames=&max_frames=&limit=&offset=
 //   GET /clips/{clip}                 a clip's metadata and achieved error
-//   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv
+//   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv|npy&values=channels|positions
+//   PUT /collections/{collection}/clips/{name}?tolerance=&target_distortion=&units=&replace=
+//                                     an upload (server/clip_writer.h)
+//   DELETE /clips/{clip}              as `mocarc rm`
 //   GET /report?top=N&clip=           the storage report, as `mocarc report --json`
 // {clip} is an id or a name; a name's '/' may be sent raw or as %2F. Errors are JSON
 // {"error": "..."}: 400 bad parameter or range, 404 unknown clip or path, 416 a range outside the
@@ -13,6 +16,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <string>
@@ -26,12 +30,18 @@
 
 namespace mocarc::server {
 
+class ClipWriter;
+
 using QueryParams = std::multimap<std::string, std::string>;  // decoded
 
 struct ApiRequest {
   std::string_view target;  // as sent: the path, percent-encoded, then maybe '?' and a query
   const QueryParams& params;
   std::string_view if_none_match;  // the header's value, "" when absent
+  std::string_view method =
+      "GET";                      // GET and HEAD are answered alike (the server drops HEAD's body)
+  std::string_view body;          // PUT's
+  std::string_view content_type;  // the body's
 };
 
 struct ApiResponse {
@@ -46,18 +56,24 @@ struct ApiResponse {
 
 class Api {
  public:
-  // Ranges of more than `stream_above_values` values (frames x channels) are streamed.
+  // Ranges of more than `stream_above_values` values (frames x channels) are streamed; those
+  // of more than `max_range_values` are refused (413).
   Api(ArchivePool& archives, ClipCache& heads, TileCache& tiles, ServerMetrics& metrics,
-      std::int64_t stream_above_values)
+      std::int64_t stream_above_values,
+      std::int64_t max_range_values = std::numeric_limits<std::int64_t>::max())
       : archives_(archives),
         heads_(heads),
         tiles_(tiles),
         metrics_(metrics),
-        stream_above_values_(stream_above_values) {}
+        stream_above_values_(stream_above_values),
+        max_range_values_(max_range_values) {}
 
   // Never throws for bad input; a request that fails inside (a corrupt archive, SQLite busy
   // past its timeout) is a 5xx with the reason.
   ApiResponse handle(const ApiRequest& request);
+
+  // Where PUT and DELETE go; without one, the API is read-only (405).
+  void set_writer(ClipWriter* writer) { writer_ = writer; }
 
  private:
   ApiResponse health();
@@ -75,6 +91,8 @@ class Api {
   TileCache& tiles_;
   ServerMetrics& metrics_;
   const std::int64_t stream_above_values_;
+  const std::int64_t max_range_values_;
+  ClipWriter* writer_ = nullptr;
 };
 
 // A JSON error answer: {"error": message}.

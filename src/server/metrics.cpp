@@ -46,6 +46,8 @@ std::string_view endpoint_label(Endpoint endpoint) {
       return "/clips/{clip}/frames";
     case Endpoint::kReport:
       return "/report";
+    case Endpoint::kUpload:
+      return "/collections/{collection}/clips/{name}";
     case Endpoint::kOther:
       break;
   }

@@ -15,8 +15,8 @@
 namespace mocarc::server {
 
 // The routes, as metrics label them (a clip's name never becomes a label).
-enum class Endpoint { kHealth, kMetrics, kClips, kClip, kFrames, kReport, kOther };
-inline constexpr std::size_t kEndpointCount = 7;
+enum class Endpoint { kHealth, kMetrics, kClips, kClip, kFrames, kReport, kUpload, kOther };
+inline constexpr std::size_t kEndpointCount = 8;
 std::string_view endpoint_label(Endpoint endpoint);
 
 class ServerMetrics {

@@ -1,102 +1,45 @@
 #include "server/server.h"
 
-#include <atomic>
-#include <chrono>
-#include <nlohmann/json.hpp>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/ssl/context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <mutex>
+#include <optional>
 #include <thread>
+#include <vector>
 
+#include "server/access_log.h"
+#include "server/access_tokens.h"
 #include "server/api.h"
 #include "server/archive_pool.h"
 #include "server/clip_cache.h"
-
-// After Eigen (through the headers above): httplib.h brings <resolv.h>, whose `_res` macro
-// clashes with a parameter name in Eigen.
-#include <httplib.h>
+#include "server/clip_writer.h"
+#include "server/http_session.h"
 
 namespace mocarc::server {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
 
-// An idle keep-alive connection holds its worker this long before the worker serves another.
-constexpr time_t kKeepAliveTimeoutS = 2;
-// Requests on one connection before the server closes it, so that connections waiting for a
-// worker get their turn.
-constexpr std::size_t kKeepAliveMaxRequests = 100;
-// GET requests carry no body.
-constexpr std::size_t kMaxRequestBodyBytes = 64 * 1024;
-constexpr std::size_t kStreamBufferBytes = 64 * 1024;
+int cores() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 
-// What the logger needs of the request this worker thread is serving (a worker serves one
-// request at a time, from routing to the last byte written).
-struct RequestState {
-  bool routed = false;
-  Clock::time_point start;
-  Endpoint endpoint = Endpoint::kOther;
-  std::uint64_t streamed_bytes = 0;
-};
-thread_local RequestState t_request;
-
-std::string json_error(const std::string& message) {
-  return nlohmann::json{{"error", message}}.dump(-1, ' ', false,
-                                                 nlohmann::json::error_handler_t::replace) +
-         '\n';
+// 127.0.0.0/8, ::1 and "localhost": the only hosts served without tokens unless --no-auth.
+bool is_loopback(const std::string& host) {
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(host, ec);
+  return !ec && address.is_loopback();
 }
 
-std::string library_refusal(int status) {
-  const char* what = "the request was refused";
-  switch (status) {
-    case 400:
-      what = "malformed request";
-      break;
-    case 404:
-      what = "no such path";
-      break;
-    case 413:
-      what = "request body too large (the API takes GET requests)";
-      break;
-    case 414:
-      what = "request target too long";
-      break;
-  }
-  return std::string(what) + " (HTTP " + std::to_string(status) + ")";
+std::string format_host(const std::string& host) {
+  return host.find(':') != std::string::npos ? "[" + host + "]" : host;
 }
-
-// Collects a streamed body into pieces of kStreamBufferBytes for the chunked encoder. Once the
-// client is gone, writes fail, so that the export stops producing text nobody reads.
-class SinkBuffer : public std::streambuf {
- public:
-  explicit SinkBuffer(httplib::DataSink& sink) : sink_(sink), buffer_(kStreamBufferBytes) {
-    setp(buffer_.data(), buffer_.data() + buffer_.size());
-  }
-
- protected:
-  int_type overflow(int_type ch) override {
-    if (!flush_buffer()) return traits_type::eof();
-    if (!traits_type::eq_int_type(ch, traits_type::eof())) {
-      *pptr() = traits_type::to_char_type(ch);
-      pbump(1);
-    }
-    return traits_type::not_eof(ch);
-  }
-  int sync() override { return flush_buffer() ? 0 : -1; }
-
- private:
-  bool flush_buffer() {
-    const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
-    if (n > 0) {
-      if (failed_ || !sink_.write(pbase(), n)) failed_ = true;
-      if (!failed_) t_request.streamed_bytes += n;
-      setp(buffer_.data(), buffer_.data() + buffer_.size());
-    }
-    return !failed_;
-  }
-
-  httplib::DataSink& sink_;
-  std::vector<char> buffer_;
-  bool failed_ = false;
-};
 
 }  // namespace
 
@@ -111,6 +54,26 @@ Status ServerOptions::validate() const {
     return make_error(ErrorCode::kUsage, "serve: --threads " + std::to_string(threads) +
                                              " is not between 1 and 1024 (or 0 for one per core)");
   }
+  if (workers < 0 || workers > 1024) {
+    return make_error(ErrorCode::kUsage, "serve: --workers " + std::to_string(workers) +
+                                             " is not between 1 and 1024 (or 0 for one per core)");
+  }
+  if (limits.max_header_bytes < 256) {
+    return make_error(ErrorCode::kUsage, "serve: --max-header-bytes must be at least 256");
+  }
+  if (limits.max_connections < 1) {
+    return make_error(ErrorCode::kUsage, "serve: --max-connections must be at least 1");
+  }
+  if (tls_cert_path.empty() != tls_key_path.empty()) {
+    return make_error(ErrorCode::kUsage, "serve: --tls-cert and --tls-key go together");
+  }
+  if (tokens_path.empty() && !no_auth && !is_loopback(host)) {
+    return make_error(ErrorCode::kUsage,
+                      "serve: refusing to serve " + host +
+                          " without access tokens: anyone who can reach it could read and "
+                          "change the archive. Give --tokens FILE, or --no-auth to do so on "
+                          "purpose");
+  }
   return Status::success();
 }
 
@@ -120,9 +83,13 @@ struct Server::Impl {
         archives(std::move(pool)),
         heads(options.head_cache_bytes),
         tiles(options.tile_cache_bytes),
-        api(*archives, heads, tiles, metrics, options.stream_above_values) {}
+        api(*archives, heads, tiles, metrics, options.stream_above_values,
+            options.limits.max_range_values),
+        io_threads(options.threads > 0 ? options.threads : cores()),
+        acceptor(io) {}
 
-  void install_routes();
+  void accept();
+  void begin_drain();
 
   ServerOptions options;
   std::unique_ptr<ArchivePool> archives;
@@ -130,151 +97,169 @@ struct Server::Impl {
   TileCache tiles;
   ServerMetrics metrics;
   Api api;
-  httplib::Server http;
+  std::unique_ptr<ClipWriter> writer;
+  std::unique_ptr<AccessLog> log;
+  std::optional<AccessTokens> tokens;
+  std::optional<net::ssl::context> tls;
+  int io_threads;
   int port = 0;
-  int threads = 0;
-  std::atomic<bool> stop_requested{false};
-  std::atomic<bool> run_entered{false};
-  std::atomic<bool> run_done{false};
+
+  // Destroyed in the reverse order: the pools finish their tasks (which post to the context)
+  // and join first; the context then lets go of the connections it still holds.
+  net::io_context io;
+  tcp::acceptor acceptor;
+  std::optional<net::steady_timer> drain_deadline;
+  std::optional<WorkerPool> requests;
+  std::optional<WorkerPool> streams;
+  std::optional<WorkerPool> writes;
+  std::shared_ptr<SessionShared> shared;
+
+  std::mutex state_mutex;
+  bool stop_requested = false;
+  bool running = false;
 };
 
-void Server::Impl::install_routes() {
-  http.new_task_queue = [n = threads] { return new httplib::ThreadPool(n); };
-  http.set_tcp_nodelay(true);
-  // httplib's default sets SO_REUSEPORT, which lets a second server bind the same port and take
-  // half its connections; SO_REUSEADDR alone allows a quick restart and refuses a port in use.
-  http.set_socket_options([](socket_t sock) {
-    int yes = 1;
-    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
-  });
-  http.set_keep_alive_timeout(kKeepAliveTimeoutS);
-  http.set_keep_alive_max_count(kKeepAliveMaxRequests);
-  http.set_payload_max_length(kMaxRequestBodyBytes);
+void Server::Impl::accept() {
+  acceptor.async_accept(net::make_strand(io),
+                        [this](boost::system::error_code ec, tcp::socket socket) {
+                          if (ec == net::error::operation_aborted || !acceptor.is_open()) return;
+                          if (!ec) {
+                            if (shared->connections.load() >= options.limits.max_connections) {
+                              refuse_connection(std::move(socket), tls.has_value());
+                            } else {
+                              start_session(shared, std::move(socket), tls ? &*tls : nullptr);
+                            }
+                          }
+                          // Out of file descriptors and the like: keep accepting, the next may
+                          // succeed.
+                          accept();
+                        });
+}
 
-  http.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
-    t_request = RequestState{true, Clock::now(), Endpoint::kOther, 0};
-    return httplib::Server::HandlerResponse::Unhandled;
-  });
-  http.Get(".*", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string if_none_match = req.get_header_value("If-None-Match");
-    ApiResponse answer = api.handle(ApiRequest{req.target, req.params, if_none_match});
-    t_request.endpoint = answer.endpoint;
-    res.status = answer.status;
-    for (auto& [name, value] : answer.headers) res.set_header(name, value);
-    if (answer.stream) {
-      res.set_chunked_content_provider(
-          answer.content_type,
-          [stream = std::move(answer.stream)](std::size_t, httplib::DataSink& sink) {
-            SinkBuffer buffer(sink);
-            std::ostream out(&buffer);
-            stream(out);
-            out.flush();
-            if (!out) return false;  // the client went away
-            sink.done();
-            return true;
-          });
-    } else if (!answer.content_type.empty()) {
-      res.body = std::move(answer.body);
-      res.set_header("Content-Type", answer.content_type);
-    }
-  });
-  const auto not_allowed = [](const httplib::Request& req, httplib::Response& res) {
-    res.status = 405;
-    res.set_header("Allow", "GET, HEAD");
-    res.set_content(json_error(req.method + " is not served: the API is read-only (GET, HEAD)"),
-                    "application/json");
-  };
-  http.Post(".*", not_allowed);
-  http.Put(".*", not_allowed);
-  http.Patch(".*", not_allowed);
-  http.Delete(".*", not_allowed);
-  // Errors the library answers itself (a malformed request line, a header too long ...) get a
-  // JSON body like the API's own.
-  http.set_error_handler(
-      httplib::Server::HandlerWithResponse([](const httplib::Request&, httplib::Response& res) {
-        if (!res.body.empty() || res.is_chunked_content_provider_) {
-          return httplib::Server::HandlerResponse::Unhandled;
-        }
-        res.set_content(json_error(library_refusal(res.status)), "application/json");
-        return httplib::Server::HandlerResponse::Handled;
-      }));
-  http.set_exception_handler(
-      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-        std::string what = "unknown exception";
-        try {
-          if (ep) std::rethrow_exception(ep);
-        } catch (const std::exception& e) {
-          what = e.what();
-        } catch (...) {
-        }
-        res.status = 500;
-        res.set_content(json_error("internal error: " + what), "application/json");
-      });
-  http.set_logger([this](const httplib::Request&, const httplib::Response& res) {
-    const double seconds =
-        t_request.routed ? std::chrono::duration<double>(Clock::now() - t_request.start).count()
-                         : 0.0;
-    metrics.record_request(t_request.routed ? t_request.endpoint : Endpoint::kOther, res.status,
-                           seconds, res.body.size() + t_request.streamed_bytes);
-    t_request = RequestState{};
+void Server::Impl::begin_drain() {
+  boost::system::error_code ec;
+  acceptor.close(ec);
+  shared->draining = true;
+  if (shared->connections.load() == 0) {
+    io.stop();
+    return;
+  }
+  shared->drain_all();
+  drain_deadline.emplace(io, options.limits.drain_timeout);
+  drain_deadline->async_wait([this](boost::system::error_code wait_ec) {
+    if (wait_ec) return;
+    shared->abandoned = true;
+    io.stop();
   });
 }
 
 Server::Server(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-Server::~Server() { stop(); }
+Server::~Server() {
+  stop();
+  // Streams still being written give up; connections the context still holds are let go of
+  // with it, and no longer count towards a drain.
+  impl_->shared->abandoned = true;
+  impl_->shared->draining = false;
+}
 
 Result<std::unique_ptr<Server>> Server::bind(const ServerOptions& options) {
   MOCARC_RETURN_IF_ERROR(options.validate());
   auto pool = ArchivePool::open(options.db_path);
   if (!pool) return pool.error();
   auto impl = std::make_unique<Impl>(options, std::move(*pool));
-  impl->threads = options.threads > 0
-                      ? options.threads
-                      : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  impl->install_routes();
-  const std::string where = options.host + ":" + std::to_string(options.port);
-  if (options.port == 0) {
-    impl->port = impl->http.bind_to_any_port(options.host);
-    if (impl->port <= 0) {
-      return make_error(ErrorCode::kIo, "serve: cannot listen on " + options.host +
-                                            " (not an address of this machine?)");
-    }
-  } else {
-    if (!impl->http.bind_to_port(options.host, options.port)) {
-      return make_error(ErrorCode::kIo, "serve: cannot listen on " + where +
-                                            " (port in use, or not an address of this machine?)");
-    }
-    impl->port = options.port;
+  auto writer = ClipWriter::open(options.db_path);
+  if (!writer) return writer.error();
+  impl->writer = std::move(*writer);
+  impl->api.set_writer(impl->writer.get());
+  auto log = AccessLog::open(options.access_log);
+  if (!log) return log.error();
+  impl->log = std::move(*log);
+  if (!options.tokens_path.empty()) {
+    auto tokens = AccessTokens::load(options.tokens_path);
+    if (!tokens) return tokens.error();
+    impl->tokens = std::move(*tokens);
   }
+  if (!options.tls_cert_path.empty()) {
+    impl->tls.emplace(net::ssl::context::tls_server);
+    impl->tls->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                           net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                           net::ssl::context::no_tlsv1_1);
+    boost::system::error_code ec;
+    impl->tls->use_certificate_chain_file(options.tls_cert_path, ec);
+    if (ec) {
+      return make_error(
+          ErrorCode::kInvalidInput,
+          options.tls_cert_path + ": not a PEM certificate chain (" + ec.message() + ")");
+    }
+    impl->tls->use_private_key_file(options.tls_key_path, net::ssl::context::pem, ec);
+    if (ec) {
+      return make_error(ErrorCode::kInvalidInput, options.tls_key_path +
+                                                      ": not a PEM private key for the "
+                                                      "certificate (" +
+                                                      ec.message() + ")");
+    }
+  }
+  const int workers = options.workers > 0 ? options.workers : cores();
+  impl->requests.emplace(workers);
+  impl->streams.emplace(std::max(2, workers / 2));
+  impl->writes.emplace(1);
+  impl->shared = std::make_shared<SessionShared>(
+      impl->options, impl->api, impl->metrics, *impl->log, impl->tokens ? &*impl->tokens : nullptr,
+      *impl->requests, *impl->streams, *impl->writes, [io = &impl->io] { io->stop(); });
+
+  const std::string where = format_host(options.host) + ":" + std::to_string(options.port);
+  boost::system::error_code ec;
+  tcp::resolver resolver(impl->io);
+  const auto found = resolver.resolve(options.host, std::to_string(options.port),
+                                      tcp::resolver::passive | tcp::resolver::numeric_service, ec);
+  if (ec || found.empty()) {
+    return make_error(ErrorCode::kIo, "serve: cannot listen on " + options.host +
+                                          " (not an address of this machine?)");
+  }
+  const tcp::endpoint endpoint = found.begin()->endpoint();
+  impl->acceptor.open(endpoint.protocol(), ec);
+  // SO_REUSEADDR allows a quick restart and still refuses a port in use (unlike SO_REUSEPORT).
+  if (!ec) impl->acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) impl->acceptor.bind(endpoint, ec);
+  if (!ec) impl->acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    return make_error(ErrorCode::kIo, "serve: cannot listen on " + where + " (" + ec.message() +
+                                          ": port in use, or not an address of this machine?)");
+  }
+  impl->port = impl->acceptor.local_endpoint().port();
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
 
 const std::string& Server::host() const { return impl_->options.host; }
 int Server::port() const { return impl_->port; }
-int Server::threads() const { return impl_->threads; }
+int Server::threads() const { return impl_->io_threads; }
 
 std::string Server::url() const {
-  const std::string& host = impl_->options.host;
-  const bool ipv6 = host.find(':') != std::string::npos;
-  return "http://" + (ipv6 ? "[" + host + "]" : host) + ":" + std::to_string(impl_->port);
+  return std::string(impl_->tls ? "https://" : "http://") + format_host(impl_->options.host) + ":" +
+         std::to_string(impl_->port);
 }
 
 void Server::run() {
-  impl_->run_entered = true;
-  if (!impl_->stop_requested) impl_->http.listen_after_bind();
-  impl_->run_done = true;
+  {
+    const std::lock_guard lock(impl_->state_mutex);
+    if (impl_->stop_requested || impl_->running) return;
+    impl_->running = true;
+  }
+  // Kept until stop(): a request on a worker is no work of the context's, yet it must stay up.
+  const auto busy = net::make_work_guard(impl_->io);
+  impl_->accept();
+  std::vector<std::thread> threads;
+  for (int i = 1; i < impl_->io_threads; ++i) threads.emplace_back([this] { impl_->io.run(); });
+  impl_->io.run();
+  for (std::thread& t : threads) t.join();
 }
 
 void Server::stop() {
+  const std::lock_guard lock(impl_->state_mutex);
+  if (impl_->stop_requested) return;
   impl_->stop_requested = true;
-  if (!impl_->run_entered || impl_->run_done) return;
-  // run() has begun: wait for the listener to be up, since httplib's stop() does nothing
-  // before it is.
-  while (!impl_->http.is_running() && !impl_->run_done) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  impl_->http.stop();
+  if (impl_->running) net::post(impl_->io, [impl = impl_.get()] { impl->begin_drain(); });
 }
 
 const ServerMetrics& Server::metrics() const { return impl_->metrics; }

@@ -10,6 +10,7 @@
 #include "io/bvh_writer.h"
 #include "motion/kinematics.h"
 #include "motion/pose_channels.h"
+#include "service/npy_export.h"
 
 namespace mocarc::service {
 
@@ -17,8 +18,9 @@ Result<ExportFormat> parse_export_format(std::string_view name) {
   if (name == "bvh") return ExportFormat::kBvh;
   if (name == "csv") return ExportFormat::kCsv;
   if (name == "json") return ExportFormat::kJson;
+  if (name == "npy") return ExportFormat::kNpy;
   return make_error(ErrorCode::kUsage,
-                    "unknown format '" + std::string(name) + "' (use bvh, csv or json)");
+                    "unknown format '" + std::string(name) + "' (use bvh, csv, json or npy)");
 }
 
 namespace {
@@ -233,6 +235,9 @@ void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton
       break;
     case ExportFormat::kJson:
       write_json(out, skeleton, clip, first_frame);
+      break;
+    case ExportFormat::kNpy:
+      write_npy_channels(out, skeleton, clip);
       break;
   }
 }

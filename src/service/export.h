@@ -14,7 +14,7 @@
 
 namespace mocarc::service {
 
-enum class ExportFormat { kBvh, kCsv, kJson };
+enum class ExportFormat { kBvh, kCsv, kJson, kNpy };  // kNpy: service/npy_export.h
 
 Result<ExportFormat> parse_export_format(std::string_view name);
 

@@ -45,8 +45,11 @@ struct Prepared {
   std::optional<store::NewClip> clip;
 };
 
-Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>& existing,
-                 const IngestOptions& options, const codec::Codec& codec, ModelLibrary& library) {
+// A source whose text is read already (from its file, or sent to the server).
+Prepared prepare_text(const SourceItem& item, const std::string& text, const std::string& asf_text,
+                      const std::optional<store::ClipRecord>& existing,
+                      const IngestOptions& options, const codec::Codec& codec,
+                      ModelLibrary& library) {
   Prepared out;
   out.result.name = item.name;
   out.result.path = item.path;
@@ -55,21 +58,10 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
     out.result.reason = reason;
     return std::move(out);
   };
-  if (!item.problem.empty()) return fail(item.path + ": " + item.problem);
-
-  auto text = io::read_file_text(item.path);
-  if (!text) return fail(text.error().message);
-  std::string asf_text;
-  if (!item.asf_path.empty()) {
-    auto asf = io::read_file_text(item.asf_path);
-    if (!asf) return fail(asf.error().message);
-    asf_text = std::move(*asf);
-  }
   // Both files of an ASF/AMC pair make up its content.
   const std::string source_hash =
-      item.asf_path.empty()
-          ? content_hash_hex(*text)
-          : content_hash_hex(content_hash_hex(asf_text) + content_hash_hex(*text));
+      item.asf_path.empty() ? content_hash_hex(text)
+                            : content_hash_hex(content_hash_hex(asf_text) + content_hash_hex(text));
   if (existing) {
     if (existing->source_hash == source_hash) {
       out.result.outcome = IngestOutcome::kUnchanged;
@@ -77,13 +69,14 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
       return out;
     }
     if (!options.replace) {
+      out.result.conflict = true;
       return fail(item.path + ": clip '" + item.name + "' is already archived in collection '" +
                   options.collection + "' from different content (give --replace to replace it)");
     }
   }
 
-  auto motion = item.asf_path.empty() ? io::read_bvh(*text, item.path)
-                                      : io::read_asf_amc(asf_text, item.asf_path, *text, item.path);
+  auto motion = item.asf_path.empty() ? io::read_bvh(text, item.path)
+                                      : io::read_asf_amc(asf_text, item.asf_path, text, item.path);
   if (!motion) return fail(motion.error().message);
   auto target = options.target.resolve(options.units);
   if (!target) return fail(target.error().message);
@@ -103,7 +96,7 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   r.source_path = item.path;
   r.source_format = motion->format;
   r.source_hash = source_hash;
-  r.source_bytes = static_cast<std::int64_t>(text->size() + asf_text.size());
+  r.source_bytes = static_cast<std::int64_t>(text.size() + asf_text.size());
   r.frames = static_cast<std::int64_t>(motion->clip.frame_count);
   r.frame_time_s = motion->clip.frame_time_s;
   r.channels = motion->source_channel_count;
@@ -140,6 +133,28 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   out.result.metric_max_err = r.metric_max_err;
   out.clip = std::move(clip);
   return out;
+}
+
+Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>& existing,
+                 const IngestOptions& options, const codec::Codec& codec, ModelLibrary& library) {
+  auto failed = [&](const std::string& reason) {
+    Prepared out;
+    out.result.name = item.name;
+    out.result.path = item.path;
+    out.result.outcome = IngestOutcome::kFailed;
+    out.result.reason = reason;
+    return out;
+  };
+  if (!item.problem.empty()) return failed(item.path + ": " + item.problem);
+  auto text = io::read_file_text(item.path);
+  if (!text) return failed(text.error().message);
+  std::string asf_text;
+  if (!item.asf_path.empty()) {
+    auto asf = io::read_file_text(item.asf_path);
+    if (!asf) return failed(asf.error().message);
+    asf_text = std::move(*asf);
+  }
+  return prepare_text(item, *text, asf_text, existing, options, codec, library);
 }
 
 // The size of a file, 0 when it is not there (its read fails later, with the reason).
@@ -284,6 +299,39 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
   }
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
+}
+
+IngestFileResult ingest_text(store::Archive& archive, const SourceText& source,
+                             const IngestOptions& options) {
+  SourceItem item{source.name, source.path, source.asf_path, ""};
+  auto fail = [&](const std::string& reason) {
+    IngestFileResult r;
+    r.name = source.name;
+    r.path = source.path;
+    r.reason = reason;
+    return r;
+  };
+  if (Status st = options.validate(); !st) return fail(st.error().message);
+  const std::unique_ptr<codec::Codec> codec = codec::make_codec(options.codec);
+  ModelLibrary library;
+  if (options.shared_models) {
+    if (Status st = library.load(archive); !st) return fail(st.error().message);
+  }
+  auto found = archive.find_clip(options.collection, source.name);
+  if (!found) return fail(found.error().message);
+  Prepared p = prepare_text(item, source.text, source.asf_text, *found, options, *codec, library);
+  if (p.clip) {
+    auto id = archive.insert_clip(*p.clip, options.replace);
+    if (!id) {
+      p.result.outcome = IngestOutcome::kFailed;
+      p.result.reason = source.path + ": " + id.error().message;
+      p.result.conflict = id.error().code == ErrorCode::kConflict;
+    } else {
+      auto stored = archive.find_clip(options.collection, source.name);
+      if (stored && *stored) p.result.stored_bytes = (*stored)->stored_bytes;
+    }
+  }
+  return std::move(p.result);
 }
 
 }  // namespace mocarc::service

@@ -34,7 +34,8 @@ struct IngestFileResult {
   std::string name;
   std::string path;
   IngestOutcome outcome = IngestOutcome::kFailed;
-  std::string reason;  // for kFailed: the error message
+  std::string reason;     // for kFailed: the error message
+  bool conflict = false;  // for kFailed: other content is archived under the name
   std::int64_t frames = 0;
   std::int64_t raw_f32_bytes = 0;
   std::int64_t stored_bytes = 0;
@@ -66,5 +67,20 @@ using ProgressCallback = std::function<void(const IngestProgress&)>;
 
 IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& paths,
                      const IngestOptions& options, const ProgressCallback& progress = {});
+
+// One source already in memory (an upload to the server): `path` names it in messages
+// ("walk.bvh:12:3: ...") and as the clip's source path.
+struct SourceText {
+  std::string name;
+  std::string path;
+  std::string text;      // the .bvh or .amc
+  std::string asf_path;  // for an .amc: its skeleton's name and text
+  std::string asf_text;
+};
+
+// The same checks, encoding, verification and one transaction as ingest() for that one source,
+// on the calling thread; options.jobs is not used.
+IngestFileResult ingest_text(store::Archive& archive, const SourceText& source,
+                             const IngestOptions& options);
 
 }  // namespace mocarc::service

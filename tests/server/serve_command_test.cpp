@@ -1,12 +1,7 @@
 // `mocarc serve` as a child process: it prints where it listens once bound (an ephemeral port
 // with --port 0), answers, and exits 0 on SIGTERM and SIGINT; it refuses a missing archive.
-// Eigen (through test_support.h) comes before httplib.h, whose <resolv.h> defines `_res`, a
-// name Eigen uses for parameters.
-#include "support/test_support.h"
-
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <httplib.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -17,6 +12,8 @@
 #include <sstream>
 
 #include "app.h"
+#include "support/http_client.h"
+#include "support/test_support.h"
 
 namespace mocarc::server {
 namespace {
@@ -101,18 +98,18 @@ TEST(ServeCommand, PrintsItsAddressServesAndStopsOnSignals) {
     EXPECT_GT(port, 0);
     EXPECT_NE(line.find(db), std::string::npos) << line;
 
-    httplib::Client client("127.0.0.1", port);
-    auto health = client.Get("/health");
+    test::HttpClient client("127.0.0.1", port);
+    auto health = client.get("/health");
     ASSERT_TRUE(health);
     EXPECT_EQ(health->status, 200);
-    auto frames = client.Get("/clips/02_01/frames?from=0&to=10&format=csv");
+    auto frames = client.get("/clips/02_01/frames?from=0&to=10&format=csv");
     ASSERT_TRUE(frames);
     EXPECT_EQ(frames->status, 200);
 
     kill(child.pid, signal);
     EXPECT_EQ(wait_exit(child.pid, std::chrono::seconds(10)), 0) << "signal " << signal;
     close(child.out_fd);
-    EXPECT_FALSE(httplib::Client("127.0.0.1", port).Get("/health")) << "still listening";
+    EXPECT_FALSE(test::HttpClient("127.0.0.1", port).get("/health")) << "still listening";
   }
 }
 

@@ -1,6 +1,6 @@
 // The HTTP API end to end: a server on an ephemeral loopback port over an archive ingested from
-// tests/data, queried with httplib's client. Ranges are compared byte for byte with what
-// `mocarc extract` writes for the same range.
+// tests/data, queried with the tests' HTTP client (support/http_client.h). Ranges are compared byte
+// for byte with what `mocarc extract` writes for the same range.
 #include "server/server.h"
 
 #include <gtest/gtest.h>
@@ -11,12 +11,10 @@
 #include <thread>
 
 #include "app.h"
+#include "server/running_server.h"
 #include "service/ingest.h"
+#include "support/http_client.h"
 #include "support/test_support.h"
-
-// After Eigen (through the headers above): httplib.h brings <resolv.h>, whose `_res` macro
-// clashes with a parameter name in Eigen.
-#include <httplib.h>
 
 namespace mocarc::server {
 namespace {
@@ -24,49 +22,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct CliRun {
-  int status;
-  std::string out, err;
-};
-
-CliRun mocarc(std::vector<std::string> args) {
-  args.insert(args.begin(), "mocarc");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int status = cli::run(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {status, out.str(), err.str()};
-}
-
-// A server on its own thread, stopped and joined by the destructor.
-class RunningServer {
- public:
-  explicit RunningServer(ServerOptions options) {
-    auto bound = Server::bind(options);
-    if (!bound) {
-      ADD_FAILURE() << bound.error().message;
-      return;
-    }
-    server_ = std::move(*bound);
-    thread_ = std::thread([this] { server_->run(); });
-  }
-  ~RunningServer() {
-    if (!server_) return;
-    server_->stop();
-    thread_.join();
-  }
-  Server& operator*() { return *server_; }
-  Server* operator->() { return server_.get(); }
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", server_->port());
-    c.set_read_timeout(30, 0);
-    return c;
-  }
-
- private:
-  std::unique_ptr<Server> server_;
-  std::thread thread_;
-};
+using servertest::CliRun;
+using servertest::mocarc;
+using servertest::RunningServer;
 
 class ServerTest : public ::testing::Test {
  protected:
@@ -112,10 +70,11 @@ test::TempDir* ServerTest::dir_ = nullptr;
 std::string* ServerTest::db_ = nullptr;
 
 // Checks that an error answer has the status and a JSON {"error": "..."} body.
-void expect_error(const httplib::Result& res, int status, const std::string& path) {
-  ASSERT_TRUE(res) << path << ": " << httplib::to_string(res.error());
+void expect_error(const std::optional<test::HttpResponse>& res, int status,
+                  const std::string& path) {
+  ASSERT_TRUE(res) << path;
   EXPECT_EQ(res->status, status) << path << ": " << res->body;
-  EXPECT_EQ(res->get_header_value("Content-Type"), "application/json") << path;
+  EXPECT_EQ(res->header("Content-Type"), "application/json") << path;
   const json body = json::parse(res->body, nullptr, false);
   ASSERT_TRUE(body.is_object()) << path << ": " << res->body;
   ASSERT_TRUE(body.contains("error")) << path << ": " << res->body;
@@ -126,7 +85,7 @@ TEST_F(ServerTest, HealthAndEphemeralPort) {
   RunningServer server(options());
   EXPECT_GT(server->port(), 0);
   EXPECT_EQ(server->url(), "http://127.0.0.1:" + std::to_string(server->port()));
-  auto res = server.client().Get("/health");
+  auto res = server.client().get("/health");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   const json body = json::parse(res->body);
@@ -137,7 +96,7 @@ TEST_F(ServerTest, HealthAndEphemeralPort) {
 TEST_F(ServerTest, ListsClipsLikeLs) {
   RunningServer server(options());
   auto client = server.client();
-  auto res = client.Get("/clips");
+  auto res = client.get("/clips");
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200) << res->body;
   const json all = json::parse(res->body);
@@ -158,7 +117,7 @@ TEST_F(ServerTest, ListsClipsLikeLs) {
       {"collection=default&limit=0", {"--collection", "default", "--limit", "0"}},
   };
   for (const Case& c : cases) {
-    auto page = client.Get(("/clips?" + c.query).c_str());
+    auto page = client.get("/clips?" + c.query);
     ASSERT_TRUE(page);
     ASSERT_EQ(page->status, 200) << c.query << ": " << page->body;
     std::vector<std::string> args = {"ls", "--db", *db_, "--json"};
@@ -167,20 +126,20 @@ TEST_F(ServerTest, ListsClipsLikeLs) {
     ASSERT_EQ(ls.status, 0) << ls.err;
     EXPECT_EQ(json::parse(page->body)["clips"], json::parse(ls.out)) << c.query;
   }
-  const json cmu = json::parse(client.Get("/clips?name=cmu/*")->body);
+  const json cmu = json::parse(client.get("/clips?name=cmu/*")->body);
   EXPECT_EQ(cmu["total"], 2);
-  const json paged = json::parse(client.Get("/clips?limit=2&offset=1")->body);
+  const json paged = json::parse(client.get("/clips?limit=2&offset=1")->body);
   EXPECT_EQ(paged["total"], 4);
   EXPECT_EQ(paged["clips"].size(), 2u);
   EXPECT_EQ(paged["clips"][0], all["clips"][1]);
 
-  const std::int64_t skeleton = json::parse(client.Get("/clips/dash")->body)["skeleton_id"];
+  const std::int64_t skeleton = json::parse(client.get("/clips/dash")->body)["skeleton_id"];
   const json by_skeleton =
-      json::parse(client.Get(("/clips?skeleton=" + std::to_string(skeleton)).c_str())->body);
+      json::parse(client.get("/clips?skeleton=" + std::to_string(skeleton))->body);
   ASSERT_GE(by_skeleton["clips"].size(), 1u);
   for (const auto& c : by_skeleton["clips"]) {
-    EXPECT_EQ(json::parse(client.Get(("/clips/" + std::to_string(c["id"].get<int>())).c_str())
-                              ->body)["skeleton_id"],
+    EXPECT_EQ(json::parse(
+                  client.get("/clips/" + std::to_string(c["id"].get<int>()))->body)["skeleton_id"],
               skeleton);
   }
 }
@@ -191,7 +150,7 @@ TEST_F(ServerTest, ClipDetailByIdAndByNameWithSlashes) {
   const std::int64_t id = id_of("cmu/02_01");
   for (const std::string& path : {"/clips/" + std::to_string(id), std::string("/clips/cmu/02_01"),
                                   std::string("/clips/cmu%2F02_01")}) {
-    auto res = client.Get(path.c_str());
+    auto res = client.get(path);
     ASSERT_TRUE(res) << path;
     ASSERT_EQ(res->status, 200) << path << ": " << res->body;
     const json clip = json::parse(res->body);
@@ -238,7 +197,7 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
                         {"cmu/05_01", 255, 513}, {"dash", 3, 4},          {"mixamo", 0, 1},
                         {"cmu/02_01", 7, 7}};
   for (const Case& c : cases) {
-    for (const std::string format : {"bvh", "json", "csv", "json"}) {
+    for (const std::string format : {"bvh", "json", "csv", "json", "npy"}) {
       const std::string label =
           c.clip + " " + std::to_string(c.from) + ":" + std::to_string(c.to) + " " + format;
       const CliRun extract =
@@ -247,40 +206,41 @@ TEST_P(RangeTest, RangesAreByteIdenticalToExtract) {
       ASSERT_EQ(extract.status, 0) << label << ": " << extract.err;
       const std::string path = "/clips/" + c.clip + "/frames?from=" + std::to_string(c.from) +
                                "&to=" + std::to_string(c.to) + "&format=" + format;
-      auto res = client.Get(path.c_str());
+      auto res = client.get(path);
       ASSERT_TRUE(res) << label;
       ASSERT_EQ(res->status, 200) << label << ": " << res->body;
       EXPECT_TRUE(res->body == extract.out) << label << ": the served bytes differ from extract's";
-      EXPECT_EQ(res->get_header_value("Content-Type"), format == "json" ? "application/json"
-                                                       : format == "csv"
-                                                           ? "text/csv; charset=utf-8"
-                                                           : "text/plain; charset=utf-8");
-      const bool long_range = (c.to - c.from) * 96 > o.stream_above_values;
+      EXPECT_EQ(res->header("Content-Type"), format == "json"  ? "application/json"
+                                             : format == "csv" ? "text/csv; charset=utf-8"
+                                             : format == "npy" ? "application/octet-stream"
+                                                               : "text/plain; charset=utf-8");
+      const CliRun ls = mocarc({"ls", "--db", *db_, "--json", "--name", c.clip});
+      const std::int64_t channels = json::parse(ls.out)[0]["channels"];
+      const bool long_range = (c.to - c.from) * channels > o.stream_above_values;
       if (long_range) {
-        EXPECT_EQ(res->get_header_value("Transfer-Encoding"), "chunked") << label;
+        EXPECT_EQ(res->header("Transfer-Encoding"), "chunked") << label;
         EXPECT_FALSE(res->has_header("Content-Length")) << label;
       } else {
-        EXPECT_EQ(res->get_header_value("Content-Length"), std::to_string(extract.out.size()))
-            << label;
+        EXPECT_EQ(res->header("Content-Length"), std::to_string(extract.out.size())) << label;
       }
-      EXPECT_FALSE(res->get_header_value("ETag").empty()) << label;
-      EXPECT_EQ(res->get_header_value("Vary"), "Accept-Encoding") << label;
+      EXPECT_FALSE(res->header("ETag").empty()) << label;
+      EXPECT_EQ(res->header("Vary"), "Accept-Encoding") << label;
     }
   }
   // No parameters: the whole clip as BVH, as extract without --frames and --format.
-  auto whole = client.Get("/clips/dash/frames");
+  auto whole = client.get("/clips/dash/frames");
   ASSERT_TRUE(whole);
   EXPECT_EQ(whole->body, mocarc({"extract", "--db", *db_, "dash"}).out);
   // Compressed when the client asks, and the same bytes once decompressed.
-  auto gzip = client.Get("/clips/cmu/02_01/frames?from=0&to=100&format=json",
+  auto gzip = client.get("/clips/cmu/02_01/frames?from=0&to=100&format=json",
                          {{"Accept-Encoding", "gzip"}});
   ASSERT_TRUE(gzip);
   EXPECT_EQ(gzip->status, 200);
-  EXPECT_EQ(gzip->get_header_value("Content-Encoding"), "gzip");
+  EXPECT_EQ(gzip->header("Content-Encoding"), "gzip");
   EXPECT_EQ(
       gzip->body,
       mocarc({"extract", "--db", *db_, "cmu/02_01", "--frames", "0:100", "--format", "json"}).out);
-  const std::string metrics_text = client.Get("/metrics")->body;
+  const std::string metrics_text = client.get("/metrics")->body;
   const bool caching = GetParam() > 0;
   EXPECT_EQ(metrics_text.find("mocarc_tile_cache_hits_total 0\n") == std::string::npos, caching);
 }
@@ -292,23 +252,23 @@ TEST_F(ServerTest, EtagAnswersIfNoneMatchWith304) {
   RunningServer server(options());
   auto client = server.client();
   const std::string path = "/clips/cmu/02_01/frames?from=10&to=20&format=json";
-  auto first = client.Get(path.c_str());
+  auto first = client.get(path);
   ASSERT_TRUE(first);
-  const std::string etag = first->get_header_value("ETag");
+  const std::string etag = first->header("ETag");
   ASSERT_FALSE(etag.empty());
 
-  auto again = client.Get(path.c_str());
-  EXPECT_EQ(again->get_header_value("ETag"), etag);
-  auto cached = client.Get(path.c_str(), {{"If-None-Match", etag}});
+  auto again = client.get(path);
+  EXPECT_EQ(again->header("ETag"), etag);
+  auto cached = client.get(path, {{"If-None-Match", etag}});
   ASSERT_TRUE(cached);
   EXPECT_EQ(cached->status, 304);
   EXPECT_TRUE(cached->body.empty());
-  EXPECT_EQ(cached->get_header_value("ETag"), etag);
-  auto listed = client.Get(path.c_str(), {{"If-None-Match", "\"x\", " + etag}});
+  EXPECT_EQ(cached->header("ETag"), etag);
+  auto listed = client.get(path, {{"If-None-Match", "\"x\", " + etag}});
   EXPECT_EQ(listed->status, 304);
-  auto star = client.Get(path.c_str(), {{"If-None-Match", "*"}});
+  auto star = client.get(path, {{"If-None-Match", "*"}});
   EXPECT_EQ(star->status, 304);
-  auto other = client.Get(path.c_str(), {{"If-None-Match", "W/\"0000000000000000\""}});
+  auto other = client.get(path, {{"If-None-Match", "W/\"0000000000000000\""}});
   EXPECT_EQ(other->status, 200);
   EXPECT_EQ(other->body, first->body);
 
@@ -317,13 +277,13 @@ TEST_F(ServerTest, EtagAnswersIfNoneMatchWith304) {
   for (const char* p : {"/clips/cmu/02_01/frames?from=10&to=21&format=json",
                         "/clips/cmu/02_01/frames?from=10&to=20&format=bvh",
                         "/clips/cmu/05_01/frames?from=10&to=20&format=json"}) {
-    auto res = client.Get(p);
+    auto res = client.get(p);
     ASSERT_TRUE(res);
-    EXPECT_TRUE(tags.insert(res->get_header_value("ETag")).second) << p;
+    EXPECT_TRUE(tags.insert(res->header("ETag")).second) << p;
   }
   // The tag names the stored bytes, not the server: a new server gives the same.
   RunningServer second(options());
-  EXPECT_EQ(second.client().Get(path.c_str())->get_header_value("ETag"), etag);
+  EXPECT_EQ(second.client().get(path)->header("ETag"), etag);
 }
 
 TEST_F(ServerTest, BadRequestsGetTheir4xx) {
@@ -364,16 +324,18 @@ TEST_F(ServerTest, BadRequestsGetTheir4xx) {
       {"/clips/..%2F..%2Fetc%2Fpasswd", 404},
       {"/clips/../../etc/passwd/frames", 404},
   };
-  for (const auto& [path, status] : cases) expect_error(client.Get(path.c_str()), status, path);
-  expect_error(client.Post("/clips", "x", "text/plain"), 405, "POST /clips");
-  expect_error(client.Delete("/clips/cmu/02_01"), 405, "DELETE /clips/cmu/02_01");
+  for (const auto& [path, status] : cases) expect_error(client.get(path), status, path);
+  expect_error(client.request("POST", "/clips", {{"Content-Type", "text/plain"}}, "x"), 405,
+               "POST /clips");
+  expect_error(client.request("DELETE", "/clips"), 405, "DELETE /clips");
+  expect_error(client.request("PUT", "/clips/cmu/02_01", {}, "x"), 405, "PUT /clips/cmu/02_01");
   // The server is still fine after all of that.
-  EXPECT_EQ(client.Get("/health")->status, 200);
+  EXPECT_EQ(client.get("/health")->status, 200);
 }
 
 TEST_F(ServerTest, ReportIsTheCliReport) {
   RunningServer server(options());
-  auto res = server.client().Get("/report");
+  auto res = server.client().get("/report");
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200) << res->body;
   const CliRun report = mocarc({"report", "--db", *db_, "--json"});
@@ -381,7 +343,7 @@ TEST_F(ServerTest, ReportIsTheCliReport) {
   EXPECT_EQ(json::parse(res->body), json::parse(report.out));
   EXPECT_EQ(json::parse(res->body)["clips"], 4);
 
-  auto options = server.client().Get("/report?top=2&clip=dash");
+  auto options = server.client().get("/report?top=2&clip=dash");
   ASSERT_TRUE(options);
   ASSERT_EQ(options->status, 200) << options->body;
   const CliRun cli = mocarc({"report", "--db", *db_, "--json", "--top", "2", "--clip", "dash"});
@@ -394,18 +356,18 @@ TEST_F(ServerTest, MetricsCountRequestsAndCache) {
   RunningServer server(options());
   auto client = server.client();
   const std::string path = "/clips/cmu/05_01/frames?from=0&to=30&format=csv";
-  for (int i = 0; i < 3; ++i) ASSERT_EQ(client.Get(path.c_str())->status, 200);
-  ASSERT_EQ(client.Get("/clips/nosuch/frames")->status, 404);
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(client.get(path)->status, 200);
+  ASSERT_EQ(client.get("/clips/nosuch/frames")->status, 404);
   // A request is counted once its last byte is written, which may be after the client has it.
   for (int i = 0; i < 200 && (server->metrics().requests(Endpoint::kFrames, 200) < 3 ||
                               server->metrics().requests(Endpoint::kFrames, 404) < 1);
        ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  auto res = client.Get("/metrics");
+  auto res = client.get("/metrics");
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200);
-  EXPECT_EQ(res->get_header_value("Content-Type").rfind("text/plain", 0), 0u);
+  EXPECT_EQ(res->header("Content-Type").rfind("text/plain", 0), 0u);
   const std::string& text = res->body;
   auto value_of = [&](const std::string& series) -> double {
     const std::size_t at = text.find("\n" + series + " ");
@@ -443,9 +405,8 @@ TEST_F(ServerTest, ConcurrentClientsGetTheSameBytes) {
   for (int t = 0; t < 4; ++t) {
     clients.emplace_back([&] {
       auto client = server.client();
-      client.set_keep_alive(true);
       for (int i = 0; i < 20; ++i) {
-        auto res = client.Get("/clips/cmu/05_01/frames?from=100&to=220&format=json");
+        auto res = client.get("/clips/cmu/05_01/frames?from=100&to=220&format=json");
         if (!res || res->status != 200 || res->body != expected) ++mismatches;
         ++done;
       }
@@ -495,7 +456,7 @@ TEST_F(ServerTest, QueriesDuringAnIngestSeeOnlyCompleteClips) {
   while (!last_round) {
     last_round = ingest_done;  // one more pass after the ingest has finished
     ++rounds;
-    auto res = client.Get("/clips");
+    auto res = client.get("/clips");
     ASSERT_TRUE(res);
     ASSERT_EQ(res->status, 200) << res->body;
     const json clips = json::parse(res->body)["clips"];
@@ -504,7 +465,7 @@ TEST_F(ServerTest, QueriesDuringAnIngestSeeOnlyCompleteClips) {
     for (const auto& c : clips) {
       const std::string path =
           "/clips/" + std::to_string(c["id"].get<std::int64_t>()) + "/frames?format=csv";
-      auto frames = client.Get(path.c_str());
+      auto frames = client.get(path);
       ASSERT_TRUE(frames) << path;
       ASSERT_EQ(frames->status, 200) << path << ": " << frames->body;
       const auto rows = std::count(frames->body.begin(), frames->body.end(), '\n');
@@ -517,6 +478,85 @@ TEST_F(ServerTest, QueriesDuringAnIngestSeeOnlyCompleteClips) {
   EXPECT_EQ(seen, static_cast<std::size_t>(copies + 1));
   EXPECT_GT(checked, seen) << "the test should overlap the ingest";
   EXPECT_GT(rounds, 1);
+}
+
+TEST_F(ServerTest, ServesHttpsWithACertificateTheTestMade) {
+  test::write_self_signed_certificate((*dir_ / "cert.pem").string(), (*dir_ / "key.pem").string());
+  ServerOptions o = options();
+  o.tls_cert_path = (*dir_ / "cert.pem").string();
+  o.tls_key_path = (*dir_ / "key.pem").string();
+  RunningServer server(o);
+  EXPECT_EQ(server->url(), "https://127.0.0.1:" + std::to_string(server->port()));
+  test::HttpClientOptions tls;
+  tls.tls = true;
+  tls.ca_file = o.tls_cert_path;
+  auto client = server.client(tls);
+  auto health = client.get("/health");
+  ASSERT_TRUE(health) << client.error();
+  EXPECT_EQ(health->status, 200);
+  const std::string path = "/clips/cmu/02_01/frames?from=5&to=60&format=csv";
+  auto range = client.get(path, {{"Accept-Encoding", "br"}});
+  ASSERT_TRUE(range) << client.error();
+  EXPECT_EQ(range->header("Content-Encoding"), "br");
+  EXPECT_EQ(
+      range->body,
+      mocarc({"extract", "--db", *db_, "cmu/02_01", "--frames", "5:60", "--format", "csv"}).out);
+  // Plain HTTP to the TLS port gets no answer; the server goes on.
+  test::HttpClientOptions quick;
+  quick.timeout = std::chrono::milliseconds(2000);
+  EXPECT_FALSE(server.client(quick).get("/health"));
+  EXPECT_EQ(client.get("/health")->status, 200);
+  o.tls_key_path = (*dir_ / "cert.pem").string();  // not a key
+  auto bad = Server::bind(o);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("cert.pem"), std::string::npos) << bad.error().message;
+}
+
+// numpy reads the npy answer as it is, and it equals the CSV (channels) and the JSON (positions)
+// within float32 rounding.
+TEST_F(ServerTest, NumpyLoadsNpyRangesEqualToCsvAndJson) {
+  if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) {
+    GTEST_SKIP() << "/usr/bin/python3 cannot import numpy (Debian's python3-numpy)";
+  }
+  RunningServer server(options());
+  auto client = server.client();
+  const std::string range = "/clips/cmu/05_01/frames?from=100&to=160";
+  auto npy = client.get(range + "&format=npy");
+  auto csv = client.get(range + "&format=csv");
+  auto positions = client.get(range + "&format=npy&values=positions");
+  auto doc = client.get(range + "&format=json&values=positions");
+  ASSERT_TRUE(npy && csv && positions && doc);
+  ASSERT_EQ(npy->status, 200) << npy->body;
+  ASSERT_EQ(positions->status, 200) << positions->body;
+  const std::string names = npy->header("X-Mocarc-Channels");
+  EXPECT_EQ(names, csv->body.substr(6, csv->body.find('\n') - 6)) << "not CSV's columns";
+  EXPECT_FALSE(positions->header("X-Mocarc-Points").empty());
+  test::write_text(*dir_ / "c.npy", npy->body);
+  test::write_text(*dir_ / "c.csv", csv->body);
+  test::write_text(*dir_ / "p.npy", positions->body);
+  test::write_text(*dir_ / "p.json", doc->body);
+  test::write_text(*dir_ / "check.py", R"(
+import json, sys, numpy as np
+d = sys.argv[1]
+c = np.load(d + '/c.npy')
+rows = np.loadtxt(d + '/c.csv', delimiter=',', skiprows=1)
+assert c.dtype == np.float32 and c.shape == (60, rows.shape[1] - 1), (c.dtype, c.shape)
+assert np.array_equal(c, rows[:, 1:].astype(np.float32)), 'channels differ from the CSV'
+p = np.load(d + '/p.npy')
+doc = json.load(open(d + '/p.json'))
+want = np.array([f['positions'] for f in doc['frames']])
+assert p.dtype == np.float32 and p.shape == want.shape and p.shape[2] == 3, (p.shape, want.shape)
+err = np.abs(p - want)
+assert (err <= 1e-6 + 1e-6 * np.abs(want)).all(), err.max()
+print('ok', c.shape, p.shape)
+)");
+  const std::string command = "/usr/bin/python3 " + (*dir_ / "check.py").string() + " " +
+                              dir_->path().string() + " > " + (*dir_ / "check.out").string() +
+                              " 2>&1";
+  EXPECT_EQ(std::system(command.c_str()), 0) << test::read_text(*dir_ / "check.out");
+  // values= with a format that holds channels only, or a value that is not one.
+  EXPECT_EQ(client.get(range + "&format=csv&values=positions")->status, 400);
+  EXPECT_EQ(client.get(range + "&format=npy&values=angles")->status, 400);
 }
 
 TEST_F(ServerTest, MissingArchiveAndBadOptionsAreRefused) {
