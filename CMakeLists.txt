@@ -12,10 +12,21 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 
 option(MOCARC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MOCARC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(MOCARC_FUZZ "Build the libFuzzer targets of fuzz/ (clang; ASan and UBSan; asserts on)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(MOCARC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MOCARC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MOCARC_FUZZ needs clang (CXX=clang++-14) and libclang-rt-14-dev")
+  endif()
+  # Asserts stay on: a fuzzer that reaches one has found an input the readers let through.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -79,7 +90,7 @@ target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
-# The HTTP load generator for `mocarc serve` (docs/benchmarks.md).
+# The HTTP load generator for `mocarc serve` (docs/performance.md, "Serving").
 add_executable(mocarc_load ${PROJECT_SOURCE_DIR}/bench/load_main.cpp)
 target_link_libraries(mocarc_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                       Threads::Threads)
@@ -109,4 +120,8 @@ if(MOCARC_BUILD_TESTS)
   if(TARGET server_tests)  # the tests talk to the server with httplib's client
     target_link_libraries(server_tests PRIVATE PkgConfig::HTTPLIB)
   endif()
+endif()
+
+if(MOCARC_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -5,6 +5,7 @@ packages=(
   build-essential cmake pkg-config
   libsqlite3-dev libeigen3-dev libzstd-dev libxxhash-dev libcli11-dev libgtest-dev
   nlohmann-json3-dev libcpp-httplib-dev
+  clang-14 libclang-rt-14-dev  # the fuzz targets (scripts/fuzz.sh): libFuzzer, ASan, UBSan
 )
 missing=()
 for p in "${packages[@]}"; do

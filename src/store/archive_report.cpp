@@ -294,7 +294,9 @@ Result<ClipDetail> read_clip_detail(const Connection& c, const std::vector<ClipR
 // (merged with streams of the same name); `clip_id` limits the blocks to one clip's.
 Status split_streams(const Connection& c, const std::map<std::string, BlockSplitter>& splitters,
                      std::optional<std::int64_t> clip_id, std::vector<StreamUsage>& streams) {
-  for (const auto& [name, split] : splitters) {
+  for (const auto& [stream_name, split] : splitters) {
+    // A structured binding is named again for the lambda: clang before 16 cannot capture one.
+    const std::string& name = stream_name;
     auto whole = std::find_if(streams.begin(), streams.end(),
                               [&](const StreamUsage& s) { return s.stream == name; });
     if (whole == streams.end() || !split) continue;
@@ -328,7 +330,8 @@ Status split_streams(const Connection& c, const std::map<std::string, BlockSplit
         part.bytes += section.bytes;
       }
     }
-    for (auto& [part_name, part] : parts) {
+    for (auto& [stream, part] : parts) {
+      const std::string& part_name = stream;
       auto same = std::find_if(streams.begin(), streams.end(),
                                [&](const StreamUsage& s) { return s.stream == part_name; });
       if (same == streams.end()) {

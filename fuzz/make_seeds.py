@@ -1,0 +1,122 @@
+#!/usr/bin/env python3
+"""Writes the seed inputs of every fuzz target into fuzz/seeds/NAME/ from tests/data and the
+goldens, in the input layout each target's header comment gives. Run once per new target or
+golden; the fuzzers grow fuzz/corpus/NAME/ from these (scripts/fuzz.sh)."""
+import os
+import random
+import re
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA = os.path.join(ROOT, "tests", "data")
+OUT = os.path.join(ROOT, "fuzz", "seeds")
+BLOB_HEADER = 20
+
+# The order of fuzz/fuzz_support.cpp's kGoldenFiles, per codec.
+PGA_GOLDENS = ["pga_v1", "pga_v2", "pga_v3", "pga_v3_models_v2", "pga_v4", "pga_v5",
+               "pga_v5_modelled", "pga_v6", "pga_v6_modelled"]
+
+
+def varint(data, pos):
+    value, shift = 0, 0
+    while True:
+        b = data[pos]
+        pos += 1
+        value |= (b & 0x7F) << shift
+        if not b & 0x80:
+            return value, pos
+        shift += 7
+
+
+def unpack(name):
+    """The pack layout of tests/codec/golden_test.cpp: header, blocks, models."""
+    data = open(os.path.join(DATA, "golden", name + ".bin"), "rb").read()
+    n, pos = varint(data, 0)
+    header, pos = data[pos:pos + n], pos + n
+    count, pos = varint(data, pos)
+    blocks = []
+    for _ in range(count):
+        n, pos = varint(data, pos)
+        pos += n  # stream name
+        _, pos = varint(data, pos)
+        _, pos = varint(data, pos)
+        n, pos = varint(data, pos)
+        blocks.append(data[pos:pos + n])
+        pos += n
+    models = []
+    if pos < len(data):
+        count, pos = varint(data, pos)
+        for _ in range(count):
+            n, pos = varint(data, pos)
+            pos += n
+            n, pos = varint(data, pos)
+            models.append(data[pos:pos + n])
+            pos += n
+    return header, blocks, models
+
+
+def write(target, name, data):
+    os.makedirs(os.path.join(OUT, target), exist_ok=True)
+    with open(os.path.join(OUT, target, name), "wb") as f:
+        f.write(data)
+
+
+def short_bvh(text, frames):
+    """The hierarchy and the first `frames` frames."""
+    head, _, motion = text.partition(b"MOTION")
+    lines = motion.splitlines(keepends=True)
+    body = [l for l in lines if l.strip()]
+    out = [b"\n"]
+    rows = [l for l in body if not (l.lstrip().startswith(b"Frames") or
+                                    l.lstrip().startswith(b"Frame Time"))]
+    time = [l for l in body if l.lstrip().startswith(b"Frame Time")]
+    out.append(b"Frames: %d\n" % min(frames, len(rows)))
+    out += time[:1]
+    out += rows[:frames]
+    return head + b"MOTION" + b"".join(out)
+
+
+def main():
+    for folder in (DATA, os.path.join(DATA, "fixtures")):
+        for f in sorted(os.listdir(folder)):
+            if f.endswith(".bvh"):
+                text = open(os.path.join(folder, f), "rb").read()
+                write("bvh_fuzz", f, short_bvh(text, 3))
+    asf = open(os.path.join(DATA, "fixtures", "hdm05_dg.asf"), "rb").read()
+    write("asf_fuzz", "hdm05_dg.asf", asf)
+    test = open(os.path.join(ROOT, "tests", "io", "asf_amc_reader_test.cpp"), "rb").read()
+    small = re.search(rb'kSmallAsf = R"\((.*?)\)";', test, re.S)
+    if small:
+        write("asf_fuzz", "small.asf", small.group(1))
+    amc = open(os.path.join(DATA, "fixtures", "hdm05_dg_06-03_03_120.amc"), "rb").read()
+    frames = re.split(rb"\n(?=\d+\s*\n)", amc)
+    write("amc_fuzz", "hdm05_3_frames.amc", b"\n".join(frames[:4]) + b"\n")
+
+    for i, name in enumerate(PGA_GOLDENS):
+        header, blocks, models = unpack(name)
+        write("pga_header_fuzz", name, bytes([i]) + header[BLOB_HEADER:])
+        for j, block in enumerate(blocks[:3]):
+            write("pga_block_fuzz", "%s_%d" % (name, j), bytes([i, j]) + block[BLOB_HEADER:])
+    with_models = [n for n in PGA_GOLDENS if unpack(n)[2]]
+    for i, name in enumerate(with_models):
+        for j, model in enumerate(unpack(name)[2]):
+            write("pga_model_fuzz", "%s_%d" % (name, j), bytes([i, j]) + model[BLOB_HEADER:])
+    header, blocks, _ = unpack("reference_v1")
+    write("reference_fuzz", "header", bytes([0]) + header[BLOB_HEADER:])
+    for j, block in enumerate(blocks):
+        write("reference_fuzz", "block_%d" % j, bytes([1 + j]) + block[BLOB_HEADER:])
+
+    header, blocks, models = unpack("pga_v6")
+    write("blob_fuzz", "pga_v6_header", header)
+    write("blob_fuzz", "pga_v6_block", blocks[0])
+    write("blob_fuzz", "pga_v6_model", models[0])
+    write("blob_fuzz", "reference_v1_header", unpack("reference_v1")[0])
+
+    rng = random.Random(18)
+    for n in (16, 64, 256, 1024):
+        write("round_trip_fuzz", "random_%d" % n, bytes(rng.randrange(256) for _ in range(n)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
