@@ -82,6 +82,28 @@ def main():
             if f.endswith(".bvh"):
                 text = open(os.path.join(folder, f), "rb").read()
                 write("bvh_fuzz", f, short_bvh(text, 3))
+    # A skeleton of two joints, so that whole files fit the runs' length limit.
+    write("bvh_fuzz", "tiny.bvh", b"""HIERARCHY
+ROOT hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT knee
+  {
+    OFFSET 0 -10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 -10 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.0333333
+0 90 0 0 0 0 10 -5 2.5
+1 90.5 0 1 0 0 12 -4 2
+""")
     asf = open(os.path.join(DATA, "fixtures", "hdm05_dg.asf"), "rb").read()
     write("asf_fuzz", "hdm05_dg.asf", asf)
     test = open(os.path.join(ROOT, "tests", "io", "asf_amc_reader_test.cpp"), "rb").read()

@@ -31,7 +31,10 @@ targets() {
 # The options every run of NAME takes: its dictionary, and bounds that keep one input cheap.
 options() {
   local name=$1
-  local opts=(-timeout=25 -rss_limit_mb=2048 -max_len=65536)
+  # Text inputs past 8 kB add length, not structure, and slow every run.
+  local max_len=65536
+  [ -f "fuzz/dict/$name.dict" ] && max_len=8192
+  local opts=(-timeout=25 -rss_limit_mb=2048 -max_len=$max_len)
   [ -f "fuzz/dict/$name.dict" ] && opts+=("-dict=fuzz/dict/$name.dict")
   printf '%s\n' "${opts[@]}"
 }
@@ -76,7 +79,9 @@ run() {
   dirs=("$work" "fuzz/corpus/$name")
   [ -d "fuzz/seeds/$name" ] && dirs+=("fuzz/seeds/$name")
   local status=0
-  nice -n 19 "$build/fuzz/$name" "${opts[@]}" -max_total_time="$seconds" -print_final_stats=1 \
+  # CPU seconds, not wall: on a shared machine a niced run gets a fraction of a core.
+  /usr/bin/time -f "cpu_seconds %U" -o "$build/$name.time" \
+    nice -n 19 "$build/fuzz/$name" "${opts[@]}" -max_total_time="$seconds" -print_final_stats=1 \
     -artifact_prefix="fuzz/findings/$name-" "${dirs[@]}" > "$build/$name.run.log" 2>&1 || status=$?
   merged=$(mktemp -d)
   nice -n 19 "$build/fuzz/$name" "${opts[@]}" -merge=1 "$merged" "fuzz/corpus/$name" "$work" \
@@ -84,7 +89,7 @@ run() {
   rm -rf "fuzz/corpus/$name" && mv "$merged" "fuzz/corpus/$name" && chmod 755 "fuzz/corpus/$name"
   rm -rf "$work"
   found=$(grep -E '^#[0-9]+' "$build/$name.run.log" | tail -n 1 || true)
-  echo "$name: ${seconds}s, exit $status, last: $found"
+  echo "$name: ${seconds} s wall, $(tail -n 1 "$build/$name.time"), exit $status, last: $found"
   grep -E 'stat::number_of_executed_units|stat::peak_rss_mb' "$build/$name.run.log" || true
   echo "corpus: $(find "fuzz/corpus/$name" -type f | wc -l) files, $(du -sk "fuzz/corpus/$name" | cut -f1) kB"
   return $status
