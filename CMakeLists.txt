@@ -12,10 +12,21 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 
 option(MOCARC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MOCARC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(MOCARC_FUZZ "Build the libFuzzer targets of fuzz/ (clang; ASan and UBSan; asserts on)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(MOCARC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MOCARC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MOCARC_FUZZ needs clang (CXX=clang++-14) and libclang-rt-14-dev")
+  endif()
+  # Asserts stay on: a fuzzer that reaches one has found an input the readers let through.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -117,4 +128,8 @@ if(MOCARC_BUILD_TESTS)
   # decodes gzip and br.
   target_link_libraries(mocarc_test_support PRIVATE Boost::headers OpenSSL::SSL OpenSSL::Crypto
                         ZLIB::ZLIB PkgConfig::BROTLI)
+endif()
+
+if(MOCARC_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -1,5 +1,6 @@
 // libFuzzer target for the upload's multipart/form-data parser (server/multipart.h): whatever
 // the bytes, it returns parts or an error, and each part's data lies inside the body.
+// fuzz-libraries: mocarc_server
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>

@@ -6,6 +6,7 @@ packages=(
   libsqlite3-dev libeigen3-dev libzstd-dev libxxhash-dev libcli11-dev libgtest-dev
   nlohmann-json3-dev libboost-dev libssl-dev zlib1g-dev libbrotli-dev
   python3-numpy wrk
+  clang-14 libclang-rt-14-dev  # the fuzz targets (scripts/fuzz.sh): libFuzzer, ASan, UBSan
 )
 missing=()
 for p in "${packages[@]}"; do
