@@ -1789,17 +1789,23 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
   // bring back, fails the meter's measure: the choice is then made again on one level fewer
   // with the root held to the tolerance, then in a single round, each staying closer to the
   // rounded symbols. Should the meter still disagree, `e` stands.
+  // Then, before giving up, the same with the choice held a little inside the tolerance: the
+  // coarser levels' choices then leave the finer levels room to round within it.
   struct Try {
     int levels, rounds;
-    double root_slack;
+    double root_slack, inside;
   };
   const int levels = options_.chosen_detail_levels;
   const int fewer = std::max(levels - 1, 1);
   const int rounds = std::max(options_.detail_choice_rounds, 1);
-  const Try tries[] = {{levels, rounds, kRootSlack}, {fewer, rounds, 1.0}, {fewer, 1, 1.0}};
+  const Try tries[] = {{levels, rounds, kRootSlack, 1.0},
+                       {fewer, rounds, 1.0, 1.0},
+                       {levels, rounds, 1.0, 0.97},
+                       {fewer, rounds, 1.0, 0.94},
+                       {fewer, 1, 1.0, 1.0}};
   for (const Try& t : tries) {
     DetailChoice choice{motion::ErrorProbe(source_.skeleton, *source_.meter, e.decoded),
-                        target.value,
+                        target.value * t.inside,
                         t.levels,
                         t.rounds,
                         t.root_slack,

@@ -1,6 +1,7 @@
 // mocarc ingest's summary: the line for people, --json for scripts, failures with their reasons.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -98,6 +99,56 @@ TEST_F(IngestCommand, TextSummaryNamesReplacedClips) {
   EXPECT_NE(in.out.find("1 archived (1 replaced, 31 frames), 2 unchanged, 0 failed"),
             std::string::npos)
       << in.out;
+}
+
+// ACL's shell metric by default where the units are known; both targets together; ls and report
+// show the metric each clip was held to and the error it reached on it.
+TEST_F(IngestCommand, TheMetricHeldIsStoredAndShown) {
+  const CliRun cmu = mocarc({"ingest", "--db", db, "--units", "cmu", "--tolerance", "1cm", "--json",
+                             (src / "02_01.bvh").string()});
+  ASSERT_EQ(cmu.status, 0) << cmu.err;
+  const double cm = 2.54 / 0.45;
+  const auto file = nlohmann::json::parse(cmu.out)["files"][0];
+  EXPECT_NEAR(file["shell_distance"].get<double>() * cm, 3.0, 1e-9);
+  EXPECT_LE(file["metric_max_err"].get<double>() * cm, 1.0);
+  const CliRun both =
+      mocarc({"ingest", "--db", db, "--collection", "both", "--units", "cm", "--target-distortion",
+              "5", "--tolerance", "2cm", (src / "walk.bvh").string()});
+  ASSERT_EQ(both.status, 0) << both.err;
+  const CliRun joints =
+      mocarc({"ingest", "--db", db, "--collection", "joints", "--units", "cm", "--tolerance", "1cm",
+              "--shell-distance", "0", (src / "walk.bvh").string()});
+  ASSERT_EQ(joints.status, 0) << joints.err;
+  const CliRun ls = mocarc({"ls", "--db", db, "--json"});
+  ASSERT_EQ(ls.status, 0) << ls.err;
+  std::map<std::string, nlohmann::json> by_collection;
+  for (const auto& c : nlohmann::json::parse(ls.out)) by_collection[c["collection"]] = c;
+  ASSERT_EQ(by_collection.size(), 3u);
+  EXPECT_EQ(by_collection["default"]["error_metric"], "shell 3cm");
+  EXPECT_DOUBLE_EQ(by_collection["default"]["metric_max_err"].get<double>(),
+                   file["metric_max_err"].get<double>());
+  const auto& capped = by_collection["both"];
+  EXPECT_EQ(capped["error_target_kind"], "distortion");
+  EXPECT_EQ(capped["tolerance_cap"], 2.0);
+  EXPECT_EQ(capped["error_metric"], "shell 3cm");
+  EXPECT_LE(capped["metric_max_err"].get<double>(), 2.0);
+  EXPECT_LE(capped["d"].get<double>(), 5.0);
+  EXPECT_EQ(by_collection["joints"]["error_metric"], "joints");
+  EXPECT_EQ(by_collection["joints"]["metric_max_err"], by_collection["joints"]["max_err"]);
+  const CliRun text = mocarc({"ls", "--db", db});
+  EXPECT_NE(text.out.find("shell 3cm"), std::string::npos) << text.out;
+  const CliRun report = mocarc({"report", "--db", db, "--json"});
+  ASSERT_EQ(report.status, 0) << report.err;
+  const auto r = nlohmann::json::parse(report.out);
+  EXPECT_EQ(r["errors"]["targets"].size(), 3u);
+  EXPECT_EQ(r["errors"]["tolerance_use"]["count"], 3);
+  EXPECT_EQ(r["errors"]["distortion_use"]["count"], 1);
+  EXPECT_LE(r["errors"]["tolerance_use"]["max"].get<double>(), 1.0);
+  // A shell with a unit needs the units.
+  EXPECT_EQ(
+      mocarc({"ingest", "--db", db, "--tolerance", "0.1", "--shell-distance", "3cm", src.string()})
+          .status,
+      2);
 }
 
 }  // namespace

@@ -1015,6 +1015,9 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
     ASSERT_TRUE(archive.ok()) << archive.error().message;
     NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
     clip.record.codec_variant = "k=3";
+    // As version 5 will fill them in for a clip of before: joint positions, the error max_err.
+    clip.record.shell_distance = 0.0;
+    clip.record.metric_max_err = clip.record.max_err;
     id = insert_or_die(**archive, clip);
   }
   {
