@@ -8,7 +8,7 @@ db=$2
 seconds=${3:-10}
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$work"' EXIT
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 
 "$mocarc" serve --db "$db" --port 0 --threads 2 --no-access-log > "$work/serve.out" &
 server=$!

@@ -6,7 +6,7 @@ set -euo pipefail
 mocarc=$1
 shift
 work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$work"' EXIT
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 bytes=$(cat "$@" | wc -c)
 seed=$1
 

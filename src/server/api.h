@@ -5,7 +5,7 @@
 //   GET /clips?collection=&name=&skeleton=&min_frames=&max_frames=&limit=&offset=
 //   GET /clips/{clip}                 a clip's metadata and achieved error
 //   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv|npy&values=channels|positions
-//   PUT /collections/{collection}/clips/{name}?tolerance=&target_distortion=&units=&replace=
+//   PUT /collections/{collection}/clips/{name}?tolerance=&target_distortion=&shell_distance=&units=&replace=
 //                                     an upload (server/clip_writer.h)
 //   DELETE /clips/{clip}              as `mocarc rm`
 //   GET /report?top=N&clip=           the storage report, as `mocarc report --json`

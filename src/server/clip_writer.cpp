@@ -87,10 +87,11 @@ ApiResponse ClipWriter::put(const std::string& collection, const std::string& na
   auto response = [&]() -> ApiResponse {
     for (auto it = request.params.begin(); it != request.params.end(); ++it) {
       const std::string& key = it->first;
-      if (key != "tolerance" && key != "target_distortion" && key != "units" && key != "replace") {
+      if (key != "tolerance" && key != "target_distortion" && key != "shell_distance" &&
+          key != "units" && key != "replace") {
         return error_response(400, "unknown parameter '" + key +
-                                       "' (this path takes tolerance, target_distortion, units, "
-                                       "replace)");
+                                       "' (this path takes tolerance, target_distortion, "
+                                       "shell_distance, units, replace)");
       }
       if (request.params.count(key) > 1) {
         return error_response(400, "parameter '" + key + "' is given more than once");
@@ -106,7 +107,8 @@ ApiResponse ClipWriter::put(const std::string& collection, const std::string& na
     options.replace = replace == "1";
     options.jobs = 1;
     auto target = service::TargetSpec::parse_options(param(request.params, "tolerance"),
-                                                     param(request.params, "target_distortion"));
+                                                     param(request.params, "target_distortion"),
+                                                     param(request.params, "shell_distance"));
     if (!target) return error_response(400, target.error().message);
     options.target = *target;
     if (Status st = options.validate(); !st) return error_response(400, st.error().message);

@@ -74,8 +74,9 @@ TEST_F(ClipWriterTest, GoodSameChangedAndReplacedUploads) {
                 .status,
             0);
   const json cli = json::parse(mocarc({"ls", "--db", cli_db, "--json"}).out)[0];
+  // (Stored bytes differ by the lengths of the names and source paths the rows keep.)
   for (const char* key :
-       {"frames", "source_hash", "max_err", "mean_err", "stored_bytes", "codec"}) {
+       {"frames", "channels", "max_err", "mean_err", "d", "codec", "error_target"}) {
     EXPECT_EQ(record[key], cli[key]) << key;
   }
   // Served like any other clip.
