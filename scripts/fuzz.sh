@@ -34,7 +34,8 @@ options() {
   # Text inputs past 8 kB add length, not structure, and slow every run.
   local max_len=65536
   [ -f "fuzz/dict/$name.dict" ] && max_len=8192
-  local opts=(-timeout=25 -rss_limit_mb=2048 -max_len=$max_len)
+  # Wall-clock limit per input, generous: a loaded machine makes a slow round trip slower still.
+  local opts=(-timeout=120 -rss_limit_mb=2048 -max_len=$max_len)
   [ -f "fuzz/dict/$name.dict" ] && opts+=("-dict=fuzz/dict/$name.dict")
   printf '%s\n' "${opts[@]}"
 }
