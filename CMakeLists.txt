@@ -47,7 +47,7 @@ find_package(ZLIB REQUIRED)
 pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
 
 # One library per module; links point one way:
-# cli -> server -> service -> {store, codec, io} -> {motion, math} -> core.
+# cli -> server -> service -> {store, codec, search, io} -> {motion, math} -> core.
 function(mocarc_module name)
   cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   # Rooms of a module (src/io/text/) belong to its library.
@@ -67,6 +67,7 @@ mocarc_module(math DEPS mocarc_core)
 mocarc_module(motion DEPS mocarc_core)
 mocarc_module(io DEPS mocarc_motion)
 mocarc_module(codec DEPS mocarc_motion mocarc_math PRIVATE_DEPS PkgConfig::ZSTD)
+mocarc_module(search DEPS mocarc_motion)
 
 # The schema's numbered SQL files become a generated source of the store module.
 file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*.sql)
@@ -80,7 +81,7 @@ add_custom_command(
 mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3)
 target_sources(mocarc_store PRIVATE ${schema_cpp})
 
-mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nlohmann_json
+mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io mocarc_search nlohmann_json::nlohmann_json
               Threads::Threads)
 mocarc_module(server DEPS mocarc_service PRIVATE_DEPS Boost::headers OpenSSL::SSL OpenSSL::Crypto
               ZLIB::ZLIB PkgConfig::BROTLI)
@@ -101,6 +102,9 @@ target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
+# Search by example: quality on labelled clips, query speed, feature cost (docs/performance.md).
+add_executable(mocarc_search_bench ${PROJECT_SOURCE_DIR}/bench/search_bench.cpp)
+target_link_libraries(mocarc_search_bench PRIVATE mocarc_service)
 
 if(MOCARC_BUILD_TESTS)
   enable_testing()
@@ -115,7 +119,7 @@ if(MOCARC_BUILD_TESTS)
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"
     MOCARC_BINARY="$<TARGET_FILE:mocarc>")
   # One test program per module, one test file per header (tests/MODULE/NAME_test.cpp).
-  foreach(module core math motion io codec store service server cli)
+  foreach(module core math motion io codec search store service server cli)
     file(GLOB test_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${module}/*_test.cpp)
     if(test_sources)
       add_executable(${module}_tests ${test_sources})

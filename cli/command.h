@@ -48,5 +48,7 @@ CommandBody setup_verify(CLI::App& app);
 CommandBody setup_rm(CLI::App& app);
 CommandBody setup_bench(CLI::App& app);
 CommandBody setup_serve(CLI::App& app);
+CommandBody setup_search(CLI::App& app);
+CommandBody setup_reindex(CLI::App& app);
 
 }  // namespace mocarc::cli

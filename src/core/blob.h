@@ -19,6 +19,7 @@ enum class BlobKind : std::uint16_t {
   kPgaHeader = 4,
   kPgaBlock = 5,
   kPoseModel = 6,
+  kSearchFeatures = 7,  // search/pose_features.h
 };
 
 Bytes frame_blob(BlobKind kind, std::uint16_t format_version, ByteView payload);

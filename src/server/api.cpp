@@ -17,6 +17,7 @@
 #include "service/export.h"
 #include "service/npy_export.h"
 #include "service/report_json.h"
+#include "service/search.h"
 #include "service/storage_report.h"
 #include "service/version.h"
 
@@ -266,6 +267,30 @@ class StringAppender : public std::streambuf {
   std::string& out_;
 };
 
+// GET /search?like=CLIP&from=A&to=B&top=K&collection=C: `mocarc search --like CLIP
+// [--frames A:B] [--top K] [--collection C] --json`, left-out clips included.
+ApiResponse search_route(ArchivePool& archives, const QueryParams& params) {
+  if (auto bad = check_params(params, {"like", "from", "to", "top", "collection"})) return *bad;
+  service::SearchRequest request;
+  request.like = param(params, "like");
+  if (request.like.empty()) return error_response(400, "like: the example clip is missing");
+  const std::string from = param(params, "from"), to = param(params, "to");
+  if (!from.empty() || !to.empty()) request.frames = from + ":" + to;
+  const std::string top = param(params, "top");
+  if (!top.empty()) {
+    const auto value = parse_index(top, 0);
+    if (!value) return error_response(400, "top '" + top + "': expected a whole number");
+    request.top = *value;
+  }
+  const std::string collection = param(params, "collection");
+  if (!collection.empty()) request.collection = collection;
+  auto archive = archives.acquire();
+  if (!archive) return from_error(archive.error());
+  auto result = service::search_archive(**archive, request);
+  if (!result) return from_error(result.error());
+  return json_response(service::search_json(*result), Endpoint::kOther);
+}
+
 }  // namespace
 
 ApiResponse error_response(int status, const std::string& message) {
@@ -318,6 +343,8 @@ ApiResponse Api::handle(const ApiRequest& request) {
       response = metrics();
     } else if (n == 1 && segments[0] == "report") {
       response = report(request.params);
+    } else if (n == 1 && segments[0] == "search") {
+      response = search_route(archives_, request.params);
     } else if (n == 1 && segments[0] == "clips") {
       response = clips(request.params);
     } else if (n >= 3 && segments[0] == "clips" && segments[n - 1] == "frames") {
@@ -327,7 +354,7 @@ ApiResponse Api::handle(const ApiRequest& request) {
     } else {
       response = error_response(404, "no such path: " + std::string(path) +
                                          " (the API has /health, /metrics, /clips, "
-                                         "/clips/{clip}, /clips/{clip}/frames, /report)");
+                                         "/clips/{clip}, /clips/{clip}/frames, /report, /search)");
       response.endpoint = Endpoint::kOther;
       return response;
     }

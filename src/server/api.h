@@ -9,6 +9,7 @@
 //                                     an upload (server/clip_writer.h)
 //   DELETE /clips/{clip}              as `mocarc rm`
 //   GET /report?top=N&clip=           the storage report, as `mocarc report --json`
+//   GET /search?like=CLIP&from=A&to=B&top=K&collection=C   as `mocarc search --json --explain`
 // {clip} is an id or a name; a name's '/' may be sent raw or as %2F. Errors are JSON
 // {"error": "..."}: 400 bad parameter or range, 404 unknown clip or path, 416 a range outside the
 // clip. Nothing in a request reaches the file system: names and values only bind SQL parameters.

@@ -9,7 +9,8 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
                                           const motion::Skeleton& skeleton,
                                           const motion::Clip& clip,
                                           const codec::ErrorTarget& target,
-                                          const codec::EncodeContext& context) {
+                                          const codec::EncodeContext& context,
+                                          motion::Clip* decoded_out) {
   // The codec aims 0.1% inside a tolerance: a BVH export rounds angles to 6 decimals of a degree,
   // and that must not carry an extracted file past the bound the archive promises.
   codec::ErrorTarget aim = target;
@@ -47,6 +48,7 @@ Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
     return make_error(ErrorCode::kToleranceMissed, text);
   }
   encoded->achieved = stats;
+  if (decoded_out) *decoded_out = std::move(*decoded);
   return encoded;
 }
 

@@ -11,12 +11,14 @@
 namespace mocarc::service {
 
 // Encodes and checks: the full decode must meet `target` against `clip`, or the result is a
-// kToleranceMissed error. EncodedClip::achieved holds the measured figures.
+// kToleranceMissed error. EncodedClip::achieved holds the measured figures; `decoded`, if given,
+// receives the frames the check decoded (the archive's own frames).
 Result<codec::EncodedClip> encode_checked(const codec::Codec& codec,
                                           const motion::Skeleton& skeleton,
                                           const motion::Clip& clip,
                                           const codec::ErrorTarget& target,
-                                          const codec::EncodeContext& context = {});
+                                          const codec::EncodeContext& context = {},
+                                          motion::Clip* decoded_out = nullptr);
 
 // Frames [first, first + count) of a stored clip, from a payload loaded for that range.
 Result<motion::Clip> decode_range(const store::ClipPayload& payload, std::int64_t first,

@@ -17,6 +17,7 @@
 #include "io/file_text.h"
 #include "service/clip_codec.h"
 #include "service/model_library.h"
+#include "service/search.h"
 #include "service/source_scan.h"
 
 namespace mocarc::service {
@@ -83,7 +84,8 @@ Prepared prepare_text(const SourceItem& item, const std::string& text, const std
 
   const codec::EncodeContext context =
       options.shared_models ? library.context() : codec::EncodeContext{};
-  auto encoded = encode_checked(codec, motion->skeleton, motion->clip, *target, context);
+  motion::Clip decoded;
+  auto encoded = encode_checked(codec, motion->skeleton, motion->clip, *target, context, &decoded);
   if (!encoded) return fail(item.path + ": " + encoded.error().message);
   // Later clips of this ingest may use this clip's models (each clip stores every model it
   // names, so its transaction stands alone).
@@ -112,6 +114,7 @@ Prepared prepare_text(const SourceItem& item, const std::string& text, const std
   r.shell_distance = target->shell_distance;
   r.tolerance_cap = target->tolerance_cap;
   r.metric_max_err = encoded->achieved.metric_max_err;
+  clip.search_features = search_features_for(motion->skeleton, decoded);  // from our own frames
   clip.skeleton = std::move(motion->skeleton);
   clip.header = std::move(encoded->header);
   for (codec::EncodedBlock& b : encoded->blocks) {

@@ -1,6 +1,9 @@
 #include "service/verify.h"
 
+#include <map>
+
 #include "service/clip_codec.h"
+#include "service/search.h"
 
 namespace mocarc::service {
 
@@ -11,6 +14,10 @@ Result<VerifySummary> verify_archive(store::Archive& archive) {
   summary.problems = std::move(*problems);
   auto clips = archive.list_clips(std::nullopt);
   if (!clips) return clips.error();
+  auto features = archive.load_search_features(std::nullopt);
+  if (!features) return features.error();
+  std::map<std::int64_t, store::StoredSearchFeatures> features_of;
+  for (store::StoredSearchFeatures& f : *features) features_of[f.clip_id] = std::move(f);
   for (const store::ClipRecord& record : *clips) {
     ++summary.clips;
     const std::string where =
@@ -31,6 +38,9 @@ Result<VerifySummary> verify_archive(store::Archive& archive) {
       continue;
     }
     summary.frames_decoded += record.frames;
+    if (auto problem = check_search_features(features_of[record.id], payload->skeleton, *clip)) {
+      summary.problems.push_back({where + " search features", *problem});
+    }
   }
   return summary;
 }

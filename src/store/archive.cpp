@@ -16,6 +16,7 @@
 #include "store/block_rows.h"
 #include "store/migrations.h"
 #include "store/record_bytes.h"
+#include "store/search_feature_rows.h"
 #include "store/statement.h"
 
 namespace mocarc::store {
@@ -214,14 +215,56 @@ Result<std::string> query_text(const Connection& c, std::string_view sql, std::s
 
 Error corrupt(std::string message) { return make_error(ErrorCode::kCorrupt, std::move(message)); }
 
-// The newest schema version, after checking that migrations are numbered 1, 2, 3 ...
+// The newest schema version, after checking that migrations are numbered upwards (1, 2, 3 ...;
+// a gap is allowed, for migrations written on branches that land in another order).
 int newest_schema_version() {
   const auto& all = migrations();
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  int previous = 0;
+  for (const Migration& m : all) {
     // Broken numbering is a build defect (schema/ file names), not a runtime condition.
-    if (all[i].version != static_cast<int>(i) + 1) return -1;
+    if (m.version <= previous) return -1;
+    previous = m.version;
   }
-  return static_cast<int>(all.size());
+  return previous;
+}
+
+bool table_exists(const Connection& c, std::string_view table, const std::string& doing,
+                  Status& status) {
+  auto q = Statement::prepare(
+      c, "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = ?1", doing);
+  if (!q) {
+    status = q.error();
+    return false;
+  }
+  q->bind(1, std::string(table));
+  if (Status st = q->step_row(); !st) {
+    status = st;
+    return false;
+  }
+  return q->column_int64(0) > 0;
+}
+
+// The migrations this archive has had: the rows of schema_migrations where the table exists;
+// before it did, migrations were applied in order, so every one up to user_version.
+Result<std::set<int>> applied_migrations(const Connection& c, std::int64_t user_version,
+                                         const std::string& doing) {
+  std::set<int> applied;
+  Status status;
+  const bool tracked = table_exists(c, "schema_migrations", doing, status);
+  if (!status) return status.error();
+  if (!tracked) {
+    for (int v = 1; v <= user_version; ++v) applied.insert(v);
+    return applied;
+  }
+  auto q = Statement::prepare(c, "SELECT version FROM schema_migrations", doing);
+  if (!q) return q.error();
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    applied.insert(static_cast<int>(q->column_int64(0)));
+  }
+  return applied;
 }
 
 // Checks that the file is a mocarc archive (or empty), sets the connection's pragmas and applies
@@ -299,16 +342,30 @@ Result<int> prepare_archive(const Connection& c, bool in_memory) {
     return make_error(ErrorCode::kIo, path + ": sqlite: this SQLite does not enforce foreign keys");
   }
 
+  // Migrations are applied by number, each once; schema_migrations records which (a gap in
+  // this build's numbers is filled by a later build, whatever user_version says).
+  auto applied = applied_migrations(c, *user_version, "reading the applied schema migrations");
+  if (!applied) return applied.error();
+  for (int v : *applied) {
+    const bool known = std::any_of(migrations().begin(), migrations().end(),
+                                   [&](const Migration& m) { return m.version == v; });
+    if (!known) {
+      return corrupt(path + ": archive has schema migration " + std::to_string(v) +
+                     ", which this build of mocarc does not know; use a newer mocarc");
+    }
+  }
   int version = static_cast<int>(*user_version);
   for (const Migration& m : migrations()) {
-    if (m.version <= version) continue;
+    if (applied->count(m.version)) continue;
     const std::string doing = "applying schema migration " + std::string(m.file);
     auto tx = Transaction::begin(c, doing);
     if (!tx) return tx.error();
     // Another process may have migrated between our read and our write lock.
     auto current = query_int(c, "PRAGMA user_version", doing);
     if (!current) return current.error();
-    if (*current >= m.version) {
+    auto now_applied = applied_migrations(c, *current, doing);
+    if (!now_applied) return now_applied.error();
+    if (now_applied->count(m.version)) {
       version = static_cast<int>(*current);
       MOCARC_RETURN_IF_ERROR(tx->commit());
       continue;
@@ -318,9 +375,25 @@ Result<int> prepare_archive(const Connection& c, bool in_memory) {
           exec(c, "PRAGMA application_id = " + std::to_string(kApplicationId), doing));
     }
     MOCARC_RETURN_IF_ERROR(exec(c, m.sql, doing));
-    MOCARC_RETURN_IF_ERROR(exec(c, "PRAGMA user_version = " + std::to_string(m.version), doing));
+    MOCARC_RETURN_IF_ERROR(exec(c,
+                                "CREATE TABLE IF NOT EXISTS schema_migrations ("
+                                "version INTEGER PRIMARY KEY, file TEXT NOT NULL)",
+                                doing));
+    for (int v : *now_applied) {
+      MOCARC_RETURN_IF_ERROR(
+          exec(c,
+               "INSERT OR IGNORE INTO schema_migrations(version, file) VALUES (" +
+                   std::to_string(v) + ", '')",
+               doing));
+    }
+    auto record = Statement::prepare(
+        c, "INSERT INTO schema_migrations(version, file) VALUES (?1, ?2)", doing);
+    if (!record) return record.error();
+    record->bind(1, static_cast<std::int64_t>(m.version)).bind(2, std::string(m.file));
+    MOCARC_RETURN_IF_ERROR(record->run());
+    version = std::max(static_cast<int>(*current), m.version);
+    MOCARC_RETURN_IF_ERROR(exec(c, "PRAGMA user_version = " + std::to_string(version), doing));
     MOCARC_RETURN_IF_ERROR(tx->commit());
-    version = m.version;
   }
   return version;
 }
@@ -824,6 +897,9 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
     }
   }
 
+  if (clip.search_features) {
+    MOCARC_RETURN_IF_ERROR(insert_search_features(c, clip_id, *clip.search_features, label));
+  }
   MOCARC_RETURN_IF_ERROR(measure_metadata(c, clip_id, payload_bytes, doing));
   // What the replaced clip alone used (the new clip may share its skeleton: then it stays).
   MOCARC_RETURN_IF_ERROR(delete_orphans(c, old_skeletons, old_models, std::nullopt));
@@ -1095,6 +1171,7 @@ Result<std::vector<VerifyProblem>> Archive::verify_storage() {
                                          q.column_blob(3), q.column_int64(2), q.column_int64(1),
                                          "model " + std::to_string(q.column_int64(0)), problems);
                                    }));
+  MOCARC_RETURN_IF_ERROR(verify_search_features(c, problems));
   return problems;
 }
 

@@ -13,6 +13,7 @@
 #include "core/bytes.h"
 #include "core/error.h"
 #include "motion/skeleton.h"
+#include "store/search_features.h"
 
 struct sqlite3;
 
@@ -85,6 +86,8 @@ struct NewClip {
   // Consecutive, covering the clip; each block is recorded in the segment holding its first
   // frame. Empty: one segment without a model.
   std::vector<NewSegment> segments;
+  // The clip's search features, stored in its transaction (none: the clip gets no row).
+  std::optional<NewSearchFeatures> search_features;
 };
 
 // A clip's segment as stored, with what its model is.
@@ -399,6 +402,13 @@ class Archive {
   // Every figure from one read snapshot (archive_report.cpp). A clip_id that is not there is a
   // kNotFound error.
   Result<StorageReport> report(const ReportOptions& options = {});
+
+  // Search features (search_features.cpp). put_ replaces the clip's row (kNotFound for an
+  // unknown clip); load_ gives every clip (of `collection`, if given), by id, with or without a
+  // row, and checks each blob's checksum.
+  Status put_search_features(std::int64_t clip_id, const NewSearchFeatures& features);
+  Result<std::vector<StoredSearchFeatures>> load_search_features(
+      const std::optional<std::string>& collection);
 
   // PRAGMA integrity_check and foreign_key_check, every blob's framing and stored checksum.
   // Decoding is the service's part: it iterates clips with load_clip.

@@ -196,12 +196,22 @@ Status read_payloads(const Connection& c, StorageReport& report) {
         report.header_bytes = q.column_int64(0);
         report.metadata_bytes = q.column_int64(1);
       }));
-  return for_each_row(
+  MOCARC_RETURN_IF_ERROR(for_each_row(
       c,
       "SELECT stream, COUNT(*), SUM(length(payload)) FROM blocks GROUP BY stream ORDER BY stream",
       [&](const Statement& q) {
         report.streams.push_back(
             StreamUsage{q.column_text(0), q.column_int64(1), q.column_int64(2)});
+      }));
+  // Search features are a stream kind of their own ("search"), outside the clips' stored bytes:
+  // decoding does not need them.
+  return for_each_row(
+      c,
+      "SELECT COUNT(features), COALESCE(SUM(length(features)), 0)"
+      " FROM search_features",
+      [&](const Statement& q) {
+        if (q.column_int64(0) > 0)
+          report.streams.push_back(StreamUsage{"search", q.column_int64(0), q.column_int64(1)});
       });
 }
 

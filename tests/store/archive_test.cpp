@@ -145,13 +145,49 @@ TEST(ArchiveOpen, MemoryArchiveIsMigratedToTheNewestSchema) {
   EXPECT_TRUE(clips->empty());
 }
 
-TEST(ArchiveOpen, MigrationsAreNumberedFromOne) {
+TEST(ArchiveOpen, MigrationsAreNumberedUpwardsFromOne) {
   const auto& all = migrations();
   ASSERT_FALSE(all.empty());
+  EXPECT_EQ(all[0].version, 1);
   for (std::size_t i = 0; i < all.size(); ++i) {
-    EXPECT_EQ(all[i].version, static_cast<int>(i) + 1) << all[i].file;
+    if (i > 0) EXPECT_GT(all[i].version, all[i - 1].version) << all[i].file;
     EXPECT_FALSE(all[i].sql.empty());
   }
+}
+
+// Migrations written on branches may land in another order than their numbers: one that an
+// archive has not had is applied, whatever user_version says, and schema_migrations records it.
+TEST(ArchiveOpen, AMigrationTheArchiveHasNotHadIsAppliedWhateverUserVersionSays) {
+  test::TempDir dir;
+  const std::string path = (dir / "gap.db").string();
+  { ASSERT_TRUE(open_or_die(path)); }
+  {
+    RawDb raw(path);
+    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations"),
+              static_cast<std::int64_t>(migrations().size()));
+    // As if 007 had landed after the archive was made at the newest version.
+    raw.exec("DROP TABLE search_features; DELETE FROM schema_migrations WHERE version = 7");
+  }
+  { ASSERT_TRUE(open_or_die(path)); }
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations WHERE version = 7"), 1);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master WHERE name = 'search_features'"), 1);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
+}
+
+TEST(ArchiveOpen, AnArchiveWithAMigrationThisBuildDoesNotKnowIsRefused) {
+  test::TempDir dir;
+  const std::string path = (dir / "future.db").string();
+  { ASSERT_TRUE(open_or_die(path)); }
+  {
+    RawDb raw(path);
+    raw.exec("INSERT INTO schema_migrations(version, file) VALUES (999, '999_future.sql')");
+  }
+  auto archive = Archive::open(path);
+  ASSERT_FALSE(archive);
+  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(archive.error().message.find("schema migration 999"), std::string::npos)
+      << archive.error().message;
 }
 
 TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
@@ -1027,7 +1063,10 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
         "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
         " stored_bytes = stored_bytes + 999 - " +
         std::to_string(measured));
-    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    // ... and none of the later migrations' tables (a version 3 build tracked no migrations).
+    raw.exec(
+        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
+        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
   }
   {
