@@ -8,12 +8,14 @@ namespace mocarc::search {
 
 namespace {
 
-// Weights of the descriptor's parts: positions in body sizes; velocities and the root's motion
-// per sample step are smaller numbers for the same visual difference, so they weigh more.
+// Weights of the descriptor's parts. Positions are in body sizes; the root's motion per sample
+// step (0.2 s) is a smaller number for as visible a difference (a walk from a run, a step to the
+// side from one back), so it weighs most; the effectors' velocities repeat what the positions'
+// sequence shows, and weigh less. Chosen on labelled clips (docs/search.md).
 constexpr float kPositionWeight = 1.0f;
-constexpr float kVelocityWeight = 2.0f;
-constexpr float kRootMotionWeight = 2.0f;
-constexpr float kTurnWeight = 0.5f;  // per radian
+constexpr float kVelocityWeight = 0.5f;
+constexpr float kRootMotionWeight = 8.0f;
+constexpr float kTurnWeight = 1.0f;  // per radian
 
 void descriptors_of(const FeatureSequence& f, std::vector<float>& out) {
   const std::size_t base = out.size();
