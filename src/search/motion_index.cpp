@@ -37,13 +37,41 @@ void descriptors_of(const FeatureSequence& f, std::vector<float>& out) {
   }
 }
 
-inline float sample_distance(const float* a, const float* b) {
+inline float squared_distance(const float* a, const float* b) {
   float sum = 0.0f;
   for (int k = 0; k < kDescriptorDims; ++k) {
     const float d = a[k] - b[k];
     sum += d * d;
   }
-  return std::sqrt(sum);
+  return sum;
+}
+
+inline float sample_distance(const float* a, const float* b) {
+  return std::sqrt(squared_distance(a, b));
+}
+
+// Sum of squared differences of `count` floats, in eight lanes (so that it vectorises without
+// reassociation flags).
+float window_distance(const float* a, const float* b, std::int32_t count) {
+  float lanes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::int32_t i = 0;
+  for (; i + 8 <= count; i += 8) {
+    for (int k = 0; k < 8; ++k) {
+      const float d = a[i + k] - b[i + k];
+      lanes[k] += d * d;
+    }
+  }
+  float sum = 0.0f;
+  for (; i < count; ++i) sum += (a[i] - b[i]) * (a[i] - b[i]);
+  for (float lane : lanes) sum += lane;
+  return sum;
+}
+
+// The Sakoe-Chiba band of whole-clip DTW: cells at most this far from the diagonal (scaled to
+// the two lengths) are visited, enough for one clip to run at half or twice the other's speed
+// in places, and long clips cost n x band instead of n x m.
+std::int32_t dtw_band(std::int32_t n, std::int32_t m) {
+  return std::max<std::int32_t>(16, std::max(n, m) / 8);
 }
 
 // A window of a clip, before refinement.
@@ -102,9 +130,15 @@ double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t
   if (n <= 0 || m <= 0) return std::numeric_limits<double>::infinity();
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> previous(m, kInf), current(m, kInf);
+  const std::int32_t band = dtw_band(n, m);
   for (std::int32_t i = 0; i < n; ++i) {
     const float* ai = a + i * kDescriptorDims;
-    for (std::int32_t j = 0; j < m; ++j) {
+    const auto diagonal = static_cast<std::int32_t>(static_cast<std::int64_t>(i) * (m - 1) /
+                                                    std::max(1, n - 1));
+    const std::int32_t from = std::max(0, diagonal - band);
+    const std::int32_t to = std::min(m, diagonal + band + 1);
+    std::fill(current.begin(), current.end(), kInf);
+    for (std::int32_t j = from; j < to; ++j) {
       const float c = sample_distance(ai, b + j * kDescriptorDims);
       float best;
       if (i == 0 && j == 0) {
@@ -207,11 +241,10 @@ std::vector<Match> MotionIndex::match_ranges(const QuerySequence& query, std::si
     const std::int32_t overlap = std::min(n, clip.samples);
     score.assign(windows, 0.0f);
     for (std::int32_t s = 0; s < windows; ++s) {
-      float sum = 0.0f;
-      const float* x = sample(clip, s);
-      for (std::int32_t i = 0; i < overlap; ++i)
-        sum += sample_distance(q + i * kDescriptorDims, x + i * kDescriptorDims);
-      score[s] = sum / static_cast<float>(overlap);
+      // The window's Euclidean distance over all its values: no root per sample, so the
+      // inner loop over the packed floats vectorises.
+      score[s] = std::sqrt(window_distance(q, sample(clip, s), overlap * kDescriptorDims) /
+                           static_cast<float>(overlap));
     }
     for (std::int32_t s = 0; s < windows; ++s) {
       const bool left_ok = s == 0 || score[s] <= score[s - 1];

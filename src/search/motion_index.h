@@ -82,7 +82,8 @@ class MotionIndex {
 // The summary of a descriptor sequence (per value: mean, then standard deviation).
 std::array<float, kSummaryDims> summarise(const float* descriptors, std::int32_t samples);
 
-// DTW of a (n samples) against b (m samples), Euclidean sample distance, divided by n + m.
+// DTW of a (n samples) against b (m samples), Euclidean sample distance, divided by n + m, in a
+// band around the diagonal (motion_index.cpp).
 double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m);
 // Subsequence DTW: the best match of all of a (n samples) to any run of b (m samples), its
 // cost divided by n, and where the run lies in b ([first, end)).
