@@ -47,7 +47,7 @@ find_package(ZLIB REQUIRED)
 pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
 
 # One library per module; links point one way:
-# cli -> server -> service -> {store, codec, search, io} -> {motion, math} -> core.
+# cli -> server -> service -> {store, search -> codec, io} -> {motion, math} -> core.
 function(mocarc_module name)
   cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
   # Rooms of a module (src/io/text/) belong to its library.
@@ -67,7 +67,7 @@ mocarc_module(math DEPS mocarc_core)
 mocarc_module(motion DEPS mocarc_core)
 mocarc_module(io DEPS mocarc_motion)
 mocarc_module(codec DEPS mocarc_motion mocarc_math PRIVATE_DEPS PkgConfig::ZSTD)
-mocarc_module(search DEPS mocarc_motion)
+mocarc_module(search DEPS mocarc_motion mocarc_codec)  # codec: its zstd stage
 
 # The schema's numbered SQL files become a generated source of the store module.
 file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*.sql)

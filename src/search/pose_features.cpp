@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "codec/entropy.h"
 #include "core/blob.h"
 #include "motion/kinematics.h"
 
@@ -180,7 +181,19 @@ Bytes encode_features(const FeatureSequence& features) {
   for (int joint : features.roles.joint) w.u16(static_cast<std::uint16_t>(joint));
   w.u32(static_cast<std::uint32_t>(features.samples));
   w.u8(static_cast<std::uint8_t>(kFeatureDims));
-  for (std::int8_t v : features.values) w.u8(static_cast<std::uint8_t>(v));
+  // Each value as its difference from the sample before (mod 256), dimension-major, then zstd:
+  // slow-moving values become runs of small numbers.
+  Bytes deltas(features.values.size());
+  std::size_t at = 0;
+  for (int k = 0; k < kFeatureDims; ++k) {
+    std::uint8_t previous = 0;
+    for (std::int32_t i = 0; i < features.samples; ++i) {
+      const auto v = static_cast<std::uint8_t>(features.sample(i)[k]);
+      deltas[at++] = static_cast<std::uint8_t>(v - previous);
+      previous = v;
+    }
+  }
+  w.bytes(codec::zstd_compress(deltas));
   return frame_blob(BlobKind::kSearchFeatures, kFeatureFormatVersion, w.buffer());
 }
 
@@ -199,20 +212,34 @@ Result<FeatureSequence> decode_features(ByteView blob, std::string_view what) {
   if (!r.u32(samples) || !r.u8(dims)) {
     return make_error(ErrorCode::kCorrupt, std::string(what) + ": truncated feature header");
   }
-  if (dims != kFeatureDims || samples > kMaxSamples ||
-      r.remaining() != static_cast<std::size_t>(samples) * dims) {
-    return make_error(ErrorCode::kCorrupt,
-                      std::string(what) + ": " + std::to_string(samples) + " samples of " +
-                          std::to_string(dims) + " values do not fit its " +
-                          std::to_string(r.remaining()) + " bytes (expected " +
-                          std::to_string(kFeatureDims) + " values per sample)");
+  if (dims != kFeatureDims || samples > kMaxSamples) {
+    return make_error(ErrorCode::kCorrupt, std::string(what) + ": " + std::to_string(samples) +
+                                               " samples of " + std::to_string(dims) +
+                                               " values (expected at most " +
+                                               std::to_string(kMaxSamples) + " of " +
+                                               std::to_string(kFeatureDims) + ")");
+  }
+  const std::size_t count = static_cast<std::size_t>(samples) * dims;
+  ByteView rest;
+  if (!r.bytes(r.remaining(), rest)) {
+    return make_error(ErrorCode::kCorrupt, std::string(what) + ": truncated values");
+  }
+  auto deltas = codec::zstd_decompress(rest, count, what);
+  if (!deltas) return make_error(ErrorCode::kCorrupt, deltas.error().message);
+  if (deltas->size() != count) {
+    return make_error(ErrorCode::kCorrupt, std::string(what) + ": " +
+                                               std::to_string(deltas->size()) + " values, expected " +
+                                               std::to_string(count));
   }
   out.samples = static_cast<std::int32_t>(samples);
-  out.values.resize(static_cast<std::size_t>(samples) * dims);
-  for (auto& v : out.values) {
-    std::uint8_t b = 0;
-    (void)r.u8(b);
-    v = static_cast<std::int8_t>(b);
+  out.values.resize(count);
+  std::size_t at = 0;
+  for (int k = 0; k < kFeatureDims; ++k) {
+    std::uint8_t previous = 0;
+    for (std::int32_t i = 0; i < out.samples; ++i) {
+      previous = static_cast<std::uint8_t>(previous + (*deltas)[at++]);
+      out.values[static_cast<std::size_t>(i) * kFeatureDims + k] = static_cast<std::int8_t>(previous);
+    }
   }
   return out;
 }

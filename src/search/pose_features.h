@@ -47,7 +47,8 @@ Result<FeatureSequence> compute_features(const motion::Skeleton& skeleton, const
                                          const RoleMap& roles);
 
 // The stored form: a framed blob (core/blob.h, kind kSearchFeatures, version 1) holding the
-// role joints, the sample count, the dimension count and the values.
+// role joints, the sample count, the dimension count and the values: per dimension, each the
+// difference from the sample before (mod 256), zstd-compressed.
 Bytes encode_features(const FeatureSequence& features);
 Result<FeatureSequence> decode_features(ByteView blob, std::string_view what);
 inline constexpr std::uint16_t kFeatureFormatVersion = 1;
