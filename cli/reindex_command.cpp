@@ -1,6 +1,5 @@
 // mocarc reindex [--db FILE] [--collection C] [--roles FILE]
 #include "command.h"
-#include "io/file_text.h"
 #include "service/search.h"
 
 namespace mocarc::cli {
@@ -16,9 +15,7 @@ struct ReindexArgs {
 int run_reindex(const ReindexArgs& args, Io& io) {
   search::RoleOverrides roles;
   if (!args.roles_file.empty()) {
-    auto text = io::read_file_text(args.roles_file);
-    if (!text) return fail(io, text.error());
-    auto parsed = search::parse_role_overrides(*text, args.roles_file);
+    auto parsed = service::load_role_overrides(args.roles_file);
     if (!parsed) return fail(io, parsed.error());
     roles = std::move(*parsed);
   }

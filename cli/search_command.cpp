@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
-#include "io/file_text.h"
 #include "service/search.h"
 
 namespace mocarc::cli {
@@ -27,9 +26,7 @@ int run_search(SearchArgs args, Io& io) {
   if (!args.frames.empty()) request.frames = args.frames;
   if (!args.collection.empty()) request.collection = args.collection;
   if (!args.roles_file.empty()) {
-    auto text = io::read_file_text(args.roles_file);
-    if (!text) return fail(io, text.error());
-    auto roles = search::parse_role_overrides(*text, args.roles_file);
+    auto roles = service::load_role_overrides(args.roles_file);
     if (!roles) return fail(io, roles.error());
     request.roles = std::move(*roles);
   }

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/bvh_reader.h"
+#include "io/file_text.h"
 #include "search/motion_index.h"
 #include "search/pose_features.h"
 #include "service/clip_codec.h"
@@ -84,6 +85,12 @@ std::optional<std::string> check_search_features(const store::StoredSearchFeatur
     return "they differ from the features of the clip's frames (run mocarc reindex)";
   }
   return std::nullopt;
+}
+
+Result<search::RoleOverrides> load_role_overrides(const std::string& path) {
+  auto text = io::read_file_text(path);
+  if (!text) return text.error();
+  return search::parse_role_overrides(*text, path);
 }
 
 Result<ReindexSummary> reindex_archive(store::Archive& archive,

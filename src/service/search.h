@@ -26,6 +26,9 @@ std::optional<std::string> check_search_features(const store::StoredSearchFeatur
                                                  const motion::Skeleton& skeleton,
                                                  const motion::Clip& decoded);
 
+// A role mapping file (search/body_roles.h), read and parsed.
+Result<search::RoleOverrides> load_role_overrides(const std::string& path);
+
 struct ReindexSummary {
   std::int64_t clips = 0;
   std::int64_t indexed = 0;  // with features

@@ -286,6 +286,34 @@ TEST_F(ServerTest, EtagAnswersIfNoneMatchWith304) {
   EXPECT_EQ(second.client().get(path)->header("ETag"), etag);
 }
 
+TEST_F(ServerTest, SearchAnswersWhatTheCommandPrints) {
+  RunningServer server(options());
+  auto client = server.client();
+  auto res = client.get("/search?like=dash&top=2");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const json body = json::parse(res->body);
+  const CliRun cli =
+      mocarc({"search", "--db", *db_, "--like", "dash", "--top", "2", "--json", "--explain"});
+  ASSERT_EQ(cli.status, 0) << cli.err;
+  const json printed = json::parse(cli.out);
+  EXPECT_EQ(body["matches"], printed["matches"]);
+  EXPECT_EQ(body["left_out"], printed["left_out"]);
+  EXPECT_EQ(body["matches"].size(), 2u);
+  auto range = client.get("/search?like=dash&from=10&to=40&top=1");
+  ASSERT_TRUE(range);
+  ASSERT_EQ(range->status, 200) << range->body;
+  EXPECT_FALSE(json::parse(range->body)["query"]["whole_clip"].get<bool>());
+  for (const auto& [path, status] :
+       std::vector<std::pair<std::string, int>>{{"/search?like=nosuch", 404},
+                                                {"/search?like=dash&top=0", 400},
+                                                {"/search", 400},
+                                                {"/search?like=dash&from=0&to=99999", 400},
+                                                {"/search?like=dash&k=1", 400}}) {
+    expect_error(client.get(path), status, path);
+  }
+}
+
 TEST_F(ServerTest, BadRequestsGetTheir4xx) {
   RunningServer server(options());
   auto client = server.client();

@@ -1022,7 +1022,10 @@ TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
   }
   {
     RawDb raw(path);
-    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    // A build before migration 5 tracked no migrations and had no search features.
+    raw.exec(
+        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
+        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
   }
   {
