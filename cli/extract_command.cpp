@@ -1,9 +1,8 @@
 // mocarc extract [--db FILE] CLIP [--frames A:B] [--format bvh|csv|json] [-o OUT]
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
+#include <optional>
 
 #include "command.h"
+#include "io/output_file.h"
 #include "service/clip_codec.h"
 #include "service/export.h"
 
@@ -28,34 +27,27 @@ int run_extract(const ExtractArgs& args, Io& io) {
   if (!record) return fail(io, record.error());
   auto range = service::parse_frame_range(args.frames, record->frames);
   if (!range) return fail(io, range.error());
+  // Opened before the decode, so a bad -o fails before any work. A regular file (or a new name)
+  // is written beside and renamed into place; a device or FIFO is written straight; a symlink's
+  // target is written, not the link (io/output_file.h).
+  const bool to_stdout = args.output.empty() || args.output == "-";
+  std::optional<io::OutputFile> file;
+  if (!to_stdout) {
+    auto opened = io::OutputFile::open(args.output);
+    if (!opened) return fail(io, opened.error());
+    file.emplace(std::move(*opened));
+  }
   auto payload = (*archive)->load_clip(record->id, range->first, range->count);
   if (!payload) return fail(io, payload.error());
   auto clip = service::decode_range(*payload, range->first, range->count);
   if (!clip) return fail(io, clip.error());
 
-  if (args.output.empty() || args.output == "-") {
-    service::write_export(io.out, *format, payload->skeleton, *clip, range->first);
-    return io.out ? kExitOk
-                  : fail(io, make_error(ErrorCode::kIo, "writing to standard output failed"));
-  }
-  // Written beside the target and renamed into place, so a failure leaves no half-written file.
-  const std::string temp = args.output + ".partial";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out)
-      return fail(io, make_error(ErrorCode::kIo, args.output + ": cannot open for writing"));
-    service::write_export(out, *format, payload->skeleton, *clip, range->first);
-    out.close();
-    if (!out) {
-      std::remove(temp.c_str());
-      return fail(io, make_error(ErrorCode::kIo, args.output + ": write failed"));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, args.output, ec);
-  if (ec) {
-    std::remove(temp.c_str());
-    return fail(io, make_error(ErrorCode::kIo, args.output + ": " + ec.message()));
+  std::ostream& out = file ? file->stream() : io.out;
+  service::write_export(out, *format, payload->skeleton, *clip, range->first);
+  if (file) {
+    if (Status st = file->commit(); !st) return fail(io, st.error());
+  } else if (!io.out) {
+    return fail(io, make_error(ErrorCode::kIo, "writing to standard output failed"));
   }
   return kExitOk;
 }

@@ -4,9 +4,13 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -122,6 +126,36 @@ TEST_F(CliTest, FullExtractReproducesTheSourceWithinTolerance) {
   }
 }
 
+// -o onto a device node writes the device and leaves the node (it once became a regular file);
+// a directory and a missing folder are refused before anything is written.
+TEST_F(CliTest, ExtractOutputKeepsDevicesAndRefusesDirectories) {
+  ASSERT_EQ(ingest().status, 0);
+  const std::string device = (dir / "null").string();
+  if (::mknod(device.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0) {
+    std::cerr << "[ SKIPPED  ] the device-node part: mknod is not allowed here\n";
+  } else if (std::ofstream(device)) {
+    const CliRun ex = mocarc({"extract", "--db", db, "dash", "--format", "csv", "-o", device});
+    EXPECT_EQ(ex.status, 0) << ex.err;
+    EXPECT_TRUE(fs::is_character_file(device));
+  }
+  const CliRun folder = mocarc({"extract", "--db", db, "dash", "-o", dir.path().string()});
+  EXPECT_EQ(folder.status, 2);
+  EXPECT_NE(folder.err.find(dir.path().string() + ": is a directory"), std::string::npos)
+      << folder.err;
+  const std::string missing = (dir / "no" / "out.bvh").string();
+  const CliRun nowhere = mocarc({"extract", "--db", db, "dash", "-o", missing});
+  EXPECT_EQ(nowhere.status, 3);
+  EXPECT_NE(nowhere.err.find(missing + ": folder " + (dir / "no").string() + " does not exist"),
+            std::string::npos)
+      << nowhere.err;
+  // Through a symlink: the link stays, its target gets the clip.
+  test::write_text(dir / "target.bvh", "old");
+  fs::create_symlink("target.bvh", dir / "link.bvh");
+  ASSERT_EQ(mocarc({"extract", "--db", db, "dash", "-o", (dir / "link.bvh").string()}).status, 0);
+  EXPECT_TRUE(fs::is_symlink(dir / "link.bvh"));
+  EXPECT_EQ(test::read_text(dir / "target.bvh"), mocarc({"extract", "--db", db, "dash"}).out);
+}
+
 TEST_F(CliTest, ExitStatusesAndMessages) {
   ASSERT_EQ(ingest().status, 0);
   const CliRun unknown = mocarc({"extract", "--db", db, "no/such/clip"});
@@ -137,7 +171,7 @@ TEST_F(CliTest, ExitStatusesAndMessages) {
   EXPECT_NE(format.err.find("unknown format 'fbx'"), std::string::npos);
   EXPECT_EQ(mocarc({"frobnicate"}).status, 2);
   EXPECT_EQ(mocarc({"ingest", "--db", db, "--tolerance", "-1", (dir / "src").string()}).status, 2);
-  EXPECT_EQ(mocarc({"ingest", "--db", db, "--tolerance", "1cm", (dir / "src").string()}).status, 2);
+  EXPECT_EQ(mocarc({"ingest", "--db", db, "--units", "parsec", (dir / "src").string()}).status, 2);
   EXPECT_EQ(mocarc({"rm", "--db", db, "nothing"}).status, 3);
 
   const CliRun rm = mocarc({"rm", "--db", db, "dash"});
