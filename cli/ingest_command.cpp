@@ -2,6 +2,7 @@
 //               [--target-distortion D] [--codec pga|reference] [--shared-models on|off]
 //               [--jobs N] [--replace] PATH...
 #include <cstdio>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
@@ -42,6 +43,34 @@ const char* outcome_name(service::IngestOutcome o) {
   return "?";
 }
 
+// "; units cmu (detected)", or per unit with its clips where they differ
+// ("; units detected: cmu 2 clips, cm 1 clip; source units 1 clip"). Clips archived in this run
+// only; empty when there are none.
+std::string units_summary(const service::IngestSummary& s) {
+  std::map<std::pair<bool, std::string>, int> counts;  // (detected, unit) -> clips
+  for (const auto& f : s.files) {
+    if (f.outcome == service::IngestOutcome::kArchived ||
+        f.outcome == service::IngestOutcome::kReplaced) {
+      ++counts[{f.units_detected, f.units}];
+    }
+  }
+  auto how = [](bool detected, const std::string& unit) -> std::string {
+    if (unit.empty()) return "source units";
+    return unit + (detected ? " (detected)" : " (declared)");
+  };
+  if (counts.empty()) return "";
+  if (counts.size() == 1)
+    return "; units " + how(counts.begin()->first.first, counts.begin()->first.second);
+  std::string text = "; units";
+  const char* separator = " ";
+  for (const auto& [key, clips] : counts) {
+    text += separator + how(key.first, key.second) + " " + std::to_string(clips) +
+            (clips == 1 ? " clip" : " clips");
+    separator = ", ";
+  }
+  return text;
+}
+
 int run_ingest(const IngestArgs& args, Io& io) {
   service::IngestOptions options;
   options.collection = args.collection;
@@ -75,6 +104,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
   if (!s.error.empty()) return fail(io, make_error(ErrorCode::kCorrupt, s.error));
   if (progress) io.err << '\n';
   for (const auto& f : s.files) {
+    if (!f.warning.empty()) io.err << "mocarc: warning: " << f.warning << '\n';
     if (f.outcome == service::IngestOutcome::kFailed) io.err << "mocarc: " << f.reason << '\n';
   }
   int replaced = 0;
@@ -97,12 +127,15 @@ int run_ingest(const IngestArgs& args, Io& io) {
                           {"frames", f.frames},
                           {"stored_bytes", f.stored_bytes}};
       if (f.outcome == service::IngestOutcome::kFailed) j["reason"] = f.reason;
+      if (!f.warning.empty()) j["warning"] = f.warning;
       if (f.outcome == service::IngestOutcome::kArchived ||
           f.outcome == service::IngestOutcome::kReplaced) {
         j["max_err"] = f.max_err;
         j["d"] = f.distortion;
         j["shell_distance"] = f.shell_distance;
         j["metric_max_err"] = f.metric_max_err;
+        j["units"] = f.units;
+        j["units_detected"] = f.units_detected;
       }
       files.push_back(std::move(j));
     }
@@ -135,7 +168,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
       std::snprintf(line, sizeof line, "; ratio 1:%.1f", ratio);
       io.out << line;
     }
-    io.out << '\n';
+    io.out << units_summary(s) << '\n';
   }
   return s.failed > 0 ? kExitPartial : kExitOk;
 }
@@ -149,7 +182,9 @@ CommandBody setup_ingest(CLI::App& app) {
   add_db_option(*sub, args->db);
   sub->add_option("--collection", args->collection, "collection the clips join")
       ->capture_default_str();
-  sub->add_option("--units", args->units, "length unit of the files: cm, mm, m, in or cmu")
+  sub->add_option("--units", args->units,
+                  "length unit of the files: cm, mm, m, in or cmu (default: detected from the "
+                  "skeleton's size)")
       ->check(CLI::IsMember({"cm", "mm", "m", "in", "cmu"}));
   sub->add_option("--tolerance", args->tolerance,
                   "max error on every frame, in source units or with a unit (1cm) when --units "

@@ -29,6 +29,7 @@ nlohmann::json clip_json(const store::ClipRecord& c) {
           {"codec", c.codec},
           {"codec_variant", c.codec_variant},
           {"units", c.units},
+          {"units_detected", c.units_detected},
           {"error_target_kind", c.error_target_kind},
           {"error_target", c.error_target},
           {"tolerance_cap", c.tolerance_cap},

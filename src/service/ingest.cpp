@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <mutex>
@@ -18,6 +19,7 @@
 #include "service/clip_codec.h"
 #include "service/model_library.h"
 #include "service/source_scan.h"
+#include "service/unit_detection.h"
 
 namespace mocarc::service {
 
@@ -32,12 +34,25 @@ Status IngestOptions::validate() const {
   if (jobs < 0 || jobs > 256)
     return make_error(ErrorCode::kUsage,
                       "--jobs must be between 1 and 256 (0: the machine's cores)");
-  // A tolerance with a unit needs the files' units: resolve() says so when they are missing.
-  if (auto t = target.resolve(units); !t) return t.error();
+  // A length with a unit needs the files' units. Without --units each file's are detected, and
+  // a file whose units are found neither way fails then; here the target's own checks, in cm.
+  if (auto t = target.resolve(units.empty() ? "cm" : units); !t) return t.error();
   return Status::success();
 }
 
 namespace {
+
+std::string implausible_size_warning(const std::string& path, const UnitGuess& guess) {
+  char text[200];
+  if (guess.nearest.empty()) {
+    std::snprintf(text, sizeof text, "the skeleton has no size (%g)", guess.size);
+  } else {
+    std::snprintf(text, sizeof text,
+                  "the skeleton measures %.3g, a human's size in no unit (as %s: %.0f cm)",
+                  guess.size, guess.nearest.c_str(), guess.size_cm);
+  }
+  return path + ": " + text + "; its lengths stay in source units (give --units to declare them)";
+}
 
 // What a worker hands the writer for one source.
 struct Prepared {
@@ -85,8 +100,19 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   auto motion = item.asf_path.empty() ? io::read_bvh(*text, item.path)
                                       : io::read_asf_amc(asf_text, item.asf_path, *text, item.path);
   if (!motion) return fail(motion.error().message);
-  auto target = options.target.resolve(options.units);
-  if (!target) return fail(target.error().message);
+  std::string units = options.units;
+  if (units.empty()) {
+    const UnitGuess guess = detect_units(motion->skeleton, motion->clip);
+    if (!guess.unit.empty()) {
+      units = guess.unit;
+      out.result.units_detected = true;
+    } else {
+      out.result.warning = implausible_size_warning(item.path, guess);
+    }
+  }
+  out.result.units = units;
+  auto target = options.target.resolve(units);
+  if (!target) return fail(item.path + ": " + target.error().message);
 
   const codec::EncodeContext context =
       options.shared_models ? library.context() : codec::EncodeContext{};
@@ -108,7 +134,8 @@ Prepared prepare(const SourceItem& item, const std::optional<store::ClipRecord>&
   r.frame_time_s = motion->clip.frame_time_s;
   r.channels = motion->source_channel_count;
   r.raw_f32_bytes = 4 * static_cast<std::int64_t>(motion->source_channel_count) * r.frames;
-  r.units = options.units;
+  r.units = units;
+  r.units_detected = out.result.units_detected;
   r.codec = encoded->codec;
   r.codec_variant = encoded->variant;
   r.error_target_kind = target->kind_name();

@@ -16,7 +16,7 @@ namespace mocarc::service {
 
 struct IngestOptions {
   std::string collection = "default";
-  std::string units;  // "" when not declared
+  std::string units;  // "" when not declared: then each file's are detected
   TargetSpec target = default_target();
   std::string codec = "pga";
   bool replace = false;
@@ -42,6 +42,9 @@ struct IngestFileResult {
   double distortion = 0.0;
   double shell_distance = 0.0;  // the tolerance's metric (0: joint positions)
   double metric_max_err = 0.0;  // the error reached on it
+  std::string units;            // the clip's units: declared, detected, or "" (source units)
+  bool units_detected = false;  // found from the skeleton's size (service/unit_detection.h)
+  std::string warning;          // e.g. a skeleton of no human size when units were detected
 };
 
 struct IngestSummary {

@@ -120,7 +120,7 @@ std::string record_columns() {
          "(SELECT COALESCE(SUM(length(m.payload) * (" +
          rank + " + 1) / " + users + " - length(m.payload) * " + rank + " / " + users +
          "), 0) FROM models m WHERE m.id IN (SELECT model_id FROM segments WHERE clip_id = c.id)), "
-         "c.shell_distance, c.tolerance_cap, c.metric_max_err";
+         "c.shell_distance, c.tolerance_cap, c.metric_max_err, c.units_detected";
 }
 
 // For one clip: its rank among the skeleton's sharers by two index lookups.
@@ -170,13 +170,14 @@ ClipRecord read_record(const Statement& q) {
   r.mean_err = q.column_double(18);
   r.distortion = q.column_double(19);
   r.stored_bytes = q.column_int64(20) +
-                   share_of(q.column_int64(22), q.column_int64(28), q.column_int64(29)) +
+                   share_of(q.column_int64(22), q.column_int64(29), q.column_int64(30)) +
                    q.column_int64(24);
   r.ingested_at = q.column_text(21);
   r.codec_variant = q.column_text(23);
   r.shell_distance = q.column_double(25);
   r.tolerance_cap = q.column_double(26);
   r.metric_max_err = q.column_double(27);
+  r.units_detected = q.column_int64(28) != 0;
   return r;
 }
 
@@ -214,14 +215,27 @@ Result<std::string> query_text(const Connection& c, std::string_view sql, std::s
 
 Error corrupt(std::string message) { return make_error(ErrorCode::kCorrupt, std::move(message)); }
 
-// The newest schema version, after checking that migrations are numbered 1, 2, 3 ...
+// The newest schema version, after checking that migrations are numbered 1, 2, 3 ... in
+// increasing order. A number may be missing while migrations written in parallel merge one by
+// one (006 before 005); an archive already at a missing number is refused below, so no
+// migration is applied over a schema this build does not know.
 int newest_schema_version() {
   const auto& all = migrations();
-  for (std::size_t i = 0; i < all.size(); ++i) {
+  int previous = 0;
+  for (const Migration& m : all) {
     // Broken numbering is a build defect (schema/ file names), not a runtime condition.
-    if (all[i].version != static_cast<int>(i) + 1) return -1;
+    if (m.version <= previous) return -1;
+    previous = m.version;
   }
-  return static_cast<int>(all.size());
+  return previous;
+}
+
+bool is_known_schema_version(int version) {
+  if (version == 0) return true;
+  for (const Migration& m : migrations()) {
+    if (m.version == version) return true;
+  }
+  return false;
 }
 
 // Checks that the file is a mocarc archive (or empty), sets the connection's pragmas and applies
@@ -268,6 +282,11 @@ Result<int> prepare_archive(const Connection& c, bool in_memory) {
     return corrupt(path + ": archive schema version " + std::to_string(*user_version) +
                    " is newer than this build of mocarc reads (up to " + std::to_string(newest) +
                    "); use a newer mocarc");
+  }
+  if (*user_version >= 0 && !is_known_schema_version(static_cast<int>(*user_version))) {
+    return corrupt(path + ": archive schema version " + std::to_string(*user_version) +
+                   " is not one this build of mocarc has (it lacks that migration); use the "
+                   "build that wrote it or a newer one");
   }
   if (*user_version < 0) {
     return corrupt(path + ": archive schema version " + std::to_string(*user_version) +
@@ -722,10 +741,10 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         " source_hash, source_bytes, frames, frame_time_s, channels, raw_f32_bytes, units,"
         " codec, error_target_kind, error_target, max_err, mean_err, distortion, header,"
         " header_format_version, header_checksum, metadata_bytes, stored_bytes, codec_variant,"
-        " shell_distance, tolerance_cap, metric_max_err, ingested_at)"
+        " shell_distance, tolerance_cap, metric_max_err, ingested_at, units_detected)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
         " ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27,"
-        " strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+        " strftime('%Y-%m-%dT%H:%M:%SZ', 'now'), ?28)",
         doing);
     if (!insert) return insert.error();
     insert->bind(1, collection_id)
@@ -754,7 +773,8 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         .bind(24, r.codec_variant)
         .bind(25, r.shell_distance)
         .bind(26, r.tolerance_cap)
-        .bind(27, r.metric_max_err);
+        .bind(27, r.metric_max_err)
+        .bind(28, std::int64_t{r.units_detected ? 1 : 0});
     MOCARC_RETURN_IF_ERROR(insert->run());
     clip_id = sqlite3_last_insert_rowid(db_);
   }

@@ -36,7 +36,8 @@ struct ClipRecord {
   double frame_time_s = 0.0;
   int channels = 0;  // channels per frame in the source
   std::int64_t raw_f32_bytes = 0;
-  std::string units;  // "" when not declared
+  std::string units;            // "" when neither declared nor detected
+  bool units_detected = false;  // units found from the skeleton's size, not declared
   std::string codec;
   std::string codec_variant;      // what the codec chose ("k=3 -2 levels"), "" if it has none
   std::string error_target_kind;  // "tolerance" or "distortion"

@@ -100,5 +100,58 @@ TEST_F(IngestCommand, TextSummaryNamesReplacedClips) {
       << in.out;
 }
 
+TEST_F(IngestCommand, UnitsAreDetectedPrintedAndStoredAsDetected) {
+  fs::remove(src / "broken.bvh");
+  // A CMU clip (CMU units) and two Bandai clips (centimetres): a unit-carrying tolerance works
+  // without --units, each clip in its own detected unit.
+  const CliRun in = mocarc({"ingest", "--db", db, "--tolerance", "1cm", src.string()});
+  ASSERT_EQ(in.status, 0) << in.err;
+  EXPECT_NE(in.out.find("; units cm (detected) 2 clips, cmu (detected) 1 clip"), std::string::npos)
+      << in.out;
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out);
+  ASSERT_EQ(clips.size(), 3u);
+  for (const auto& c : clips) {
+    EXPECT_EQ(c["units"], c["name"] == "02_01" ? "cmu" : "cm") << c["name"];
+    EXPECT_EQ(c["units_detected"], true);
+    // 1 cm in each clip's own units.
+    EXPECT_NEAR(c["error_target"].get<double>(), c["name"] == "02_01" ? 0.45 / 2.54 : 1.0, 1e-12);
+  }
+}
+
+TEST_F(IngestCommand, DeclaredUnitsAreStoredAsDeclared) {
+  fs::remove(src / "broken.bvh");
+  fs::remove(src / "02_01.bvh");
+  const CliRun in = mocarc({"ingest", "--db", db, "--units", "mm", src.string()});
+  ASSERT_EQ(in.status, 0) << in.err;
+  EXPECT_NE(in.out.find("; units mm (declared)\n"), std::string::npos) << in.out;
+  for (const auto& c : nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out)) {
+    EXPECT_EQ(c["units"], "mm");
+    EXPECT_EQ(c["units_detected"], false);
+  }
+}
+
+TEST_F(IngestCommand, ImplausibleSizeWarnsAndKeepsSourceUnits) {
+  const fs::path odd = dir / "odd";
+  fs::create_directories(odd);
+  fs::copy_file(test::data_file("fixtures/sinusoidal.bvh"), odd / "sinusoidal.bvh");
+  const CliRun in = mocarc({"ingest", "--db", db, odd.string()});
+  ASSERT_EQ(in.status, 0) << in.err;
+  EXPECT_NE(in.err.find("mocarc: warning: " + (odd / "sinusoidal.bvh").string() +
+                        ": the skeleton measures "),
+            std::string::npos)
+      << in.err;
+  EXPECT_NE(in.err.find("source units"), std::string::npos) << in.err;
+  EXPECT_NE(in.out.find("; units source units\n"), std::string::npos) << in.out;
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out);
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0]["units"], "");
+  EXPECT_EQ(clips[0]["units_detected"], false);
+  // A tolerance with a unit then has nothing to be converted to: the file fails, with why.
+  const CliRun cm =
+      mocarc({"ingest", "--db", (dir / "j.db").string(), "--tolerance", "1cm", odd.string()});
+  EXPECT_EQ(cm.status, 1);
+  EXPECT_NE(cm.err.find("sinusoidal.bvh: tolerance 1cm has a unit"), std::string::npos) << cm.err;
+}
+
 }  // namespace
 }  // namespace mocarc::cli

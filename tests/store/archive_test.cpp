@@ -145,13 +145,38 @@ TEST(ArchiveOpen, MemoryArchiveIsMigratedToTheNewestSchema) {
   EXPECT_TRUE(clips->empty());
 }
 
-TEST(ArchiveOpen, MigrationsAreNumberedFromOne) {
+TEST(ArchiveOpen, MigrationsAreNumberedFromOneUpwards) {
   const auto& all = migrations();
   ASSERT_FALSE(all.empty());
+  EXPECT_EQ(all.front().version, 1);
   for (std::size_t i = 0; i < all.size(); ++i) {
-    EXPECT_EQ(all[i].version, static_cast<int>(i) + 1) << all[i].file;
+    if (i > 0) EXPECT_GT(all[i].version, all[i - 1].version) << all[i].file;
     EXPECT_FALSE(all[i].sql.empty());
   }
+}
+
+// While migrations written in parallel merge one by one, a number may be missing; an archive at
+// a number this build has no migration for is refused rather than migrated over.
+TEST(ArchiveOpen, ArchiveAtAVersionThisBuildLacksIsRefused) {
+  const auto& all = migrations();
+  int missing = 0;
+  for (std::size_t i = 1; i < all.size() && missing == 0; ++i) {
+    if (all[i].version > all[i - 1].version + 1) missing = all[i - 1].version + 1;
+  }
+  if (missing == 0) GTEST_SKIP() << "this build's migrations have no gap";
+  test::TempDir dir;
+  const std::string path = dir / "archive.db";
+  {
+    RawDb raw(path);
+    raw.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+    raw.exec("CREATE TABLE placeholder(x)");
+    raw.exec("PRAGMA user_version = " + std::to_string(missing));
+  }
+  auto archive = Archive::open(path, Archive::OpenMode::kMustExist);
+  ASSERT_FALSE(archive.ok());
+  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(archive.error().message.find("lacks that migration"), std::string::npos)
+      << archive.error().message;
 }
 
 TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
@@ -970,6 +995,8 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
 constexpr const char* kDropErrorMetricColumns =
     "ALTER TABLE clips DROP COLUMN shell_distance; ALTER TABLE clips DROP COLUMN tolerance_cap;"
     " ALTER TABLE clips DROP COLUMN metric_max_err";
+// Version 6's column, for a file made as an older build left it (6 measures the metadata again).
+constexpr const char* kDropUnitsDetectedColumn = "ALTER TABLE clips DROP COLUMN units_detected";
 
 // A clip of schema version 4 was held to joint positions: version 5 records that metric, the
 // error reached on it (its max_err), and measures the longer row.
@@ -988,6 +1015,7 @@ TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
     RawDb raw(path);
     raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
@@ -1022,13 +1050,15 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
     measured = raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id));
     stored = raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id));
     EXPECT_GT(measured, 0);
-    // As a version 3 build left it: an estimate, the variant's long name, and no view.
+    // As a version 3 build left it: an estimate, the variant's long name, no view, and none of
+    // the later versions' columns.
     raw.exec(
         "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
         " stored_bytes = stored_bytes + 999 - " +
         std::to_string(measured));
     raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
