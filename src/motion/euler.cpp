@@ -25,7 +25,11 @@ double twist_angle(const Eigen::Quaterniond& q, int axis) {
 }
 
 double wrap_near(double angle, double hint) {
-  return angle + 2.0 * kPi * std::round((hint - angle) / (2.0 * kPi));
+  const double turns = (hint - angle) / (2.0 * kPi);
+  // Within half a turn (nearly always: hints are the frame before) round() is a signed zero,
+  // which this adds without the call; the same double either way.
+  if (std::abs(turns) < 0.5) return angle + std::copysign(0.0, turns);
+  return angle + 2.0 * kPi * std::round(turns);
 }
 
 // Tait-Bryan decomposition R = R_i(a) R_j(b) R_k(c) for distinct axes i, j, k.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -61,28 +62,42 @@ class TextOut {
   }
   // A decoded value with 6 decimals, as the BVH writer writes angles: at most 5e-7 from the
   // decoded double, far inside any error target the archive keeps, in half the text of the
-  // shortest exact form. Trailing zeros are dropped and -0 is 0; NaN and infinity are null.
-  void json_fixed6(double v) {
+  // shortest exact form and a tenth of its time. Trailing zeros are dropped and -0 is 0. A value
+  // beyond a double's exact integers at that scale, NaN or infinity is written shortest (NaN and
+  // infinity as "nan", "inf").
+  void fixed6(double v) {
     const double scaled = v * 1e6;
-    if (!(std::abs(scaled) < 9e15)) {  // NaN, infinity, or beyond a double's exact integers
-      json_number(v);
+    if (!(std::abs(scaled) < 9e15)) {
+      number(v);
       return;
     }
     room(kNumberBytes);
+    // A local cursor: stores through a char* could alias the member, which the compiler would
+    // then reload and store again around every digit.
+    char* p = next_;
     const bool negative = scaled < 0;
     const auto units = static_cast<std::uint64_t>((negative ? -scaled : scaled) + 0.5);
-    if (negative && units != 0) *next_++ = '-';
-    next_ = std::to_chars(next_, next_ + kNumberBytes, units / 1000000).ptr;
+    if (negative && units != 0) *p++ = '-';
+    p = std::to_chars(p, p + kNumberBytes, units / 1000000).ptr;
     const auto fraction = static_cast<unsigned>(units % 1000000);
-    if (fraction == 0) return;
-    // Six digits, two at a time, then the trailing zeros taken off again.
-    *next_++ = '.';
-    const unsigned pairs[3] = {fraction / 10000, fraction / 100 % 100, fraction % 100};
-    for (unsigned pair : pairs) {
-      *next_++ = kDigitPairs[2 * pair];
-      *next_++ = kDigitPairs[2 * pair + 1];
+    if (fraction != 0) {
+      // Six digits, two at a time, then the trailing zeros taken off again.
+      *p = '.';
+      std::memcpy(p + 1, kDigitPairs + 2 * (fraction / 10000), 2);
+      std::memcpy(p + 3, kDigitPairs + 2 * (fraction / 100 % 100), 2);
+      std::memcpy(p + 5, kDigitPairs + 2 * (fraction % 100), 2);
+      p += 7;
+      while (p[-1] == '0') --p;
     }
-    while (next_[-1] == '0') --next_;
+    next_ = p;
+  }
+  // fixed6 for JSON, which has no NaN or infinity: they are written as null.
+  void json_fixed6(double v) {
+    if (std::isfinite(v)) {
+      fixed6(v);
+    } else {
+      put("null");
+    }
   }
   void integer(std::int64_t v) {
     room(kNumberBytes);
@@ -123,6 +138,7 @@ class TextOut {
   char* next_ = buffer_.data();
 };
 
+// Channel values with 6 decimals (fixed6), as BVH and JSON write them.
 void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
                std::int64_t first_frame) {
   TextOut out(stream);
@@ -143,7 +159,7 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
     out.integer(first_frame + static_cast<std::int64_t>(f));
     for (int c = 0; c < n; ++c) {
       out.put(',');
-      out.number(rows[f * n + c]);
+      out.fixed6(rows[f * n + c]);
     }
     out.put('\n');
   }

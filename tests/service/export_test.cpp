@@ -94,7 +94,7 @@ TEST(Export, JsonWritesNonFiniteValuesAsNull) {
   EXPECT_TRUE(doc["frames"][0]["channels"][0].is_null());
 }
 
-TEST(Export, CsvIsExactAndLongRangesComeWhole) {
+TEST(Export, CsvHasSixDecimalsWithin5e7AndLongRangesComeWhole) {
   const motion::Skeleton s = two_joints();
   const std::size_t frames = 5000;  // several flushes of the text buffer
   std::vector<double> rows(frames * 9);
@@ -105,6 +105,25 @@ TEST(Export, CsvIsExactAndLongRangesComeWhole) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(frames + 1));
   const std::size_t last = csv.rfind('\n', csv.size() - 2);
   EXPECT_EQ(csv.substr(last + 1, 5), "5006,");
+  // Each value is the clip's channel value to 6 decimals: within 5e-7, and no more digits.
+  const std::vector<double> expected = motion::PoseChannels(s).all_rows(clip);
+  std::istringstream text(csv);
+  std::string line;
+  std::getline(text, line);  // the header
+  std::size_t checked = 0;
+  for (std::size_t f = 0; std::getline(text, line); ++f) {
+    std::istringstream cells(line);
+    std::string cell;
+    std::getline(cells, cell, ',');
+    EXPECT_EQ(cell, std::to_string(7 + f));
+    for (std::size_t c = 0; std::getline(cells, cell, ','); ++c, ++checked) {
+      const std::size_t point = cell.find('.');
+      if (point != std::string::npos) EXPECT_LE(cell.size() - point - 1, 6u) << cell;
+      ASSERT_LT(f * 9 + c, expected.size());
+      EXPECT_NEAR(std::stod(cell), expected[f * 9 + c], 5e-7 + 1e-12) << f << " " << c;
+    }
+  }
+  EXPECT_EQ(checked, expected.size());
   const auto doc = nlohmann::json::parse(render(ExportFormat::kJson, s, clip, 0));
   EXPECT_EQ(doc["frames"].size(), frames);
 }
