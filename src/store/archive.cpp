@@ -121,7 +121,7 @@ std::string record_columns() {
          "(SELECT COALESCE(SUM(length(m.payload) * (" +
          rank + " + 1) / " + users + " - length(m.payload) * " + rank + " / " + users +
          "), 0) FROM models m WHERE m.id IN (SELECT model_id FROM segments WHERE clip_id = c.id)), "
-         "c.shell_distance, c.tolerance_cap, c.metric_max_err";
+         "c.shell_distance, c.tolerance_cap, c.metric_max_err, c.units_detected";
 }
 
 // For one clip: its rank among the skeleton's sharers by two index lookups.
@@ -171,13 +171,14 @@ ClipRecord read_record(const Statement& q) {
   r.mean_err = q.column_double(18);
   r.distortion = q.column_double(19);
   r.stored_bytes = q.column_int64(20) +
-                   share_of(q.column_int64(22), q.column_int64(28), q.column_int64(29)) +
+                   share_of(q.column_int64(22), q.column_int64(29), q.column_int64(30)) +
                    q.column_int64(24);
   r.ingested_at = q.column_text(21);
   r.codec_variant = q.column_text(23);
   r.shell_distance = q.column_double(25);
   r.tolerance_cap = q.column_double(26);
   r.metric_max_err = q.column_double(27);
+  r.units_detected = q.column_int64(28) != 0;
   return r;
 }
 
@@ -795,10 +796,10 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         " source_hash, source_bytes, frames, frame_time_s, channels, raw_f32_bytes, units,"
         " codec, error_target_kind, error_target, max_err, mean_err, distortion, header,"
         " header_format_version, header_checksum, metadata_bytes, stored_bytes, codec_variant,"
-        " shell_distance, tolerance_cap, metric_max_err, ingested_at)"
+        " shell_distance, tolerance_cap, metric_max_err, ingested_at, units_detected)"
         " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
         " ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27,"
-        " strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+        " strftime('%Y-%m-%dT%H:%M:%SZ', 'now'), ?28)",
         doing);
     if (!insert) return insert.error();
     insert->bind(1, collection_id)
@@ -827,7 +828,8 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
         .bind(24, r.codec_variant)
         .bind(25, r.shell_distance)
         .bind(26, r.tolerance_cap)
-        .bind(27, r.metric_max_err);
+        .bind(27, r.metric_max_err)
+        .bind(28, std::int64_t{r.units_detected ? 1 : 0});
     MOCARC_RETURN_IF_ERROR(insert->run());
     clip_id = sqlite3_last_insert_rowid(db_);
   }

@@ -1006,6 +1006,8 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
 constexpr const char* kDropErrorMetricColumns =
     "ALTER TABLE clips DROP COLUMN shell_distance; ALTER TABLE clips DROP COLUMN tolerance_cap;"
     " ALTER TABLE clips DROP COLUMN metric_max_err";
+// Version 6's column, for a file made as an older build left it (6 measures the metadata again).
+constexpr const char* kDropUnitsDetectedColumn = "ALTER TABLE clips DROP COLUMN units_detected";
 
 // A clip of schema version 4 was held to joint positions: version 5 records that metric, the
 // error reached on it (its max_err), and measures the longer row.
@@ -1027,6 +1029,7 @@ TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
         "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
         " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
@@ -1064,7 +1067,8 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
     measured = raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id));
     stored = raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id));
     EXPECT_GT(measured, 0);
-    // As a version 3 build left it: an estimate, the variant's long name, and no view.
+    // As a version 3 build left it: an estimate, the variant's long name, no view, and none of
+    // the later versions' columns.
     raw.exec(
         "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
         " stored_bytes = stored_bytes + 999 - " +
@@ -1074,6 +1078,7 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
         "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
         " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
