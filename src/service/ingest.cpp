@@ -105,7 +105,7 @@ Prepared prepare_text(const SourceItem& item, const std::string& text, const std
     }
   }
   out.result.units = units;
-  auto target = options.target.resolve(units);
+  auto target = options.target.resolve(units, out.result.units_detected);
   if (!target) return fail(item.path + ": " + target.error().message);
 
   const codec::EncodeContext context =

@@ -115,11 +115,14 @@ Result<TargetSpec> TargetSpec::parse_options(std::string_view tolerance,
   return spec;
 }
 
-Result<codec::ErrorTarget> TargetSpec::resolve(std::string_view source_units) const {
+Result<codec::ErrorTarget> TargetSpec::resolve(std::string_view source_units, bool detected) const {
   codec::ErrorTarget target;
   target.kind = kind;
   target.value = value;
   const bool units_known = !source_units.empty();
+  const bool physical =
+      is_default || !unit.empty() ||
+      (kind != codec::ErrorTargetKind::kTolerance && tolerance_cap && !tolerance_cap->unit.empty());
   if (kind == codec::ErrorTargetKind::kTolerance) {
     if (is_default && units_known) {
       target.value = kDefaultShellToleranceCm / *centimetres_per_unit(source_units);
@@ -137,7 +140,7 @@ Result<codec::ErrorTarget> TargetSpec::resolve(std::string_view source_units) co
     auto s = shell->in_source_units(source_units, "shell distance");
     if (!s) return s.error();
     target.shell_distance = *s;
-  } else if (units_known) {
+  } else if (units_known && (!detected || physical)) {
     target.shell_distance = kDefaultShellCm / *centimetres_per_unit(source_units);
   }
   // The shell is the metric of a tolerance; a distortion alone has none.

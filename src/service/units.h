@@ -55,8 +55,11 @@ struct TargetSpec {
                                           std::string_view shell_distance = {});
 
   // The target in the source's units, for a clip whose files are in `source_units` ("" when not
-  // declared; then a tolerance with a unit is a usage error).
-  Result<codec::ErrorTarget> resolve(std::string_view source_units) const;
+  // known; then a tolerance with a unit is a usage error). Units that were `detected` rather
+  // than declared give the default shell only to a physical target (a tolerance with a unit, or
+  // the default): a plain number stays a bound on joint positions in source units, as it was
+  // before detection (docs/usage.md, "Units").
+  Result<codec::ErrorTarget> resolve(std::string_view source_units, bool detected = false) const;
   std::string describe() const;
 };
 

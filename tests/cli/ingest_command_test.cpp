@@ -144,11 +144,8 @@ TEST_F(IngestCommand, TheMetricHeldIsStoredAndShown) {
   EXPECT_EQ(r["errors"]["tolerance_use"]["count"], 3);
   EXPECT_EQ(r["errors"]["distortion_use"]["count"], 1);
   EXPECT_LE(r["errors"]["tolerance_use"]["max"].get<double>(), 1.0);
-  // A shell with a unit needs the units.
-  EXPECT_EQ(
-      mocarc({"ingest", "--db", db, "--tolerance", "0.1", "--shell-distance", "3cm", src.string()})
-          .status,
-      2);
+  // A shell with a unit and no --units takes each file's detected units; a file whose units
+  // can't be found fails with why (ImplausibleSizeWarnsAndKeepsSourceUnits).
 }
 
 TEST_F(IngestCommand, UnitsAreDetectedPrintedAndStoredAsDetected) {

@@ -74,8 +74,8 @@ class ReportCommand : public ::testing::Test {
     const CliRun in = mocarc({"ingest", "--db", db, "--tolerance", "0.01", (dir / "src").string()});
     ASSERT_EQ(in.status, 0) << in.err;
     // A second collection, so that the breakdowns have more than one row.
-    const CliRun more = mocarc({"ingest", "--db", db, "--collection", "extra",
-                                test::data_file("dataset-1_walk_normal_002.bvh").string()});
+    const CliRun more = mocarc({"ingest", "--db", db, "--collection", "extra", "--tolerance",
+                                "0.01", test::data_file("dataset-1_walk_normal_002.bvh").string()});
     ASSERT_EQ(more.status, 0) << more.err;
   }
   nlohmann::json report_json(std::vector<std::string> extra = {}) {
@@ -115,7 +115,12 @@ TEST_F(ReportCommand, JsonKeepsTheContractKeysAndItsPartsAddUp) {
   EXPECT_FALSE(r["by_stream"].contains("pga"));
   EXPECT_TRUE(r["by_stream"].contains("root"));
   EXPECT_TRUE(r["by_stream"].contains("residuals"));
-  EXPECT_EQ(by_stream - r["by_stream"]["sqlite"]["bytes"].get<std::int64_t>(), stored);
+  // The clips' stored bytes are every stream but SQLite's pages and the search features, which
+  // are counted apart (docs/search.md).
+  ASSERT_TRUE(r["by_stream"].contains("search"));
+  EXPECT_EQ(by_stream - r["by_stream"]["sqlite"]["bytes"].get<std::int64_t>() -
+                r["by_stream"]["search"]["bytes"].get<std::int64_t>(),
+            stored);
   EXPECT_EQ(r["by_stream"]["models"]["bytes"], r["model_bytes"]);
   EXPECT_EQ(sum_of(r["by_collection"], "stored_bytes"), stored);
   EXPECT_EQ(sum_of(r["by_collection"], "clips"), 5);

@@ -162,7 +162,8 @@ TEST_F(ServerTest, ClipDetailByIdAndByNameWithSlashes) {
       EXPECT_TRUE(clip.contains(key)) << key;
     }
     EXPECT_GT(clip["max_err"].get<double>(), 0.0);
-    EXPECT_LE(clip["max_err"].get<double>(), clip["error_target"].get<double>());
+    // The tolerance holds on the clip's metric (the default: ACL's shell, the units detected).
+    EXPECT_LE(clip["metric_max_err"].get<double>(), clip["error_target"].get<double>());
     // Its segments cover the clip, each with the model it uses.
     ASSERT_TRUE(clip["segments"].is_array()) << res->body;
     ASSERT_FALSE(clip["segments"].empty());
@@ -300,7 +301,7 @@ TEST_F(ServerTest, SearchAnswersWhatTheCommandPrints) {
   EXPECT_EQ(body["matches"], printed["matches"]);
   EXPECT_EQ(body["left_out"], printed["left_out"]);
   EXPECT_EQ(body["matches"].size(), 2u);
-  auto range = client.get("/search?like=dash&from=10&to=40&top=1");
+  auto range = client.get("/search?like=dash&from=5&to=15&top=1");
   ASSERT_TRUE(range);
   ASSERT_EQ(range->status, 200) << range->body;
   EXPECT_FALSE(json::parse(range->body)["query"]["whole_clip"].get<bool>());
@@ -569,7 +570,9 @@ d = sys.argv[1]
 c = np.load(d + '/c.npy')
 rows = np.loadtxt(d + '/c.csv', delimiter=',', skiprows=1)
 assert c.dtype == np.float32 and c.shape == (60, rows.shape[1] - 1), (c.dtype, c.shape)
-assert np.array_equal(c, rows[:, 1:].astype(np.float32)), 'channels differ from the CSV'
+# CSV holds 6 decimals (at most 5e-7 off), npy float32 (a relative 6e-8).
+gap = np.abs(c - rows[:, 1:])
+assert (gap <= 5e-7 + 1e-7 * np.abs(rows[:, 1:])).all(), ('channels differ from the CSV', gap.max())
 p = np.load(d + '/p.npy')
 doc = json.load(open(d + '/p.json'))
 want = np.array([f['positions'] for f in doc['frames']])
