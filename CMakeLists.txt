@@ -69,6 +69,42 @@ mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nl
               Threads::Threads)
 mocarc_module(server DEPS mocarc_service PRIVATE_DEPS PkgConfig::HTTPLIB)
 
+# The web page (web/, docs/web.md): bundled by web/build.mjs with the esbuild that `npm ci`
+# installed in web/node_modules (scripts/setup.sh), then embedded as a generated source so that
+# `mocarc serve` stays one file. Nothing is fetched here. Without node or web/node_modules the
+# binary serves a page that says how to build it.
+find_program(MOCARC_NODE node)
+set(web_dir ${PROJECT_SOURCE_DIR}/web)
+set(web_dist ${PROJECT_BINARY_DIR}/web)
+set(web_cpp ${PROJECT_BINARY_DIR}/generated/web_assets_data.cpp)
+set(web_budget_bytes 2097152)  # the embedded page adds at most 2 MB to the binary
+if(MOCARC_NODE AND EXISTS ${web_dir}/node_modules/esbuild/package.json)
+  set(MOCARC_WEB_BUILT ON)
+  file(GLOB web_sources CONFIGURE_DEPENDS ${web_dir}/src/*)
+  add_custom_command(
+    OUTPUT ${web_dist}/index.html
+    COMMAND ${MOCARC_NODE} ${web_dir}/build.mjs ${web_dist}
+    DEPENDS ${web_sources} ${web_dir}/build.mjs ${web_dir}/package-lock.json
+    WORKING_DIRECTORY ${web_dir}
+    COMMENT "Bundling the web page (web/build.mjs)")
+  add_custom_command(
+    OUTPUT ${web_cpp}
+    COMMAND ${CMAKE_COMMAND} -DDIR=${web_dist} -DOUT=${web_cpp} -DMAX_BYTES=${web_budget_bytes}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+    DEPENDS ${web_dist}/index.html ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+    COMMENT "Embedding the web page")
+else()
+  set(MOCARC_WEB_BUILT OFF)
+  message(WARNING "node or web/node_modules is missing (run scripts/setup.sh): mocarc serve "
+                  "will answer /ui/ with a page that says so, and the browser test is left out")
+  add_custom_command(
+    OUTPUT ${web_cpp}
+    COMMAND ${CMAKE_COMMAND} -DDIR= -DOUT=${web_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+    DEPENDS ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+    COMMENT "Embedding no web page")
+endif()
+target_sources(mocarc_server PRIVATE ${web_cpp})
+
 file(GLOB cli_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER cli_sources EXCLUDE REGEX "main\\.cpp$")
 add_library(mocarc_cli STATIC ${cli_sources})
@@ -106,6 +142,15 @@ if(MOCARC_BUILD_TESTS)
       gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
+  # The page in a real browser (tests/web, docs/web.md): Debian's chromium and chromedriver,
+  # driven by Debian's python3-selenium (so Debian's python, whatever python3 is first on PATH).
+  if(MOCARC_WEB_BUILT)
+    add_test(NAME web_browser
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/web/browser_test.py
+                     --mocarc $<TARGET_FILE:mocarc> --data ${PROJECT_SOURCE_DIR}/tests/data
+                     --artifacts ${PROJECT_BINARY_DIR}/web-artifacts)
+    set_tests_properties(web_browser PROPERTIES TIMEOUT 300)
+  endif()
   if(TARGET server_tests)  # the tests talk to the server with httplib's client
     target_link_libraries(server_tests PRIVATE PkgConfig::HTTPLIB)
   endif()

@@ -1,5 +1,5 @@
 // mocarc serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--threads N] [--head-cache-mb M]
-//              [--frame-cache-mb M]
+//              [--frame-cache-mb M] [--web-root DIR]
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
@@ -107,6 +107,10 @@ CommandBody setup_serve(CLI::App& app) {
                   "memory for cached decoded blocks, in MiB (0: decode every range)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  sub->add_option("--web-root", args->options.web_root,
+                  "serve the web page under /ui/ from this folder (web/build.mjs's output) "
+                  "instead of the embedded one")
+      ->check(CLI::ExistingDirectory);
   return [args](Io& io) { return run_serve(*args, io); };
 }
 

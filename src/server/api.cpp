@@ -13,6 +13,7 @@
 #include "service/clip_codec.h"
 #include "service/clip_filter.h"
 #include "service/clip_json.h"
+#include "service/clip_sort.h"
 #include "service/export.h"
 #include "service/report_json.h"
 #include "service/storage_report.h"
@@ -242,6 +243,15 @@ class StringAppender : public std::streambuf {
 
 }  // namespace
 
+ApiResponse redirect(const std::string& location) {
+  ApiResponse response;
+  response.status = 302;
+  response.content_type = "text/plain; charset=utf-8";
+  response.body = "see " + location + "\n";
+  response.headers.emplace_back("Location", location);
+  return response;
+}
+
 ApiResponse error_response(int status, const std::string& message) {
   ApiResponse response;
   response.status = status;
@@ -272,7 +282,15 @@ ApiResponse Api::handle(const ApiRequest& request) {
   ApiResponse response;
   try {
     const std::size_t n = segments.size();
-    if (n == 1 && segments[0] == "health") {
+    if (n == 1 && segments[0].empty()) {
+      response = redirect("/ui/");
+    } else if (n == 1 && segments[0] == "ui") {
+      response = redirect("/ui/");
+    } else if (n >= 2 && segments[0] == "ui") {
+      response = web("/ui/" + join(1, n), request);
+    } else if (n == 2 && segments[0] == "models") {
+      response = model(segments[1], request.params);
+    } else if (n == 1 && segments[0] == "health") {
       response = health();
     } else if (n == 1 && segments[0] == "metrics") {
       response = metrics();
@@ -287,7 +305,8 @@ ApiResponse Api::handle(const ApiRequest& request) {
     } else {
       response = error_response(404, "no such path: " + std::string(path) +
                                          " (the API has /health, /metrics, /clips, "
-                                         "/clips/{clip}, /clips/{clip}/frames, /report)");
+                                         "/clips/{clip}, /clips/{clip}/frames, /report, "
+                                         "/models/{id}, and the page under /ui/)");
       response.endpoint = Endpoint::kOther;
       return response;
     }
@@ -300,9 +319,16 @@ ApiResponse Api::handle(const ApiRequest& request) {
 ApiResponse Api::health() {
   auto archive = archives_.acquire();
   if (!archive) return from_error(archive.error());
+  // The formats /clips/{clip}/frames answers, so that a client (the page) picks one without
+  // trying each.
+  nlohmann::json formats = nlohmann::json::array();
+  for (const char* name : {"bvh", "csv", "json", "npy"}) {
+    if (service::parse_export_format(name)) formats.push_back(name);
+  }
   return json_response({{"status", "ok"},
                         {"version", service::version()},
-                        {"schema_version", (*archive)->schema_version()}},
+                        {"schema_version", (*archive)->schema_version()},
+                        {"frame_formats", std::move(formats)}},
                        Endpoint::kHealth);
 }
 
@@ -317,8 +343,14 @@ ApiResponse Api::metrics() const {
 ApiResponse Api::clips(const QueryParams& params) {
   auto response = [&]() -> ApiResponse {
     if (auto bad = check_params(params, {"collection", "name", "skeleton", "min_frames",
-                                         "max_frames", "limit", "offset"})) {
+                                         "max_frames", "limit", "offset", "sort"})) {
       return *bad;
+    }
+    std::optional<service::ClipSort> sort;
+    if (const std::string sort_text = param(params, "sort"); !sort_text.empty()) {
+      auto parsed = service::parse_clip_sort(sort_text);
+      if (!parsed) return from_error(parsed.error());
+      sort = *parsed;
     }
     service::ClipFilterText text;
     text.collection = param(params, "collection");
@@ -332,8 +364,23 @@ ApiResponse Api::clips(const QueryParams& params) {
     if (!query) return from_error(query.error());
     auto archive = archives_.acquire();
     if (!archive) return from_error(archive.error());
-    auto page = (*archive)->query_clips(*query);
+    // Sorted otherwise than by name: every match is sorted, then the page is cut from it.
+    store::ClipQuery every_match = *query;
+    if (sort) {
+      every_match.limit.reset();
+      every_match.offset = 0;
+    }
+    auto page = (*archive)->query_clips(every_match);
     if (!page) return from_error(page.error());
+    if (sort) {
+      service::sort_clips(page->clips, *sort);
+      const auto first = std::min<std::size_t>(page->clips.size(), query->offset);
+      const auto end = query->limit ? std::min(page->clips.size(),
+                                               first + static_cast<std::size_t>(*query->limit))
+                                    : page->clips.size();
+      page->clips =
+          std::vector<store::ClipRecord>(page->clips.begin() + first, page->clips.begin() + end);
+    }
     nlohmann::json list = nlohmann::json::array();
     for (const store::ClipRecord& c : page->clips) list.push_back(service::clip_json(c));
     return json_response({{"total", page->total},
@@ -384,6 +431,49 @@ ApiResponse Api::report(const QueryParams& params) {
     return json_response(service::storage_report_json(*report), Endpoint::kReport);
   }();
   response.endpoint = Endpoint::kReport;
+  return response;
+}
+
+ApiResponse Api::model(const std::string& id_text, const QueryParams& params) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(params, {})) return *bad;
+    const auto id = parse_index(id_text, -1);
+    if (!id || id_text.empty()) {
+      return error_response(404, "no model with id '" + id_text + "' (ids are whole numbers)");
+    }
+    auto archive = archives_.acquire();
+    if (!archive) return from_error(archive.error());
+    auto model = (*archive)->model_record(*id);
+    if (!model) return from_error(model.error());
+    nlohmann::json clips = nlohmann::json::array();
+    for (const store::ModelClip& c : model->clips) {
+      clips.push_back({{"id", c.clip_id},
+                       {"collection", c.collection},
+                       {"name", c.name},
+                       {"segments", c.segments}});
+    }
+    return json_response({{"id", model->id},
+                          {"skeleton_id", model->skeleton_id},
+                          {"kind", model->kind},
+                          {"content_hash", model->content_hash},
+                          {"components", model->components},
+                          {"bytes", model->bytes},
+                          {"segments", model->segments},
+                          {"clips", std::move(clips)}},
+                         Endpoint::kOther);
+  }();
+  response.endpoint = Endpoint::kOther;
+  return response;
+}
+
+ApiResponse Api::web(const std::string& path, const ApiRequest& request) const {
+  WebAnswer answer = web_.answer(path, request.if_none_match);
+  ApiResponse response;
+  response.status = answer.status;
+  response.content_type = std::move(answer.content_type);
+  response.body = std::move(answer.body);
+  response.headers = std::move(answer.headers);
+  response.compressible = false;
   return response;
 }
 

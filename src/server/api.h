@@ -6,6 +6,9 @@
 //   GET /clips/{clip}                 a clip's metadata and achieved error
 //   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv
 //   GET /report?top=N&clip=           the storage report, as `mocarc report --json`
+//   GET /models/{id}                  a pose model and the clips whose segments use it
+//   GET /                             a redirect to /ui/
+//   GET /ui/...                       the web page (server/web_assets.h)
 // {clip} is an id or a name; a name's '/' may be sent raw or as %2F. Errors are JSON
 // {"error": "..."}: 400 bad parameter or range, 404 unknown clip or path, 416 a range outside the
 // clip. Nothing in a request reaches the file system: names and values only bind SQL parameters.
@@ -23,6 +26,7 @@
 #include "server/archive_pool.h"
 #include "server/clip_cache.h"
 #include "server/metrics.h"
+#include "server/web_assets.h"
 
 namespace mocarc::server {
 
@@ -41,6 +45,9 @@ struct ApiResponse {
   std::vector<std::pair<std::string, std::string>> headers;
   // For long ranges, instead of `body`: writes the body, which is then sent chunked.
   std::function<void(std::ostream& out)> stream;
+  // False for the page's files: sent as they are, never compressed per request (brotli takes
+  // seconds over the 0.5 MB script; loopback and a studio network carry it in milliseconds).
+  bool compressible = true;
   Endpoint endpoint = Endpoint::kOther;
 };
 
@@ -59,6 +66,9 @@ class Api {
   // past its timeout) is a 5xx with the reason.
   ApiResponse handle(const ApiRequest& request);
 
+  // Serves the page from a folder (--web-root) instead of the embedded files.
+  void serve_web_from(std::string root) { web_ = WebAssets::folder(std::move(root)); }
+
  private:
   ApiResponse health();
   ApiResponse metrics() const;
@@ -66,6 +76,8 @@ class Api {
   ApiResponse clip(const std::string& id_or_name, const QueryParams& params);
   ApiResponse frames(const std::string& id_or_name, const ApiRequest& request);
   ApiResponse report(const QueryParams& params);
+  ApiResponse model(const std::string& id, const QueryParams& params);
+  ApiResponse web(const std::string& path, const ApiRequest& request) const;
   // The range from the clip's cached tiles, decoding (and caching) those that are not.
   Result<motion::Clip> decode(store::Archive& archive, const CachedClip& clip, std::int64_t first,
                               std::int64_t count);
@@ -75,7 +87,11 @@ class Api {
   TileCache& tiles_;
   ServerMetrics& metrics_;
   const std::int64_t stream_above_values_;
+  WebAssets web_;
 };
+
+// A 302 to `location`.
+ApiResponse redirect(const std::string& location);
 
 // A JSON error answer: {"error": message}.
 ApiResponse error_response(int status, const std::string& message);

@@ -120,7 +120,9 @@ struct Server::Impl {
         archives(std::move(pool)),
         heads(options.head_cache_bytes),
         tiles(options.tile_cache_bytes),
-        api(*archives, heads, tiles, metrics, options.stream_above_values) {}
+        api(*archives, heads, tiles, metrics, options.stream_above_values) {
+    if (!options.web_root.empty()) api.serve_web_from(options.web_root);
+  }
 
   void install_routes();
 
@@ -172,6 +174,14 @@ void Server::Impl::install_routes() {
             if (!out) return false;  // the client went away
             sink.done();
             return true;
+          });
+    } else if (!answer.compressible && !answer.content_type.empty()) {
+      // httplib compresses bodies and chunked streams, not a provider of known length.
+      auto body = std::make_shared<const std::string>(std::move(answer.body));
+      res.set_content_provider(
+          body->size(), answer.content_type,
+          [body](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+            return sink.write(body->data() + offset, length);
           });
     } else if (!answer.content_type.empty()) {
       res.body = std::move(answer.body);

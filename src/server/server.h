@@ -25,6 +25,9 @@ struct ServerOptions {
   // Ranges of more values (frames x channels) are sent chunked as they are written, instead of
   // with a Content-Length, so that their text is never held whole in memory.
   std::int64_t stream_above_values = std::int64_t{1} << 18;
+  // A folder holding the built page (web/build.mjs's output) to serve under /ui/ instead of the
+  // embedded one; "" for the embedded one.
+  std::string web_root;
 
   Status validate() const;
 };

@@ -99,6 +99,26 @@ struct SegmentRecord {
   std::int64_t model_clips = 0;  // clips with a segment on that model
 };
 
+// One clip that names a model, with how many of its segments do.
+struct ModelClip {
+  std::int64_t clip_id = 0;
+  std::string collection;
+  std::string name;
+  std::int64_t segments = 0;
+};
+
+// A stored model and every clip whose segments use it (archive_query.cpp).
+struct ModelRecord {
+  std::int64_t id = 0;
+  std::int64_t skeleton_id = 0;
+  std::string kind;
+  std::string content_hash;
+  int components = 0;
+  std::int64_t bytes = 0;        // the payload's
+  std::int64_t segments = 0;     // segments naming it, in every clip
+  std::vector<ModelClip> clips;  // by collection, then name
+};
+
 struct StoredModel {
   std::int64_t id = 0;
   std::string content_hash;
@@ -391,6 +411,9 @@ class Archive {
 
   // The clip's segments in frame order, with their models (kNotFound for an unknown clip).
   Result<std::vector<SegmentRecord>> clip_segments(std::int64_t clip_id);
+
+  // The model with its clips (archive_query.cpp); kNotFound for an id that is not stored.
+  Result<ModelRecord> model_record(std::int64_t model_id);
 
   // Stored models, most used first (by the number of clips using them), at most `limit`: what
   // an ingest offers its encoders for reuse.

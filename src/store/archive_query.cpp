@@ -212,4 +212,47 @@ Result<std::vector<BlockSpan>> Archive::block_spans(std::int64_t clip_id) {
   return spans;
 }
 
+Result<ModelRecord> Archive::model_record(std::int64_t model_id) {
+  const Connection c{db_, path_};
+  const std::string doing = "reading model " + std::to_string(model_id);
+  MOCARC_RETURN_IF_ERROR(exec(c, "BEGIN", doing));
+  const ReadTransaction end_read{db_};
+  auto q =
+      Statement::prepare(c,
+                         "SELECT id, skeleton_id, kind, content_hash, components,"
+                         " length(payload), (SELECT COUNT(*) FROM segments WHERE model_id = ?1)"
+                         " FROM models WHERE id = ?1",
+                         doing);
+  if (!q) return q.error();
+  q->bind(1, model_id);
+  auto row = q->step();
+  if (!row) return row.error();
+  if (!*row)
+    return make_error(ErrorCode::kNotFound, "no model with id " + std::to_string(model_id));
+  ModelRecord model;
+  model.id = q->column_int64(0);
+  model.skeleton_id = q->column_int64(1);
+  model.kind = q->column_text(2);
+  model.content_hash = q->column_text(3);
+  model.components = static_cast<int>(q->column_int64(4));
+  model.bytes = q->column_int64(5);
+  model.segments = q->column_int64(6);
+  auto clips = Statement::prepare(c,
+                                  "SELECT c.id, col.name, c.name, COUNT(*) FROM segments s"
+                                  " JOIN clips c ON c.id = s.clip_id"
+                                  " JOIN collections col ON col.id = c.collection_id"
+                                  " WHERE s.model_id = ?1 GROUP BY c.id ORDER BY col.name, c.name",
+                                  doing);
+  if (!clips) return clips.error();
+  clips->bind(1, model_id);
+  while (true) {
+    auto next = clips->step();
+    if (!next) return next.error();
+    if (!*next) break;
+    model.clips.push_back({clips->column_int64(0), clips->column_text(1), clips->column_text(2),
+                           clips->column_int64(3)});
+  }
+  return model;
+}
+
 }  // namespace mocarc::store

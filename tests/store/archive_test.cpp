@@ -1065,6 +1065,37 @@ NewClip clip_with_models(const std::string& name, const Skeleton& skeleton,
   return clip;
 }
 
+TEST_P(ArchiveClips, ModelRecordNamesEveryClipThatUsesIt) {
+  const Skeleton s = chain_skeleton(5);
+  const std::int64_t a = insert_or_die(*archive_, clip_with_models("a", s, {1, 2}));
+  const std::int64_t b = insert_or_die(*archive_, clip_with_models("b", s, {2}));
+  auto a_segments = archive_->clip_segments(a);
+  ASSERT_TRUE(a_segments.ok()) << a_segments.error().message;
+  ASSERT_EQ(a_segments->size(), 2u);
+  // Model 1 (seed 1) serves a's first segment; model 2 (seed 2) a's second and both of b's.
+  const std::int64_t only_a = *(*a_segments)[0].model_id;
+  const std::int64_t shared = *(*a_segments)[1].model_id;
+  auto one = archive_->model_record(only_a);
+  ASSERT_TRUE(one.ok()) << one.error().message;
+  EXPECT_EQ(one->segments, 1);
+  EXPECT_EQ(one->components, 3);
+  EXPECT_EQ(one->bytes, static_cast<std::int64_t>(framed(BlobKind::kPoseModel, 300, 1).size()));
+  ASSERT_EQ(one->clips.size(), 1u);
+  EXPECT_EQ(one->clips[0].clip_id, a);
+  auto both = archive_->model_record(shared);
+  ASSERT_TRUE(both.ok()) << both.error().message;
+  EXPECT_EQ(both->segments, 3);
+  ASSERT_EQ(both->clips.size(), 2u);
+  EXPECT_EQ(both->clips[0].name, "a");
+  EXPECT_EQ(both->clips[0].segments, 1);
+  EXPECT_EQ(both->clips[1].clip_id, b);
+  EXPECT_EQ(both->clips[1].collection, "cmu");
+  EXPECT_EQ(both->clips[1].segments, 2);
+  auto missing = archive_->model_record(shared + 100);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
+}
+
 TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
   const Skeleton s = chain_skeleton(5);
   const std::int64_t a = insert_or_die(*archive_, clip_with_models("a", s, {1, 2}));
