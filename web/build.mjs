@@ -33,11 +33,15 @@ const outputs = Object.keys(result.metafile.outputs).map((p) => basename(p));
 const js = outputs.find((f) => f.startsWith('app-') && f.endsWith('.js'));
 const css = outputs.find((f) => f.endsWith('.css'));
 if (!js || !css) throw new Error(`esbuild wrote ${outputs.join(', ')}: expected app-*.js and a .css`);
+// The chunks the entry imports, preloaded with it rather than found once it has run.
+const entryOutput = Object.entries(result.metafile.outputs).find(([p]) => basename(p) === js)[1];
+const preloads = entryOutput.imports.filter((i) => i.kind === 'import-statement')
+  .map((i) => `<link rel="modulepreload" href="/ui/assets/${basename(i.path)}">`).join('\n');
 // The icon too, so that the browser does not ask for /favicon.ico.
 const icon = readFileSync(join(here, 'src', 'favicon.svg'));
 const iconName = `favicon-${createHash('sha256').update(icon).digest('hex').slice(0, 8).toUpperCase()}.svg`;
 writeFileSync(join(out, 'assets', iconName), icon);
 const html = readFileSync(join(here, 'src', 'index.html'), 'utf8')
-  .replace('@JS@', js).replace('@CSS@', css).replace('@ICON@', iconName);
+  .replace('@JS@', js).replace('@CSS@', css).replace('@ICON@', iconName).replace('@PRELOADS@', preloads);
 writeFileSync(join(out, 'index.html'), html);
 console.log(`web: ${out}: index.html, ${outputs.map((f) => `assets/${f}`).join(', ')}, assets/${iconName}`);

@@ -7,17 +7,19 @@
 import { getJson, getResponse, clipSegment } from './api.js';
 
 let npyAnswered = null;  // null: not asked yet; then whether this server answers npy positions
+let asking = null;
 
-async function serverHasNpy() {
-  if (npyAnswered === null) {
-    try {
-      const health = await getJson('/health');
-      npyAnswered = Array.isArray(health.frame_formats) && health.frame_formats.includes('npy');
-    } catch (_) {
-      npyAnswered = false;
-    }
+export async function serverHasNpy() {
+  if (!asking) {
+    asking = getJson('/health')
+      .then((health) => Array.isArray(health.frame_formats) && health.frame_formats.includes('npy'))
+      .catch(() => false)
+      .then((answer) => {
+        npyAnswered = answer;
+        return answer;
+      });
   }
-  return npyAnswered;
+  return asking;
 }
 
 // Parses a NumPy .npy (format 1.0 or 2.0) float32 array; returns { shape, data }.
@@ -57,6 +59,20 @@ export function skeletonPoints(skeleton) {
   return { parents, names };
 }
 
+// The positions of a JSON range's frames, flat.
+function positionsOf(doc, points) {
+  const out = new Float32Array(doc.frames.length * points * 3);
+  let k = 0;
+  for (const frame of doc.frames) {
+    for (const p of frame.positions) {
+      out[k++] = p[0];
+      out[k++] = p[1];
+      out[k++] = p[2];
+    }
+  }
+  return out;
+}
+
 export class FrameSource {
   // clip: the record of /clips/{clip} (id, frames, frame_time_s ...).
   constructor(clip) {
@@ -69,13 +85,21 @@ export class FrameSource {
     this.framesFetched = 0;
   }
 
-  // Reads the skeleton (from a one-frame JSON range), once.
-  async open() {
-    const first = await getJson(`${this.base}?from=0&to=${Math.min(1, this.clip.frames)}&format=json`);
-    const { parents, names } = skeletonPoints(first.skeleton);
+  // Reads the skeleton from the JSON range of the first `frames` frames, once; keeps their
+  // positions as `firstRange` ({ from, to, data }), so that playing starts without another
+  // request.
+  async open(frames = 1) {
+    const to = Math.min(Math.max(1, frames), this.clip.frames);
+    const response = await getResponse(`${this.base}?from=0&to=${to}&format=json`);
+    const text = await response.text();
+    const doc = JSON.parse(text);
+    const { parents, names } = skeletonPoints(doc.skeleton);
     this.parents = parents;
     this.names = names;
     this.points = parents.length;
+    this.bytesFetched += text.length;
+    this.framesFetched += to;
+    this.firstRange = { from: 0, to, data: positionsOf(doc, this.points) };
     return this;
   }
 
@@ -96,17 +120,7 @@ export class FrameSource {
     const text = await response.text();
     this.bytesFetched += text.length;
     this.framesFetched += to - from;
-    const doc = JSON.parse(text);
-    const out = new Float32Array((to - from) * this.points * 3);
-    let k = 0;
-    for (const frame of doc.frames) {
-      for (const p of frame.positions) {
-        out[k++] = p[0];
-        out[k++] = p[1];
-        out[k++] = p[2];
-      }
-    }
-    return out;
+    return positionsOf(JSON.parse(text), this.points);
   }
 
   // The URL of the current range in an export format, for downloads.

@@ -7,7 +7,7 @@ export class FrameStream {
     const fps = source.clip.frame_time_s > 0 ? 1 / source.clip.frame_time_s : 30;
     this.source = source;
     this.frames = source.clip.frames;
-    this.chunkFrames = chunkFrames || Math.max(8, Math.round(fps / 2));
+    this.chunkFrames = chunkFrames || FrameStream.chunkFramesFor(source.clip);
     this.aheadFrames = aheadFrames || Math.round(fps * 1.0);
     this.maxChunks = Math.max(4, maxChunks);
     this.concurrency = concurrency;
@@ -19,6 +19,17 @@ export class FrameStream {
     this.peakChunks = 0;
     this.failedAt = new Map();  // chunk index -> when its last request failed
     this.lastError = null;
+    // The range the source read when it opened, when it is a whole first chunk.
+    const first = source.firstRange;
+    if (first && first.from === 0 && first.to === Math.min(this.frames, this.chunkFrames)) {
+      this.chunks.set(0, { data: first.data, promise: null, controller: null, used: performance.now() });
+    }
+  }
+
+  // The frames per chunk this stream would choose for a clip (for FrameSource.open).
+  static chunkFramesFor(clip) {
+    const fps = clip.frame_time_s > 0 ? 1 / clip.frame_time_s : 30;
+    return Math.max(8, Math.round(fps / 2));
   }
 
   onChunk(listener) {

@@ -2,7 +2,7 @@
 // its record, segments, models and bytes, downloads of the current range, and a second clip
 // beside it or over it as a ghost on the same timeline.
 import { getJson, download, clipSegment } from './api.js';
-import { FrameSource, transport } from './frame_source.js';
+import { FrameSource, serverHasNpy, transport } from './frame_source.js';
 import { FrameStream } from './frame_stream.js';
 import { SkeletonView, metresPerUnit } from './skeleton_view.js';
 import { Timeline } from './timeline.js';
@@ -24,7 +24,7 @@ class Track {
   }
 
   async open() {
-    await this.source.open();
+    await this.source.open(FrameStream.chunkFramesFor(this.detail));
     this.stream = new FrameStream(this.source);
   }
 
@@ -34,7 +34,9 @@ class Track {
 }
 
 export async function showPlayer(root, clipName, params) {
+  const formats = serverHasNpy();  // asked beside the clip's record, not after it
   const detail = await getJson(`/clips/${clipSegment(clipName)}`);
+  await formats;
   document.title = `${detail.name} · mocarc`;
   const main = new Track(detail);
   await main.open();
@@ -132,12 +134,12 @@ class PlayerPage {
     this.main.stream.onChunk(() => this.timeline.setHeld(this.main.stream.heldRanges()));
     this.installKeys();
     this.installDebugHook();
-    this.fillCompareList();
     if (this.params.get('with')) this.compareWith(this.params.get('with'));
     this.updateNpyButton();
     this.frameLoop = this.frameLoop.bind(this);
     requestAnimationFrame(this.frameLoop);
     if (this.params.get('autoplay') !== '0') this.play();
+    setTimeout(() => this.loadPanel(), 100);
   }
 
   currentFrame() {
@@ -264,11 +266,7 @@ class PlayerPage {
 
   async updateNpyButton() {
     const button = this.downloads.querySelector('.dl-npy');
-    let formats = [];
-    try {
-      formats = (await getJson('/health')).frame_formats || [];
-    } catch (_) { /* the button stays off */ }
-    button.disabled = !formats.includes('npy');
+    button.disabled = !(await serverHasNpy());
     if (button.disabled) button.title = 'this server does not answer npy ranges';
   }
 
@@ -405,6 +403,12 @@ class PlayerPage {
       el('h2', {}, `Segments (${(d.segments || []).length})`), segments,
       el('h2', {}, 'Models'), this.modelsBox,
       el('h2', {}, 'Bytes by stream'), this.streamsBox);
+  }
+
+  // The panel's models and bytes, asked for once the clip plays, so that they do not hold up
+  // its first frames.
+  loadPanel() {
+    this.fillCompareList();
     this.loadModels();
     this.loadStreams();
   }
