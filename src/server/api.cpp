@@ -3,13 +3,12 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
-#include <cstdio>
 #include <exception>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
 
-#include "core/hash.h"
+#include "server/etag.h"
 #include "service/clip_codec.h"
 #include "service/clip_filter.h"
 #include "service/clip_json.h"
@@ -164,28 +163,7 @@ std::string etag_of(const CachedClip& clip, const service::FrameRange& range,
                           r.source_hash + ':' + std::to_string(range.first) + ':' +
                           std::to_string(range.count) + ':' + std::string(format) + ':' +
                           service::version();
-  char text[24];
-  std::snprintf(text, sizeof text, "%016llx",
-                static_cast<unsigned long long>(checksum64(
-                    ByteView(reinterpret_cast<const std::uint8_t*>(key.data()), key.size()))));
-  return "W/\"" + std::string(text) + "\"";
-}
-
-// If-None-Match: "*" or a comma-separated list of entity tags, compared weakly.
-bool matches_etag(std::string_view header, std::string_view etag) {
-  auto strip_weak = [](std::string_view tag) {
-    return tag.substr(0, 2) == "W/" ? tag.substr(2) : tag;
-  };
-  const std::string_view wanted = strip_weak(etag);
-  while (!header.empty()) {
-    const std::size_t comma = header.find(',');
-    std::string_view tag = header.substr(0, comma);
-    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
-    if (tag == "*" || strip_weak(tag) == wanted) return true;
-  }
-  return false;
+  return "W/" + content_etag(key);
 }
 
 std::string content_type_of(service::ExportFormat format) {
@@ -565,7 +543,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
       }
       if (auto bad = parse_range(request.params, cached->head.record.frames, range)) return *bad;
       etag = etag_of(*cached, range, format_name);
-      if (!request.if_none_match.empty() && matches_etag(request.if_none_match, etag)) {
+      if (!request.if_none_match.empty() && etag_matches(request.if_none_match, etag)) {
         ApiResponse not_modified;
         not_modified.status = 304;
         not_modified.content_type.clear();

@@ -1,11 +1,9 @@
 #include "server/web_assets.h"
 
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 
-#include "core/bytes.h"
-#include "core/hash.h"
+#include "server/etag.h"
 
 namespace mocarc::server {
 
@@ -15,14 +13,6 @@ namespace {
 constexpr std::size_t kMaxFolderFileBytes = std::size_t{16} << 20;
 
 constexpr std::string_view kAssetsPrefix = "assets/";
-
-std::string etag_of(std::string_view body) {
-  char text[24];
-  std::snprintf(text, sizeof text, "%016llx",
-                static_cast<unsigned long long>(checksum64(
-                    ByteView(reinterpret_cast<const std::uint8_t*>(body.data()), body.size()))));
-  return "\"" + std::string(text) + "\"";
-}
 
 bool ends_with(std::string_view text, std::string_view suffix) {
   return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;
@@ -59,20 +49,6 @@ void add_security_headers(WebAnswer& answer) {
   answer.headers.emplace_back("Content-Security-Policy", kWebContentSecurityPolicy);
   answer.headers.emplace_back("X-Content-Type-Options", "nosniff");
   answer.headers.emplace_back("Referrer-Policy", "no-referrer");
-}
-
-// If-None-Match: "*" or a comma-separated list of entity tags, compared weakly.
-bool etag_matches(std::string_view header, std::string_view etag) {
-  while (!header.empty()) {
-    const std::size_t comma = header.find(',');
-    std::string_view tag = header.substr(0, comma);
-    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
-    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
-    if (tag == "*" || tag == etag) return true;
-  }
-  return false;
 }
 
 const char* const kNoPage =
@@ -128,7 +104,7 @@ bool WebAssets::find(const std::string& relative, File& out) const {
         File file;
         file.body.assign(reinterpret_cast<const char*>(f.data), f.size);
         file.content_type = web_content_type(f.path);
-        file.etag = etag_of(file.body);
+        file.etag = content_etag(file.body);
         all.emplace_back(f.path, std::move(file));
       }
       return all;
@@ -150,7 +126,7 @@ bool WebAssets::find(const std::string& relative, File& out) const {
   out.body.resize(static_cast<std::size_t>(size));
   if (!in.read(out.body.data(), size)) return false;
   out.content_type = web_content_type(relative);
-  out.etag = etag_of(out.body);
+  out.etag = content_etag(out.body);
   return true;
 }
 
@@ -169,7 +145,7 @@ WebAnswer WebAssets::answer(std::string_view path, std::string_view if_none_matc
   } else if (!find("index.html", file)) {
     file.body = kNoPage;
     file.content_type = "text/html; charset=utf-8";
-    file.etag = etag_of(file.body);
+    file.etag = content_etag(file.body);
   }
   // The bundle's names change with their content, so a browser may keep them; the shell (and
   // a folder's files, which change under the same name while the page is worked on) is

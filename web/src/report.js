@@ -48,7 +48,8 @@ function useBins(clips) {
 
 function distribution(name, d) {
   return el('tr', { dataset: { key: name } }, el('th', {}, name), ...['count', 'min', 'median', 'p90', 'max'].map((k) =>
-    el('td', { class: 'n', dataset: { key: k, value: String(d[k]) } }, k === 'count' ? integer(d[k]) : fixed(d[k], 4))));
+    el('td', { class: 'n', dataset: { key: k, value: String(d[k]) } },
+      k === 'count' ? integer(d[k]) : Math.abs(d[k]) >= 1e6 ? Number(d[k]).toExponential(3) : fixed(d[k], 4))));
 }
 
 function clipTable(id, clips, extra) {
