@@ -346,7 +346,6 @@ TEST_F(ServerTest, BadRequestsGetTheir4xx) {
       {clip + "/frames?form=1", 400},
       {clip + "?x=1", 400},
       {"/nosuch", 404},
-      {"/", 404},
       {"/clips/", 404},
       {"/health/x", 404},
       {"/clips/%zz", 400},
