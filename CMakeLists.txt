@@ -12,10 +12,21 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 
 option(MOCARC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MOCARC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(MOCARC_FUZZ "Build the libFuzzer targets of fuzz/ (clang; ASan and UBSan; asserts on)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(MOCARC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MOCARC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MOCARC_FUZZ needs clang (CXX=clang++-14) and libclang-rt-14-dev")
+  endif()
+  # Asserts stay on: a fuzzer that reaches one has found an input the readers let through.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -28,8 +39,12 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
-# Debian builds cpp-httplib as a library; its pkg-config flags match how that library was built.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The HTTP server: Boost.Beast on Boost.Asio (header-only), OpenSSL for TLS and token digests,
+# zlib and brotli for compressed answers.
+find_package(Boost 1.74 REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(ZLIB REQUIRED)
+pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
 
 # One library per module; links point one way:
 # cli -> server -> service -> {store, codec, io} -> {motion, math} -> core.
@@ -67,7 +82,14 @@ target_sources(mocarc_store PRIVATE ${schema_cpp})
 
 mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io nlohmann_json::nlohmann_json
               Threads::Threads)
-mocarc_module(server DEPS mocarc_service PRIVATE_DEPS PkgConfig::HTTPLIB)
+mocarc_module(server DEPS mocarc_service PRIVATE_DEPS Boost::headers OpenSSL::SSL OpenSSL::Crypto
+              ZLIB::ZLIB PkgConfig::BROTLI)
+# Full debug information for Beast's templates takes minutes to build; line tables are enough
+# for backtraces.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/server/http_session.cpp
+                            ${PROJECT_SOURCE_DIR}/src/server/server.cpp
+                            ${PROJECT_SOURCE_DIR}/tests/support/http_client.cpp
+                            PROPERTIES COMPILE_OPTIONS -g1)
 
 # The web page (web/, docs/web.md): bundled by web/build.mjs with the esbuild that `npm ci`
 # installed in web/node_modules (scripts/setup.sh), then embedded as a generated source so that
@@ -115,10 +137,6 @@ target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
-# The HTTP load generator for `mocarc serve` (docs/benchmarks.md).
-add_executable(mocarc_load ${PROJECT_SOURCE_DIR}/bench/load_main.cpp)
-target_link_libraries(mocarc_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
-                      Threads::Threads)
 
 if(MOCARC_BUILD_TESTS)
   enable_testing()
@@ -151,7 +169,12 @@ if(MOCARC_BUILD_TESTS)
                      --artifacts ${PROJECT_BINARY_DIR}/web-artifacts)
     set_tests_properties(web_browser PROPERTIES TIMEOUT 300)
   endif()
-  if(TARGET server_tests)  # the tests talk to the server with httplib's client
-    target_link_libraries(server_tests PRIVATE PkgConfig::HTTPLIB)
-  endif()
+  # The tests' HTTP client (tests/support/http_client.h) speaks plain HTTP and TLS and
+  # decodes gzip and br.
+  target_link_libraries(mocarc_test_support PRIVATE Boost::headers OpenSSL::SSL OpenSSL::Crypto
+                        ZLIB::ZLIB PkgConfig::BROTLI)
+endif()
+
+if(MOCARC_FUZZ)
+  add_subdirectory(fuzz)
 endif()

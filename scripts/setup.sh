@@ -4,7 +4,9 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libsqlite3-dev libeigen3-dev libzstd-dev libxxhash-dev libcli11-dev libgtest-dev
-  nlohmann-json3-dev libcpp-httplib-dev
+  nlohmann-json3-dev libboost-dev libssl-dev zlib1g-dev libbrotli-dev
+  python3-numpy wrk
+  clang-14 libclang-rt-14-dev  # the fuzz targets (scripts/fuzz.sh): libFuzzer, ASan, UBSan
   # the browser test (tests/web): Debian's chromium, driven by chromedriver from Debian's python
   chromium chromium-driver python3-selenium
 )
