@@ -145,13 +145,49 @@ TEST(ArchiveOpen, MemoryArchiveIsMigratedToTheNewestSchema) {
   EXPECT_TRUE(clips->empty());
 }
 
-TEST(ArchiveOpen, MigrationsAreNumberedFromOne) {
+TEST(ArchiveOpen, MigrationsAreNumberedUpwardsFromOne) {
   const auto& all = migrations();
   ASSERT_FALSE(all.empty());
+  EXPECT_EQ(all[0].version, 1);
   for (std::size_t i = 0; i < all.size(); ++i) {
-    EXPECT_EQ(all[i].version, static_cast<int>(i) + 1) << all[i].file;
+    if (i > 0) EXPECT_GT(all[i].version, all[i - 1].version) << all[i].file;
     EXPECT_FALSE(all[i].sql.empty());
   }
+}
+
+// Migrations written on branches may land in another order than their numbers: one that an
+// archive has not had is applied, whatever user_version says, and schema_migrations records it.
+TEST(ArchiveOpen, AMigrationTheArchiveHasNotHadIsAppliedWhateverUserVersionSays) {
+  test::TempDir dir;
+  const std::string path = (dir / "gap.db").string();
+  { ASSERT_TRUE(open_or_die(path)); }
+  {
+    RawDb raw(path);
+    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations"),
+              static_cast<std::int64_t>(migrations().size()));
+    // As if 007 had landed after the archive was made at the newest version.
+    raw.exec("DROP TABLE search_features; DELETE FROM schema_migrations WHERE version = 7");
+  }
+  { ASSERT_TRUE(open_or_die(path)); }
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations WHERE version = 7"), 1);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master WHERE name = 'search_features'"), 1);
+  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
+}
+
+TEST(ArchiveOpen, AnArchiveWithAMigrationThisBuildDoesNotKnowIsRefused) {
+  test::TempDir dir;
+  const std::string path = (dir / "future.db").string();
+  { ASSERT_TRUE(open_or_die(path)); }
+  {
+    RawDb raw(path);
+    raw.exec("INSERT INTO schema_migrations(version, file) VALUES (999, '999_future.sql')");
+  }
+  auto archive = Archive::open(path);
+  ASSERT_FALSE(archive);
+  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(archive.error().message.find("schema migration 999"), std::string::npos)
+      << archive.error().message;
 }
 
 TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
@@ -970,6 +1006,8 @@ TEST(ArchiveOpen, MigratesAVersionOneFile) {
 constexpr const char* kDropErrorMetricColumns =
     "ALTER TABLE clips DROP COLUMN shell_distance; ALTER TABLE clips DROP COLUMN tolerance_cap;"
     " ALTER TABLE clips DROP COLUMN metric_max_err";
+// Version 6's column, for a file made as an older build left it (6 measures the metadata again).
+constexpr const char* kDropUnitsDetectedColumn = "ALTER TABLE clips DROP COLUMN units_detected";
 
 // A clip of schema version 4 was held to joint positions: version 5 records that metric, the
 // error reached on it (its max_err), and measures the longer row.
@@ -986,8 +1024,12 @@ TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
   }
   {
     RawDb raw(path);
-    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    // A build before migration 5 tracked no migrations and had no search features.
+    raw.exec(
+        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
+        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
@@ -1015,6 +1057,9 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
     ASSERT_TRUE(archive.ok()) << archive.error().message;
     NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
     clip.record.codec_variant = "k=3";
+    // As version 5 will fill them in for a clip of before: joint positions, the error max_err.
+    clip.record.shell_distance = 0.0;
+    clip.record.metric_max_err = clip.record.max_err;
     id = insert_or_die(**archive, clip);
   }
   {
@@ -1022,13 +1067,18 @@ TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
     measured = raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id));
     stored = raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id));
     EXPECT_GT(measured, 0);
-    // As a version 3 build left it: an estimate, the variant's long name, and no view.
+    // As a version 3 build left it: an estimate, the variant's long name, no view, and none of
+    // the later versions' columns.
     raw.exec(
         "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
         " stored_bytes = stored_bytes + 999 - " +
         std::to_string(measured));
-    raw.exec("DROP VIEW clip_metadata_bytes; PRAGMA user_version = 3");
+    // ... and none of the later migrations' tables (a version 3 build tracked no migrations).
+    raw.exec(
+        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
+        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
     raw.exec(kDropErrorMetricColumns);
+    raw.exec(kDropUnitsDetectedColumn);
   }
   {
     auto archive = Archive::open(path);
