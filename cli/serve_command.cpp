@@ -1,6 +1,7 @@
 // mocarc serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--threads N] [--workers N]
 //              [--head-cache-mb M] [--frame-cache-mb M] [limits] [--access-log FILE]
 //              [--tokens FILE | --no-auth] [--open-metrics] [--tls-cert FILE --tls-key FILE]
+//              [--web-root DIR]
 // Flags and their defaults: docs/usage.md.
 #include <malloc.h>
 #include <pthread.h>
@@ -136,6 +137,10 @@ CommandBody setup_serve(CLI::App& app) {
                   "memory for cached decoded blocks, in MiB (0: decode every range)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1 << 20));
+  sub->add_option("--web-root", args->options.web_root,
+                  "serve the web page under /ui/ from this folder (web/build.mjs's output) "
+                  "instead of the embedded one")
+      ->check(CLI::ExistingDirectory);
   server::ServerLimits& limits = args->options.limits;
   sub->add_option("--max-header-bytes", limits.max_header_bytes,
                   "request line and headers, together; past it, 431")

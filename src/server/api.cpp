@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
-#include <cstdio>
 #include <exception>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
@@ -11,9 +10,11 @@
 
 #include "core/hash.h"
 #include "server/clip_writer.h"
+#include "server/etag.h"
 #include "service/clip_codec.h"
 #include "service/clip_filter.h"
 #include "service/clip_json.h"
+#include "service/clip_sort.h"
 #include "service/export.h"
 #include "service/npy_export.h"
 #include "service/report_json.h"
@@ -166,28 +167,7 @@ std::string etag_of(const CachedClip& clip, const service::FrameRange& range,
                           r.source_hash + ':' + std::to_string(range.first) + ':' +
                           std::to_string(range.count) + ':' + std::string(format) + ':' +
                           service::version();
-  char text[24];
-  std::snprintf(text, sizeof text, "%016llx",
-                static_cast<unsigned long long>(checksum64(
-                    ByteView(reinterpret_cast<const std::uint8_t*>(key.data()), key.size()))));
-  return "W/\"" + std::string(text) + "\"";
-}
-
-// If-None-Match: "*" or a comma-separated list of entity tags, compared weakly.
-bool matches_etag(std::string_view header, std::string_view etag) {
-  auto strip_weak = [](std::string_view tag) {
-    return tag.substr(0, 2) == "W/" ? tag.substr(2) : tag;
-  };
-  const std::string_view wanted = strip_weak(etag);
-  while (!header.empty()) {
-    const std::size_t comma = header.find(',');
-    std::string_view tag = header.substr(0, comma);
-    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
-    if (tag == "*" || strip_weak(tag) == wanted) return true;
-  }
-  return false;
+  return "W/" + content_etag(key);
 }
 
 std::string content_type_of(service::ExportFormat format) {
@@ -293,6 +273,15 @@ ApiResponse search_route(ArchivePool& archives, const QueryParams& params) {
 
 }  // namespace
 
+ApiResponse redirect(const std::string& location) {
+  ApiResponse response;
+  response.status = 302;
+  response.content_type = "text/plain; charset=utf-8";
+  response.body = "see " + location + "\n";
+  response.headers.emplace_back("Location", location);
+  return response;
+}
+
 ApiResponse error_response(int status, const std::string& message) {
   ApiResponse response;
   response.status = status;
@@ -337,6 +326,14 @@ ApiResponse Api::handle(const ApiRequest& request) {
                                                                : " (it takes GET and HEAD)"));
       response.headers.emplace_back("Allow",
                                     writer_ && clip_path ? "GET, HEAD, DELETE" : "GET, HEAD");
+    } else if (n == 1 && segments[0].empty()) {
+      response = redirect("/ui/");
+    } else if (n == 1 && segments[0] == "ui") {
+      response = redirect("/ui/");
+    } else if (n >= 2 && segments[0] == "ui") {
+      response = web("/ui/" + join(1, n), request);
+    } else if (n == 2 && segments[0] == "models") {
+      response = model(segments[1], request.params);
     } else if (n == 1 && segments[0] == "health") {
       response = health();
     } else if (n == 1 && segments[0] == "metrics") {
@@ -354,7 +351,8 @@ ApiResponse Api::handle(const ApiRequest& request) {
     } else {
       response = error_response(404, "no such path: " + std::string(path) +
                                          " (the API has /health, /metrics, /clips, "
-                                         "/clips/{clip}, /clips/{clip}/frames, /report, /search)");
+                                         "/clips/{clip}, /clips/{clip}/frames, /report, /search, "
+                                         "/models/{id}, and the page under /ui/)");
       response.endpoint = Endpoint::kOther;
       return response;
     }
@@ -367,9 +365,16 @@ ApiResponse Api::handle(const ApiRequest& request) {
 ApiResponse Api::health() {
   auto archive = archives_.acquire();
   if (!archive) return from_error(archive.error());
+  // The formats /clips/{clip}/frames answers, so that a client (the page) picks one without
+  // trying each.
+  nlohmann::json formats = nlohmann::json::array();
+  for (const char* name : {"bvh", "csv", "json", "npy"}) {
+    if (service::parse_export_format(name)) formats.push_back(name);
+  }
   return json_response({{"status", "ok"},
                         {"version", service::version()},
-                        {"schema_version", (*archive)->schema_version()}},
+                        {"schema_version", (*archive)->schema_version()},
+                        {"frame_formats", std::move(formats)}},
                        Endpoint::kHealth);
 }
 
@@ -384,8 +389,14 @@ ApiResponse Api::metrics() const {
 ApiResponse Api::clips(const QueryParams& params) {
   auto response = [&]() -> ApiResponse {
     if (auto bad = check_params(params, {"collection", "name", "skeleton", "min_frames",
-                                         "max_frames", "limit", "offset"})) {
+                                         "max_frames", "limit", "offset", "sort"})) {
       return *bad;
+    }
+    std::optional<service::ClipSort> sort;
+    if (const std::string sort_text = param(params, "sort"); !sort_text.empty()) {
+      auto parsed = service::parse_clip_sort(sort_text);
+      if (!parsed) return from_error(parsed.error());
+      sort = *parsed;
     }
     service::ClipFilterText text;
     text.collection = param(params, "collection");
@@ -399,8 +410,23 @@ ApiResponse Api::clips(const QueryParams& params) {
     if (!query) return from_error(query.error());
     auto archive = archives_.acquire();
     if (!archive) return from_error(archive.error());
-    auto page = (*archive)->query_clips(*query);
+    // Sorted otherwise than by name: every match is sorted, then the page is cut from it.
+    store::ClipQuery every_match = *query;
+    if (sort) {
+      every_match.limit.reset();
+      every_match.offset = 0;
+    }
+    auto page = (*archive)->query_clips(every_match);
     if (!page) return from_error(page.error());
+    if (sort) {
+      service::sort_clips(page->clips, *sort);
+      const auto first = std::min<std::size_t>(page->clips.size(), query->offset);
+      const auto end = query->limit ? std::min(page->clips.size(),
+                                               first + static_cast<std::size_t>(*query->limit))
+                                    : page->clips.size();
+      page->clips =
+          std::vector<store::ClipRecord>(page->clips.begin() + first, page->clips.begin() + end);
+    }
     nlohmann::json list = nlohmann::json::array();
     for (const store::ClipRecord& c : page->clips) list.push_back(service::clip_json(c));
     return json_response({{"total", page->total},
@@ -451,6 +477,49 @@ ApiResponse Api::report(const QueryParams& params) {
     return json_response(service::storage_report_json(*report), Endpoint::kReport);
   }();
   response.endpoint = Endpoint::kReport;
+  return response;
+}
+
+ApiResponse Api::model(const std::string& id_text, const QueryParams& params) {
+  auto response = [&]() -> ApiResponse {
+    if (auto bad = check_params(params, {})) return *bad;
+    const auto id = parse_index(id_text, -1);
+    if (!id || id_text.empty()) {
+      return error_response(404, "no model with id '" + id_text + "' (ids are whole numbers)");
+    }
+    auto archive = archives_.acquire();
+    if (!archive) return from_error(archive.error());
+    auto model = (*archive)->model_record(*id);
+    if (!model) return from_error(model.error());
+    nlohmann::json clips = nlohmann::json::array();
+    for (const store::ModelClip& c : model->clips) {
+      clips.push_back({{"id", c.clip_id},
+                       {"collection", c.collection},
+                       {"name", c.name},
+                       {"segments", c.segments}});
+    }
+    return json_response({{"id", model->id},
+                          {"skeleton_id", model->skeleton_id},
+                          {"kind", model->kind},
+                          {"content_hash", model->content_hash},
+                          {"components", model->components},
+                          {"bytes", model->bytes},
+                          {"segments", model->segments},
+                          {"clips", std::move(clips)}},
+                         Endpoint::kOther);
+  }();
+  response.endpoint = Endpoint::kOther;
+  return response;
+}
+
+ApiResponse Api::web(const std::string& path, const ApiRequest& request) const {
+  WebAnswer answer = web_.answer(path, request.if_none_match);
+  ApiResponse response;
+  response.status = answer.status;
+  response.content_type = std::move(answer.content_type);
+  response.body = std::move(answer.body);
+  response.headers = std::move(answer.headers);
+  response.compressible = false;
   return response;
 }
 
@@ -563,7 +632,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
                                        ", --max-range-values): ask for a shorter range");
       }
       etag = etag_of(*cached, range, variant);
-      if (!request.if_none_match.empty() && matches_etag(request.if_none_match, etag)) {
+      if (!request.if_none_match.empty() && etag_matches(request.if_none_match, etag)) {
         ApiResponse not_modified;
         not_modified.status = 304;
         not_modified.content_type.clear();

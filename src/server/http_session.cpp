@@ -49,11 +49,14 @@ std::string client_address(const tcp::socket& socket) {
   return host + ":" + std::to_string(peer.port());
 }
 
-// Which token a request needs: none for /health, read (or none, with --open-metrics) for
-// /metrics, write to change the archive, read for everything else.
+// Which token a request needs: none for /health and the page (a browser opening a page can't
+// send a header; the page asks for a token before it reads the API), read (or none, with
+// --open-metrics) for /metrics, write to change the archive, read for everything else.
 std::optional<Scope> needed_scope(http::verb method, std::string_view target, bool open_metrics) {
   const std::string_view path = target.substr(0, target.find('?'));
   if (path == "/health") return std::nullopt;
+  const bool read = method == http::verb::get || method == http::verb::head;
+  if (read && (path == "/" || path == "/ui" || path.starts_with("/ui/"))) return std::nullopt;
   if (path == "/metrics" && open_metrics) return std::nullopt;
   if (method == http::verb::put || method == http::verb::delete_) return Scope::kWrite;
   return Scope::kRead;
@@ -452,7 +455,9 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
   }
 
   void respond(ApiResponse answer, const Work& work) {
-    const ContentCoding coding = choose_coding(work.accept_encoding, answer.content_type);
+    const ContentCoding coding = answer.compressible
+                                     ? choose_coding(work.accept_encoding, answer.content_type)
+                                     : ContentCoding::kIdentity;
     if (answer.stream && !exchange_.head) return respond_streamed(std::move(answer), coding);
     Response res{static_cast<http::status>(answer.status), exchange_.version};
     for (auto& [name, value] : answer.headers) res.set(name, value);

@@ -86,7 +86,9 @@ struct Server::Impl {
         api(*archives, heads, tiles, metrics, options.stream_above_values,
             options.limits.max_range_values),
         io_threads(options.threads > 0 ? options.threads : cores()),
-        acceptor(io) {}
+        acceptor(io) {
+    if (!options.web_root.empty()) api.serve_web_from(options.web_root);
+  }
 
   void accept();
   void begin_drain();
