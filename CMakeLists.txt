@@ -45,6 +45,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)  # the PostgreSQL backend
 
 # One library per module; links point one way:
 # cli -> server -> service -> {store, search -> codec, io} -> {motion, math} -> core.
@@ -70,7 +71,7 @@ mocarc_module(codec DEPS mocarc_motion mocarc_math PRIVATE_DEPS PkgConfig::ZSTD)
 mocarc_module(search DEPS mocarc_motion mocarc_codec)  # codec: its zstd stage
 
 # The schema's numbered SQL files become a generated source of the store module.
-file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*.sql)
+file(GLOB schema_files CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/schema/*/*.sql)
 set(schema_cpp ${PROJECT_BINARY_DIR}/generated/schema_migrations.cpp)
 add_custom_command(
   OUTPUT ${schema_cpp}
@@ -78,7 +79,7 @@ add_custom_command(
           -P ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
   DEPENDS ${schema_files} ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
   COMMENT "Embedding schema migrations")
-mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3)
+mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ)
 target_sources(mocarc_store PRIVATE ${schema_cpp})
 
 mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io mocarc_search nlohmann_json::nlohmann_json
@@ -149,7 +150,7 @@ if(MOCARC_BUILD_TESTS)
   file(GLOB support_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/support/*.cpp)
   add_library(mocarc_test_support STATIC ${support_sources})
   target_include_directories(mocarc_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(mocarc_test_support PUBLIC mocarc_service GTest::gtest)
+  target_link_libraries(mocarc_test_support PUBLIC mocarc_service GTest::gtest PkgConfig::LIBPQ)
   target_compile_definitions(mocarc_test_support PUBLIC
     MOCARC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"

@@ -7,6 +7,7 @@ packages=(
   nlohmann-json3-dev libboost-dev libssl-dev zlib1g-dev libbrotli-dev
   python3-numpy wrk
   clang-14 libclang-rt-14-dev  # the fuzz targets (scripts/fuzz.sh): libFuzzer, ASan, UBSan
+  postgresql-15 libpq-dev  # the PostgreSQL backend, and the tests' cluster (scripts/pg_cluster.sh)
   # the browser test (tests/web): Debian's chromium, driven by chromedriver from Debian's python
   chromium chromium-driver python3-selenium
 )

@@ -1,14 +1,14 @@
 // Archive::report(): where the archive's bytes go, from one read snapshot. Kept apart from
 // archive.cpp because it only reads and only aggregates.
 //
-// The accounting: stored payloads (block payloads by stream, model payloads, clip headers,
-// skeleton definitions and the clips' measured metadata: their rows' records less the blobs)
-// plus sqlite_overhead_bytes make up db_file_bytes exactly; the overhead is what SQLite itself
-// spends (cell headers and pointers, index b-trees, free space in pages, free pages, the WAL
-// until a checkpoint). The dbstat virtual table, where this SQLite has it, breaks the file down
-// by b-tree. Blocks that hold
-// several streams in one blob are split by the caller's splitter (ReportOptions::split_streams).
-#include <sqlite3.h>
+// The accounting: stored payloads (block payloads by stream, the clips' block indexes, model
+// payloads, clip headers, skeleton definitions and the clips' measured metadata: their rows'
+// columns less the blobs) plus sqlite_overhead_bytes make up db_file_bytes exactly; the
+// overhead is what the database itself spends (cell headers and pointers, index b-trees, free
+// space in pages, free pages, the WAL until a checkpoint; PostgreSQL's tuple headers and
+// TOAST). The backend breaks its bytes down by b-tree or table (Connection::usage). Blocks that
+// hold several streams in one blob are split by the caller's splitter
+// (ReportOptions::split_streams).
 
 #include <algorithm>
 #include <cmath>
@@ -18,7 +18,7 @@
 #include <utility>
 
 #include "store/archive.h"
-#include "store/statement.h"
+#include "store/archive_rows.h"
 
 namespace mocarc::store {
 
@@ -28,9 +28,9 @@ constexpr const char* kDoing = "reading the storage report";
 
 // Runs `sql` and calls `on_row` for each row.
 template <typename OnRow>
-Status for_each_row(const Connection& c, std::string_view sql, OnRow&& on_row,
+Status for_each_row(Connection& c, std::string_view sql, OnRow&& on_row,
                     std::int64_t bound = -1) {
-  auto q = Statement::prepare(c, sql, kDoing);
+  auto q = c.prepare(sql, kDoing);
   if (!q) return q.error();
   if (bound >= 0) q->bind(1, bound);
   while (true) {
@@ -39,13 +39,6 @@ Status for_each_row(const Connection& c, std::string_view sql, OnRow&& on_row,
     if (!*row) return Status::success();
     on_row(*q);
   }
-}
-
-Result<std::int64_t> query_int(const Connection& c, std::string_view sql) {
-  auto q = Statement::prepare(c, sql, kDoing);
-  if (!q) return q.error();
-  MOCARC_RETURN_IF_ERROR(q->step_row());
-  return q->column_int64(0);
 }
 
 // Nearest rank: the smallest value with at least p of the values at or below it.
@@ -87,13 +80,13 @@ ModelUsage read_model_usage(const Statement& q) {
 std::string model_usage_query(std::string_view where) {
   return std::string(
              "SELECT m.id, m.skeleton_id, m.kind, m.components, length(m.payload),"
-             " COUNT(s.id), COUNT(DISTINCT s.clip_id)"
-             " FROM models m LEFT JOIN segments s ON s.model_id = m.id") +
+             " COALESCE(SUM(u.segments), 0), COUNT(u.clip_id)"
+             " FROM models m LEFT JOIN clip_models u ON u.model_id = m.id") +
          (where.empty() ? std::string() : " WHERE " + std::string(where)) +
          " GROUP BY m.id ORDER BY m.id";
 }
 
-Status read_totals(const Connection& c, const std::vector<ClipRecord>& records,
+Status read_totals(Connection& c, const std::vector<ClipRecord>& records,
                    StorageReport& report) {
   std::map<std::int64_t, SkeletonUsage> by_skeleton;
   std::map<std::tuple<std::string, double, double, double>, std::int64_t> targets;
@@ -183,7 +176,48 @@ void rank_clips(const std::vector<ClipRecord>& records, std::int64_t top, Storag
       [](const ClipRecord& a, const ClipRecord& b) { return target_use(a) > target_use(b); });
 }
 
-Status read_payloads(const Connection& c, StorageReport& report) {
+// Adds one clip's index to the figures by stream; the codec's header and the store's block
+// index are the clip's headers.
+void add_index(const ClipIndex& index, std::int64_t index_bytes,
+               std::map<std::string, StreamUsage>& streams, std::int64_t& header_bytes,
+               std::int64_t& all_index_bytes) {
+  header_bytes += index.header_size + index_bytes;
+  all_index_bytes += index_bytes;
+  for (const IndexedBlock& b : index.blocks) {
+    StreamUsage& s = streams[b.stream];
+    s.stream = b.stream;
+    s.blocks += 1;
+    s.bytes += b.size;
+  }
+}
+
+// Header and block bytes by stream from the clips' indexes (one clip's, or all).
+Status read_streams(Connection& c, std::optional<std::int64_t> clip_id,
+                    std::vector<StreamUsage>& streams, std::int64_t& header_bytes,
+                    std::int64_t& index_bytes) {
+  std::map<std::string, StreamUsage> by_stream;
+  Status decoded = Status::success();
+  MOCARC_RETURN_IF_ERROR(for_each_row(
+      c,
+      std::string("SELECT id, block_index, ") + c.blob_length("body") + " FROM clips" +
+          (clip_id ? " WHERE id = ?1" : ""),
+      [&](const Statement& q) {
+        auto index = decode_clip_index(q.column_blob(1), q.column_int64(2),
+                                       "clip " + std::to_string(q.column_int64(0)));
+        if (!index) {
+          if (decoded) decoded = index.error();
+          return;
+        }
+        add_index(*index, static_cast<std::int64_t>(q.column_blob(1).size()), by_stream,
+                  header_bytes, index_bytes);
+      },
+      clip_id ? *clip_id : -1));
+  MOCARC_RETURN_IF_ERROR(decoded);
+  for (auto& [name, usage] : by_stream) streams.push_back(std::move(usage));
+  return Status::success();
+}
+
+Status read_payloads(Connection& c, StorageReport& report) {
   MOCARC_RETURN_IF_ERROR(
       for_each_row(c, "SELECT COUNT(*), COALESCE(SUM(length(definition)), 0) FROM skeletons",
                    [&](const Statement& q) {
@@ -191,18 +225,10 @@ Status read_payloads(const Connection& c, StorageReport& report) {
                      report.skeleton_bytes = q.column_int64(1);
                    }));
   MOCARC_RETURN_IF_ERROR(for_each_row(
-      c, "SELECT COALESCE(SUM(length(header)), 0), COALESCE(SUM(metadata_bytes), 0) FROM clips",
-      [&](const Statement& q) {
-        report.header_bytes = q.column_int64(0);
-        report.metadata_bytes = q.column_int64(1);
-      }));
-  MOCARC_RETURN_IF_ERROR(for_each_row(
-      c,
-      "SELECT stream, COUNT(*), SUM(length(payload)) FROM blocks GROUP BY stream ORDER BY stream",
-      [&](const Statement& q) {
-        report.streams.push_back(
-            StreamUsage{q.column_text(0), q.column_int64(1), q.column_int64(2)});
-      }));
+      c, "SELECT COALESCE(SUM(" + c.clip_metadata_expression() + "), 0) FROM clips c",
+      [&](const Statement& q) { report.metadata_bytes = q.column_int64(0); }));
+  MOCARC_RETURN_IF_ERROR(
+      read_streams(c, std::nullopt, report.streams, report.header_bytes, report.index_bytes));
   // Search features are a stream kind of their own ("search"), outside the clips' stored bytes:
   // decoding does not need them.
   return for_each_row(
@@ -215,15 +241,19 @@ Status read_payloads(const Connection& c, StorageReport& report) {
       });
 }
 
-Status read_model_sharing(const Connection& c, std::int64_t top, ModelSharing& sharing) {
+Status read_model_sharing(Connection& c, std::int64_t top, ModelSharing& sharing) {
   std::vector<ModelUsage> models;
   MOCARC_RETURN_IF_ERROR(for_each_row(c, model_usage_query(""), [&](const Statement& q) {
     models.push_back(read_model_usage(q));
   }));
   MOCARC_RETURN_IF_ERROR(
-      for_each_row(c, "SELECT COUNT(*), COUNT(model_id) FROM segments", [&](const Statement& q) {
-        sharing.segments = q.column_int64(0);
-        sharing.segments_with_model = q.column_int64(1);
+      for_each_row(c, "SELECT block_index FROM clips", [&](const Statement& q) {
+        auto index = decode_clip_index(q.column_blob(0), -1, "a clip");
+        if (!index) return;  // verify names it
+        for (const IndexedSegment& g : index->segments) {
+          sharing.segments += 1;
+          if (g.model_id) sharing.segments_with_model += 1;
+        }
       }));
   sharing.models = static_cast<std::int64_t>(models.size());
   std::int64_t clip_uses = 0;
@@ -250,7 +280,7 @@ Status read_model_sharing(const Connection& c, std::int64_t top, ModelSharing& s
   return Status::success();
 }
 
-Result<ClipDetail> read_clip_detail(const Connection& c, const std::vector<ClipRecord>& records,
+Result<ClipDetail> read_clip_detail(Connection& c, const std::vector<ClipRecord>& records,
                                     std::int64_t clip_id) {
   auto found = std::find_if(records.begin(), records.end(),
                             [&](const ClipRecord& r) { return r.id == clip_id; });
@@ -259,50 +289,45 @@ Result<ClipDetail> read_clip_detail(const Connection& c, const std::vector<ClipR
   }
   ClipDetail detail;
   detail.record = *found;
-  MOCARC_RETURN_IF_ERROR(for_each_row(
-      c, "SELECT length(header), metadata_bytes, stored_bytes FROM clips WHERE id = ?1",
-      [&](const Statement& q) {
-        detail.header_bytes = q.column_int64(0);
-        detail.metadata_bytes = q.column_int64(1);
-        detail.shared_bytes = detail.record.stored_bytes - q.column_int64(2);
-      },
-      clip_id));
+  std::int64_t own_bytes = 0;
   MOCARC_RETURN_IF_ERROR(for_each_row(
       c,
-      "SELECT stream, COUNT(*), SUM(length(payload)) FROM blocks WHERE clip_id = ?1"
-      " GROUP BY stream ORDER BY stream",
+      "SELECT " + c.clip_metadata_expression() + ", " + c.blob_length("c.block_index") + " + " +
+          c.blob_length("c.body") + " FROM clips c WHERE c.id = ?1",
       [&](const Statement& q) {
-        detail.streams.push_back(
-            StreamUsage{q.column_text(0), q.column_int64(1), q.column_int64(2)});
+        detail.metadata_bytes = q.column_int64(0);
+        own_bytes = q.column_int64(0) + q.column_int64(1);
       },
       clip_id));
+  detail.shared_bytes = detail.record.stored_bytes - own_bytes;
+  MOCARC_RETURN_IF_ERROR(
+      read_streams(c, clip_id, detail.streams, detail.header_bytes, detail.index_bytes));
+  auto stored = load_index(c, clip_id, kDoing);
+  if (!stored) return stored.error();
+  for (std::size_t i = 0; i < stored->index.segments.size(); ++i) {
+    const IndexedSegment& g = stored->index.segments[i];
+    SegmentUsage s;
+    s.segment_id = static_cast<std::int64_t>(i) + 1;
+    s.first_frame = g.first_frame;
+    s.frame_count = g.frame_count;
+    s.model_id = g.model_id;
+    s.variant = g.variant;
+    for (const IndexedBlock& b : stored->index.blocks) {
+      if (segment_of(stored->index, b.first_frame) != static_cast<int>(i)) continue;
+      s.blocks += 1;
+      s.block_bytes += b.size;
+    }
+    detail.segments.push_back(std::move(s));
+  }
   MOCARC_RETURN_IF_ERROR(for_each_row(
-      c,
-      "SELECT s.id, s.first_frame, s.frame_count, s.model_id, s.variant, COUNT(b.id),"
-      " COALESCE(SUM(length(b.payload)), 0) FROM segments s"
-      " LEFT JOIN blocks b ON b.segment_id = s.id WHERE s.clip_id = ?1"
-      " GROUP BY s.id ORDER BY s.first_frame, s.id",
-      [&](const Statement& q) {
-        SegmentUsage s;
-        s.segment_id = q.column_int64(0);
-        s.first_frame = q.column_int64(1);
-        s.frame_count = q.column_int64(2);
-        if (!q.column_is_null(3)) s.model_id = q.column_int64(3);
-        s.variant = q.column_text(4);
-        s.blocks = q.column_int64(5);
-        s.block_bytes = q.column_int64(6);
-        detail.segments.push_back(std::move(s));
-      },
-      clip_id));
-  MOCARC_RETURN_IF_ERROR(for_each_row(
-      c, model_usage_query("m.id IN (SELECT model_id FROM segments WHERE clip_id = ?1)"),
+      c, model_usage_query("m.id IN (SELECT model_id FROM clip_models WHERE clip_id = ?1)"),
       [&](const Statement& q) { detail.models.push_back(read_model_usage(q)); }, clip_id));
   return detail;
 }
 
 // Replaces, in `streams`, each stream that has a splitter by the sections its blocks hold
 // (merged with streams of the same name); `clip_id` limits the blocks to one clip's.
-Status split_streams(const Connection& c, const std::map<std::string, BlockSplitter>& splitters,
+Status split_streams(Connection& c, const std::map<std::string, BlockSplitter>& splitters,
                      std::optional<std::int64_t> clip_id, std::vector<StreamUsage>& streams) {
   for (const auto& [stream_name, split] : splitters) {
     // A structured binding is named again for the lambda: clang before 16 cannot capture one.
@@ -312,32 +337,37 @@ Status split_streams(const Connection& c, const std::map<std::string, BlockSplit
     if (whole == streams.end() || !split) continue;
     streams.erase(whole);
     std::map<std::string, StreamUsage> parts;
-    auto q = Statement::prepare(c,
-                                clip_id ? "SELECT payload FROM blocks WHERE stream = ?1 AND"
-                                          " clip_id = ?2"
-                                        : "SELECT payload FROM blocks WHERE stream = ?1",
-                                kDoing);
+    auto q = c.prepare(std::string("SELECT id, block_index, body FROM clips") +
+                           (clip_id ? " WHERE id = ?1" : ""),
+                       kDoing);
     if (!q) return q.error();
-    q->bind(1, name);
-    if (clip_id) q->bind(2, *clip_id);
+    if (clip_id) q->bind(1, *clip_id);
     while (true) {
       auto row = q->step();
       if (!row) return row.error();
       if (!*row) break;
-      const ByteView blob = q->column_blob(0);
-      const auto size = static_cast<std::int64_t>(blob.size());
-      auto sections = split(blob);
-      std::int64_t sum = 0;
-      if (sections) {
-        for (const StreamSection& section : *sections) sum += section.bytes;
-      }
-      // A block that does not split into its exact size is counted whole (verify tells why).
-      if (!sections || sum != size) sections = std::vector<StreamSection>{{name, size}};
-      for (const StreamSection& section : *sections) {
-        StreamUsage& part = parts[section.stream];
-        part.stream = section.stream;
-        part.blocks += 1;
-        part.bytes += section.bytes;
+      const ByteView body = q->column_blob(2);
+      auto index = decode_clip_index(q->column_blob(1), static_cast<std::int64_t>(body.size()),
+                                     "clip " + std::to_string(q->column_int64(0)));
+      if (!index) continue;  // counted whole by read_streams' figures; verify names it
+      for (const IndexedBlock& b : index->blocks) {
+        if (b.stream != name) continue;
+        const ByteView blob = body.subspan(static_cast<std::size_t>(b.offset),
+                                           static_cast<std::size_t>(b.size));
+        const auto size = static_cast<std::int64_t>(blob.size());
+        auto sections = split(blob);
+        std::int64_t sum = 0;
+        if (sections) {
+          for (const StreamSection& section : *sections) sum += section.bytes;
+        }
+        // A block that does not split into its exact size is counted whole (verify tells why).
+        if (!sections || sum != size) sections = std::vector<StreamSection>{{name, size}};
+        for (const StreamSection& section : *sections) {
+          StreamUsage& part = parts[section.stream];
+          part.stream = section.stream;
+          part.blocks += 1;
+          part.bytes += section.bytes;
+        }
       }
     }
     for (auto& [stream, part] : parts) {
@@ -354,46 +384,6 @@ Status split_streams(const Connection& c, const std::map<std::string, BlockSplit
   }
   std::sort(streams.begin(), streams.end(),
             [](const StreamUsage& a, const StreamUsage& b) { return a.stream < b.stream; });
-  return Status::success();
-}
-
-// Page figures always; b-trees where this SQLite has dbstat (SQLITE_ENABLE_DBSTAT_VTAB, which
-// Debian's libsqlite3 has): a library without it fails to prepare the query.
-Status read_sqlite_usage(const Connection& c, SqliteUsage& usage) {
-  auto page_size = query_int(c, "PRAGMA page_size");
-  if (!page_size) return page_size.error();
-  auto page_count = query_int(c, "PRAGMA page_count");
-  if (!page_count) return page_count.error();
-  auto freelist = query_int(c, "PRAGMA freelist_count");
-  if (!freelist) return freelist.error();
-  usage.page_size = *page_size;
-  usage.page_count = *page_count;
-  usage.freelist_pages = *freelist;
-
-  auto q = Statement::prepare(
-      c,
-      "SELECT d.name, COALESCE(m.type, 'table'), COUNT(*), SUM(d.pgsize), SUM(d.payload),"
-      " SUM(d.unused) FROM dbstat d LEFT JOIN sqlite_master m ON m.name = d.name"
-      " GROUP BY d.name ORDER BY SUM(d.pgsize) DESC, d.name",
-      kDoing);
-  if (!q) return Status::success();  // no dbstat: page figures only
-  usage.dbstat = true;
-  std::int64_t btree_pages = 0;
-  while (true) {
-    auto row = q->step();
-    if (!row) return row.error();
-    if (!*row) break;
-    SqliteBtreeUsage b;
-    b.name = q->column_text(0);
-    b.index = q->column_text(1) == "index";
-    b.pages = q->column_int64(2);
-    b.bytes = q->column_int64(3);
-    b.payload_bytes = q->column_int64(4);
-    b.unused_bytes = q->column_int64(5);
-    btree_pages += b.pages;
-    usage.btrees.push_back(std::move(b));
-  }
-  usage.other_pages = usage.page_count - usage.freelist_pages - btree_pages;
   return Status::success();
 }
 
@@ -417,14 +407,11 @@ double target_use(const ClipRecord& record) {
 }
 
 Result<StorageReport> Archive::report(const ReportOptions& options) {
-  const Connection c{db_, path_};
+  Connection& c = *c_;
   StorageReport report;
   // One read transaction, so that the figures come from one snapshot even while a writer commits.
-  MOCARC_RETURN_IF_ERROR(exec(c, "BEGIN", kDoing));
-  struct EndRead {
-    sqlite3* db;
-    ~EndRead() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
-  } end_read{db_};
+  auto read = Transaction::begin_read(c, kDoing);
+  if (!read) return read.error();
 
   auto records = list_clips(std::nullopt);
   if (!records) return records.error();
@@ -441,15 +428,11 @@ Result<StorageReport> Archive::report(const ReportOptions& options) {
         split_streams(c, options.split_streams, options.clip_id, detail->streams));
     report.clip = std::move(*detail);
   }
-  MOCARC_RETURN_IF_ERROR(read_sqlite_usage(c, report.sqlite));
-
-  if (path_ != ":memory:" && !path_.empty()) {
-    std::error_code ec;
-    const auto main_bytes = std::filesystem::file_size(path_, ec);
-    if (!ec) report.sqlite.main_file_bytes = static_cast<std::int64_t>(main_bytes);
-    const auto wal_bytes = std::filesystem::file_size(path_ + "-wal", ec);
-    if (!ec) report.sqlite.wal_file_bytes = static_cast<std::int64_t>(wal_bytes);
-    report.db_file_bytes = report.sqlite.main_file_bytes + report.sqlite.wal_file_bytes;
+  auto usage = c.usage();
+  if (!usage) return usage.error();
+  report.sqlite = std::move(usage->detail);
+  report.db_file_bytes = usage->total_bytes;
+  if (report.db_file_bytes > 0) {
     std::int64_t payload =
         report.header_bytes + report.skeleton_bytes + report.metadata_bytes + report.model_bytes;
     for (const StreamUsage& s : report.streams) payload += s.bytes;

@@ -1,9 +1,12 @@
-// The schema as numbered migrations (schema/NNN_name.sql, embedded at build time). Migration N
-// brings the database from user_version N-1 to N.
+// The schema as numbered migrations per backend (schema/sqlite/NNN_name.sql and
+// schema/postgres/NNN_name.sql, embedded at build time), each applied once and recorded in the
+// archive's schema_migrations table (schema.cpp).
 #pragma once
 
 #include <string_view>
 #include <vector>
+
+#include "store/sql.h"
 
 namespace mocarc::store {
 
@@ -13,6 +16,6 @@ struct Migration {
   std::string_view sql;
 };
 
-const std::vector<Migration>& migrations();
+const std::vector<Migration>& migrations(Backend backend);
 
 }  // namespace mocarc::store

@@ -5,14 +5,14 @@
 #include <string>
 #include <vector>
 
-#include "store/archive.h"
-#include "store/statement.h"
+#include "store/records.h"
+#include "store/sql.h"
 
 namespace mocarc::store {
 
-Status insert_search_features(const Connection& c, std::int64_t clip_id,
+Status insert_search_features(Connection& c, std::int64_t clip_id,
                               const NewSearchFeatures& features, const std::string& where);
-// Each row's blob matches its checksum and framing.
-Status verify_search_features(const Connection& c, std::vector<VerifyProblem>& problems);
+// Each row's blob has a sound framing.
+Status verify_search_features(Connection& c, std::vector<VerifyProblem>& problems);
 
 }  // namespace mocarc::store

@@ -230,10 +230,11 @@ TEST_F(CliTest, VerifyFindsACorruptBlock) {
   ASSERT_EQ(ingest().status, 0);
   sqlite3* raw = nullptr;
   ASSERT_EQ(sqlite3_open(db.c_str(), &raw), SQLITE_OK);
+  // The last byte of the first clip's body: the payload of its last block.
   ASSERT_EQ(sqlite3_exec(raw,
-                         "UPDATE blocks SET payload = CAST(substr(payload, 1, length(payload) - 1) "
+                         "UPDATE clips SET body = CAST(substr(body, 1, length(body) - 1) "
                          "|| x'00' AS BLOB)"
-                         " WHERE id = (SELECT min(id) FROM blocks)",
+                         " WHERE id = (SELECT min(id) FROM clips)",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(raw);

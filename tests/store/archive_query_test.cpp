@@ -8,6 +8,7 @@
 #include "core/blob.h"
 #include "core/hash.h"
 #include "store/archive.h"
+#include "store/clip_index.h"
 #include "support/test_support.h"
 
 namespace mocarc::store {
@@ -285,13 +286,31 @@ TEST(ArchiveLoadBlocks, ADamagedBlockIsCorrupt) {
     ASSERT_TRUE(inserted.ok()) << inserted.error().message;
     id = *inserted;
   }
+  // Zeroes the bytes of block (b, 10) inside the clip's body, where its index says they are.
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db,
-                         "UPDATE blocks SET payload = zeroblob(length(payload))"
-                         " WHERE first_frame = 10 AND stream = 'b'",
-                         nullptr, nullptr, nullptr),
+  sqlite3_stmt* q = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT block_index, length(body) FROM clips", -1, &q, nullptr),
             SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+  const auto* bytes = static_cast<const std::uint8_t*>(sqlite3_column_blob(q, 0));
+  auto index = decode_clip_index(ByteView(bytes, static_cast<std::size_t>(sqlite3_column_bytes(q, 0))),
+                                 sqlite3_column_int64(q, 1), "test");
+  sqlite3_finalize(q);
+  ASSERT_TRUE(index.ok()) << index.error().message;
+  bool zeroed = false;
+  for (const IndexedBlock& b : index->blocks) {
+    if (b.stream != "b" || b.first_frame != 10) continue;
+    sqlite3_blob* blob = nullptr;
+    ASSERT_EQ(sqlite3_blob_open(db, "main", "clips", "body", id, 1, &blob), SQLITE_OK);
+    const std::vector<std::uint8_t> zeros(static_cast<std::size_t>(b.size), 0);
+    EXPECT_EQ(sqlite3_blob_write(blob, zeros.data(), static_cast<int>(b.size),
+                                 static_cast<int>(b.offset)),
+              SQLITE_OK);
+    sqlite3_blob_close(blob);
+    zeroed = true;
+  }
+  ASSERT_TRUE(zeroed);
   sqlite3_close(db);
   auto archive = Archive::open(path);
   ASSERT_TRUE(archive.ok());

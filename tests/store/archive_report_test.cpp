@@ -29,7 +29,7 @@ NewModel model(std::size_t size, std::uint8_t seed) {
   NewModel m;
   m.payload = framed(BlobKind::kPoseModel, size, seed);
   m.content_hash = content_hash_hex(m.payload);
-  m.topology_hash = "topology";
+  m.topology_hash = content_hash_hex(std::string_view("topology"));
   m.components = 4;
   return m;
 }
@@ -161,14 +161,15 @@ TEST_F(ArchiveReport, PartsAddUpToTheFileSizeAfterACheckpoint) {
   EXPECT_EQ(r.sqlite.other_pages, 0);
   EXPECT_EQ(btree_pages + r.sqlite.freelist_pages, r.sqlite.page_count);
   EXPECT_EQ(btree_bytes + r.sqlite.freelist_pages * r.sqlite.page_size, r.db_file_bytes);
-  // The blocks table's records hold the block payloads (plus their other columns).
+  // The clips table's records hold the bodies: headers and block payloads (plus the other
+  // columns).
   std::int64_t block_bytes = 0;
   for (const StreamUsage& s : r.streams) block_bytes += s.bytes;
-  ASSERT_TRUE(by_name.count("blocks"));
-  EXPECT_GT(by_name["blocks"].payload_bytes, block_bytes);
-  EXPECT_FALSE(by_name["blocks"].index);
-  ASSERT_TRUE(by_name.count("blocks_by_clip_frame"));
-  EXPECT_TRUE(by_name["blocks_by_clip_frame"].index);
+  ASSERT_TRUE(by_name.count("clips"));
+  EXPECT_GT(by_name["clips"].payload_bytes, block_bytes + r.header_bytes);
+  EXPECT_FALSE(by_name["clips"].index);
+  ASSERT_TRUE(by_name.count("sqlite_autoindex_clips_1"));
+  EXPECT_TRUE(by_name["sqlite_autoindex_clips_1"].index);
 }
 
 TEST_F(ArchiveReport, PartsStillAddUpWithFreePagesAndAPendingWal) {
@@ -302,8 +303,8 @@ TEST_F(ArchiveReport, TopAndWorstClipsAndErrorDistributions) {
   EXPECT_TRUE(none.worst_clips.empty());
 }
 
-// metadata_bytes is measured: the records of the clips, segments and blocks tables, as dbstat
-// counts them, are the headers, the block payloads and every clip's metadata to the byte, with
+// metadata_bytes is measured: the records of the clips table, as dbstat counts them, are the
+// headers (with the block indexes), the block payloads and every clip's metadata to the byte, with
 // clip ids, names and texts of different sizes (and 300 clips, so that ids pass 255).
 TEST_F(ArchiveReport, MetadataIsTheRecordBytesOfEachClipsRows) {
   const Skeleton s = chain_skeleton(6);
@@ -329,9 +330,7 @@ TEST_F(ArchiveReport, MetadataIsTheRecordBytesOfEachClipsRows) {
   for (const SqliteBtreeUsage& b : r.sqlite.btrees) records[b.name] = b.payload_bytes;
   std::int64_t block_bytes = 0;
   for (const StreamUsage& st : r.streams) block_bytes += st.bytes;
-  EXPECT_GT(records["segments"], 0);
-  EXPECT_EQ(records["clips"] + records["segments"] + records["blocks"],
-            r.header_bytes + block_bytes + r.metadata_bytes);
+  EXPECT_EQ(records["clips"], r.header_bytes + block_bytes + r.metadata_bytes);
 }
 
 // Clips whose NewClip names the same model content share one stored model.
@@ -394,7 +393,8 @@ TEST_F(ArchiveReport, ModelSharingFiguresAndAClipsDetail) {
   const ClipDetail& detail = *r.clip;
   EXPECT_EQ(detail.record.id, c_id);
   EXPECT_EQ(detail.record.name, "walk_turn");
-  EXPECT_EQ(detail.header_bytes, static_cast<std::int64_t>(c.header.size()));
+  EXPECT_GT(detail.index_bytes, 0);
+  EXPECT_EQ(detail.header_bytes, static_cast<std::int64_t>(c.header.size()) + detail.index_bytes);
   ASSERT_EQ(detail.streams.size(), 2u);
   std::map<std::string, std::int64_t> stream_bytes;
   for (const NewBlock& block : c.blocks)

@@ -14,6 +14,8 @@
 #include "store/migrations.h"
 #include "store/record_bytes.h"
 #include "store/store_fixtures.h"
+#include "store/sqlite_connection.h"
+#include "support/archive_targets.h"
 #include "support/test_support.h"
 
 namespace mocarc::store {
@@ -132,7 +134,7 @@ class RawDb {
   sqlite3* db_ = nullptr;
 };
 
-int newest_version() { return migrations().back().version; }
+int newest_version() { return migrations(Backend::kSqlite).back().version; }
 
 // ---- Opening and migrations ----
 
@@ -145,34 +147,18 @@ TEST(ArchiveOpen, MemoryArchiveIsMigratedToTheNewestSchema) {
   EXPECT_TRUE(clips->empty());
 }
 
-TEST(ArchiveOpen, MigrationsAreNumberedUpwardsFromOne) {
-  const auto& all = migrations();
-  ASSERT_FALSE(all.empty());
-  EXPECT_EQ(all[0].version, 1);
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    if (i > 0) EXPECT_GT(all[i].version, all[i - 1].version) << all[i].file;
-    EXPECT_FALSE(all[i].sql.empty());
+TEST(ArchiveOpen, MigrationsAreNumberedUpwardsFromOneAndBothBackendsHaveTheSame) {
+  const auto& sqlite = migrations(Backend::kSqlite);
+  const auto& postgres = migrations(Backend::kPostgres);
+  ASSERT_FALSE(sqlite.empty());
+  ASSERT_EQ(sqlite.size(), postgres.size());
+  EXPECT_EQ(sqlite[0].version, 1);
+  for (std::size_t i = 0; i < sqlite.size(); ++i) {
+    if (i > 0) EXPECT_GT(sqlite[i].version, sqlite[i - 1].version) << sqlite[i].file;
+    EXPECT_EQ(sqlite[i].version, postgres[i].version) << postgres[i].file;
+    EXPECT_FALSE(sqlite[i].sql.empty());
+    EXPECT_FALSE(postgres[i].sql.empty());
   }
-}
-
-// Migrations written on branches may land in another order than their numbers: one that an
-// archive has not had is applied, whatever user_version says, and schema_migrations records it.
-TEST(ArchiveOpen, AMigrationTheArchiveHasNotHadIsAppliedWhateverUserVersionSays) {
-  test::TempDir dir;
-  const std::string path = (dir / "gap.db").string();
-  { ASSERT_TRUE(open_or_die(path)); }
-  {
-    RawDb raw(path);
-    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations"),
-              static_cast<std::int64_t>(migrations().size()));
-    // As if 007 had landed after the archive was made at the newest version.
-    raw.exec("DROP TABLE search_features; DELETE FROM schema_migrations WHERE version = 7");
-  }
-  { ASSERT_TRUE(open_or_die(path)); }
-  RawDb raw(path);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations WHERE version = 7"), 1);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master WHERE name = 'search_features'"), 1);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
 }
 
 TEST(ArchiveOpen, AnArchiveWithAMigrationThisBuildDoesNotKnowIsRefused) {
@@ -188,17 +174,20 @@ TEST(ArchiveOpen, AnArchiveWithAMigrationThisBuildDoesNotKnowIsRefused) {
   EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
   EXPECT_NE(archive.error().message.find("schema migration 999"), std::string::npos)
       << archive.error().message;
+  EXPECT_NE(archive.error().message.find("newer mocarc"), std::string::npos)
+      << archive.error().message;
 }
 
-TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
+TEST(ArchiveOpen, NewFileGetsApplicationIdMigrationsAndWal) {
   test::TempDir dir;
   const std::string path = dir / "archive.db";
   { ASSERT_TRUE(open_or_die(path)); }
   RawDb raw(path);
   EXPECT_EQ(raw.integer("PRAGMA application_id"), kApplicationId);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), newest_version());
+  EXPECT_EQ(raw.integer("SELECT MAX(version) FROM schema_migrations"), newest_version());
   EXPECT_EQ(raw.text("PRAGMA journal_mode"), "wal");
-  for (const char* table : {"collections", "skeletons", "clips", "models", "segments", "blocks"}) {
+  for (const char* table : {"collections", "skeletons", "clips", "models", "clip_models",
+                            "search_features", "ingest_claims"}) {
     EXPECT_EQ(
         raw.integer(std::string("SELECT COUNT(*) FROM sqlite_master WHERE name = '") + table + "'"),
         1)
@@ -206,7 +195,31 @@ TEST(ArchiveOpen, NewFileGetsApplicationIdUserVersionAndWal) {
   }
 }
 
-TEST(ArchiveOpen, NewFileGetsSmallPagesAndAnExistingFileKeepsItsOwn) {
+// Layout 1 (one row per block, hex hashes) was never released: its archives are refused with
+// what to do, not misread.
+TEST(ArchiveOpen, AnArchiveOfTheUnreleasedLayoutIsRefusedWithWhatToDo) {
+  test::TempDir dir;
+  const std::string path = dir / "old.db";
+  {
+    RawDb raw(path);
+    raw.exec("PRAGMA application_id = " + std::to_string(kUnreleasedApplicationId) +
+             "; PRAGMA user_version = 7; CREATE TABLE blocks(id INTEGER PRIMARY KEY)");
+  }
+  auto archive = Archive::open(path);
+  ASSERT_FALSE(archive.ok());
+  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(archive.error().message.find(path), std::string::npos) << archive.error().message;
+  EXPECT_NE(archive.error().message.find("written by an unreleased mocarc format"),
+            std::string::npos)
+      << archive.error().message;
+  EXPECT_NE(archive.error().message.find("re-ingest"), std::string::npos)
+      << archive.error().message;
+  // Left as it was.
+  RawDb raw(path);
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master"), 1);
+}
+
+TEST(ArchiveOpen, NewFileGetsTheChosenPageSizeAndAnExistingFileKeepsItsOwn) {
   test::TempDir dir;
   const std::string fresh = dir / "fresh.db";
   { ASSERT_TRUE(open_or_die(fresh)); }
@@ -225,7 +238,7 @@ TEST(ArchiveOpen, NewFileGetsSmallPagesAndAnExistingFileKeepsItsOwn) {
   }
   RawDb raw(existing);
   EXPECT_EQ(raw.integer("PRAGMA page_size"), 4096);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), newest_version());
+  EXPECT_EQ(raw.integer("SELECT MAX(version) FROM schema_migrations"), newest_version());
 }
 
 TEST(ArchiveOpen, ReopenIsIdempotentAndKeepsData) {
@@ -253,7 +266,8 @@ TEST(ArchiveOpen, ReopenIsIdempotentAndKeepsData) {
   }
   RawDb raw(path);
   EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master"), objects);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), newest_version());
+  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM schema_migrations"),
+            static_cast<std::int64_t>(migrations(Backend::kSqlite).size()));
 }
 
 TEST(ArchiveOpen, EmptyExistingFileBecomesAnArchive) {
@@ -312,21 +326,6 @@ TEST(ArchiveOpen, RefusesAFileThatIsNotSqlite) {
   EXPECT_EQ(test::read_text(path).substr(0, 9), "HIERARCHY");
 }
 
-TEST(ArchiveOpen, RefusesANewerSchemaVersion) {
-  test::TempDir dir;
-  const std::string path = dir / "archive.db";
-  { ASSERT_TRUE(open_or_die(path)); }
-  {
-    RawDb raw(path);
-    raw.exec("PRAGMA user_version = " + std::to_string(newest_version() + 1));
-  }
-  auto archive = Archive::open(path);
-  ASSERT_FALSE(archive.ok());
-  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
-  EXPECT_NE(archive.error().message.find(path), std::string::npos);
-  EXPECT_NE(archive.error().message.find("newer"), std::string::npos) << archive.error().message;
-}
-
 TEST(ArchiveOpen, SqliteFailuresNameTheFileAndTheOperation) {
   test::TempDir dir;
   const std::string path = dir / "no-such-dir" / "archive.db";
@@ -340,10 +339,10 @@ TEST(ArchiveOpen, SqliteFailuresNameTheFileAndTheOperation) {
 
 // ---- Clips: insert, find, list, resolve, load ----
 
-class ArchiveClips : public ::testing::TestWithParam<bool> {
+class ArchiveClips : public ::testing::TestWithParam<test::ArchiveBackend> {
  protected:
   void SetUp() override {
-    path_ = GetParam() ? std::string(dir_ / "archive.db") : std::string(":memory:");
+    path_ = test::fresh_archive_target(GetParam(), dir_);
     archive_ = open_or_die(path_);
     ASSERT_TRUE(archive_);
   }
@@ -352,8 +351,9 @@ class ArchiveClips : public ::testing::TestWithParam<bool> {
   std::unique_ptr<Archive> archive_;
 };
 
-INSTANTIATE_TEST_SUITE_P(MemoryAndFile, ArchiveClips, ::testing::Bool(),
-                         [](const auto& info) { return info.param ? "File" : "Memory"; });
+INSTANTIATE_TEST_SUITE_P(Backends, ArchiveClips,
+                         ::testing::ValuesIn(test::archive_backends()),
+                         [](const auto& info) { return test::backend_name(info.param); });
 
 TEST_P(ArchiveClips, InsertThenFindReturnsTheRecord) {
   const NewClip clip = make_clip("cmu", "subject/07_01", chain_skeleton(5));
@@ -678,7 +678,9 @@ TEST_P(ArchiveClips, ReportTotalsAddUp) {
   EXPECT_EQ(r.streams[1].bytes, 2 * static_cast<std::int64_t>(plain.blocks[3].payload.size()));
   EXPECT_EQ(r.streams[2].stream, "c");
   EXPECT_EQ(r.streams[2].bytes, static_cast<std::int64_t>(other.blocks[2].payload.size()));
-  EXPECT_EQ(r.header_bytes, 3 * static_cast<std::int64_t>(plain.header.size()));
+  // The codec headers, and the store's block index of each clip.
+  EXPECT_GT(r.index_bytes, 0);
+  EXPECT_EQ(r.header_bytes, 3 * static_cast<std::int64_t>(plain.header.size()) + r.index_bytes);
   EXPECT_EQ(r.skeletons, 2);
 
   // The shared skeleton is split between its two clips (to the byte, whatever the remainder).
@@ -710,7 +712,7 @@ TEST_P(ArchiveClips, ReportTotalsAddUp) {
   EXPECT_EQ(r.collections[1].stored_bytes, ca.stored_bytes + cb.stored_bytes);
   EXPECT_EQ(r.collections[0].stored_bytes + r.collections[1].stored_bytes, r.stored_bytes);
 
-  if (GetParam()) {
+  if (GetParam() != test::ArchiveBackend::kMemory) {
     EXPECT_GT(r.db_file_bytes, 0);
   } else {
     EXPECT_EQ(r.db_file_bytes, 0);
@@ -780,12 +782,12 @@ TEST_P(ArchiveClips, InsertFailingMidwayLeavesNothingBehind) {
   // The archive still takes writes: no transaction was left open.
   insert_or_die(*archive_, make_clip("fresh", "y", chain_skeleton(3)));
 
-  if (GetParam()) {
+  if (GetParam() == test::ArchiveBackend::kFile) {
     archive_.reset();
     RawDb raw(path_);
     EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM collections"), 2);
     EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM skeletons"), 1);
-    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM blocks"), 8);
+    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM clips"), 2);
   }
 }
 
@@ -821,72 +823,65 @@ class ArchiveFile : public ::testing::Test {
   std::int64_t id_ = 0;
 };
 
+// The clip's body holds its header, then its blocks by stream: block 3 (stream 'b') is last.
 TEST_F(ArchiveFile, VerifyFindsAFlippedByteInABlockPayload) {
-  std::int64_t block_id = 0;
   {
     RawDb raw(path_);
-    block_id = raw.integer("SELECT id FROM blocks WHERE clip_id = " + std::to_string(id_) +
-                           " AND stream = 'b'");
-    Bytes payload = raw.blob("SELECT payload FROM blocks WHERE id = " + std::to_string(block_id));
-    payload[kBlobHeaderBytes + 5] ^= 0x01;
-    raw.set_blob("UPDATE blocks SET payload = ?1 WHERE id = " + std::to_string(block_id), payload);
+    Bytes body = raw.blob("SELECT body FROM clips WHERE id = " + std::to_string(id_));
+    body[body.size() - 5] ^= 0x01;
+    raw.set_blob("UPDATE clips SET body = ?1 WHERE id = " + std::to_string(id_), body);
   }
-  const std::string where =
-      "clip " + std::to_string(id_) + " (cmu/07_01) block " + std::to_string(block_id);
+  const std::string where = "clip " + std::to_string(id_) + " (cmu/07_01) block 3";
   const auto problems = problems_at(where);
-  // Both the stored checksum and the framing checksum disagree with the bytes.
-  ASSERT_EQ(problems.size(), 2u);
-  EXPECT_NE(problems[0].what.find("stored checksum"), std::string::npos) << problems[0].what;
+  ASSERT_EQ(problems.size(), 1u);
   EXPECT_NE(problems[0].what.find("stream 'b'"), std::string::npos) << problems[0].what;
-  EXPECT_NE(problems[1].what.find("checksum mismatch"), std::string::npos) << problems[1].what;
+  EXPECT_NE(problems[0].what.find("checksum mismatch"), std::string::npos) << problems[0].what;
 
   // Loading the clip refuses the damaged block.
   auto loaded = archive_->load_clip(id_, 0, 25);
   ASSERT_FALSE(loaded.ok());
   EXPECT_EQ(loaded.error().code, ErrorCode::kCorrupt);
-  // A range without that block still loads.
+  // Another clip still loads.
   auto other = archive_->load_clip(id_ + 1, 0, 25);
   EXPECT_TRUE(other.ok());
 }
 
-TEST_F(ArchiveFile, VerifyFindsAWrongChecksumColumn) {
+TEST_F(ArchiveFile, VerifyFindsADamagedBlockIndex) {
   {
     RawDb raw(path_);
-    raw.exec("UPDATE blocks SET checksum = checksum + 1 WHERE id = (SELECT MIN(id) FROM blocks)");
+    Bytes index = raw.blob("SELECT block_index FROM clips WHERE id = " + std::to_string(id_));
+    index[2] ^= 0x04;
+    raw.set_blob("UPDATE clips SET block_index = ?1 WHERE id = " + std::to_string(id_), index);
   }
-  const auto problems = problems_at("(cmu/07_01) block");
+  const auto problems = problems_at("clip " + std::to_string(id_) + " (cmu/07_01)");
   ASSERT_EQ(problems.size(), 1u);
-  EXPECT_NE(problems[0].what.find("stored checksum"), std::string::npos) << problems[0].what;
+  EXPECT_NE(problems[0].what.find("block index: checksum mismatch"), std::string::npos)
+      << problems[0].what;
+  auto loaded = archive_->load_blocks(id_, 0, 25);
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_EQ(loaded.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(loaded.error().message.find("cmu/07_01"), std::string::npos)
+      << loaded.error().message;
 }
 
-// verify checks the accounting too: metadata_bytes against what the clip's rows measure, and
-// stored_bytes against its header, its block payloads and its metadata.
-TEST_F(ArchiveFile, VerifyFindsStoredBytesThatDoNotAddUp) {
-  const std::string clip = "clip " + std::to_string(id_) + " (cmu/07_01)";
-  const std::string set = "UPDATE clips SET ";
-  const std::string of_clip = " WHERE id = " + std::to_string(id_);
-  EXPECT_TRUE(problems_at(clip).empty());
+TEST_F(ArchiveFile, VerifyFindsABodyThatIsNotTheSizeItsIndexSays) {
   {
     RawDb raw(path_);
-    raw.exec(set + "stored_bytes = stored_bytes + 3" + of_clip);
+    Bytes body = raw.blob("SELECT body FROM clips WHERE id = " + std::to_string(id_));
+    body.push_back(0);
+    raw.set_blob("UPDATE clips SET body = ?1 WHERE id = " + std::to_string(id_), body);
   }
-  auto problems = problems_at(clip);
+  const auto problems = problems_at("clip " + std::to_string(id_) + " (cmu/07_01)");
   ASSERT_EQ(problems.size(), 1u);
-  EXPECT_NE(problems[0].what.find("stored_bytes says"), std::string::npos) << problems[0].what;
-  {
-    RawDb raw(path_);
-    raw.exec(set + "stored_bytes = stored_bytes - 3, metadata_bytes = metadata_bytes + 1" +
-             of_clip);
-  }
-  problems = problems_at(clip);
-  ASSERT_EQ(problems.size(), 1u);
-  EXPECT_NE(problems[0].what.find("metadata_bytes says"), std::string::npos) << problems[0].what;
+  EXPECT_NE(problems[0].what.find("the body has"), std::string::npos) << problems[0].what;
 }
 
 TEST_F(ArchiveFile, VerifyFindsADamagedHeaderAndSkeleton) {
   {
     RawDb raw(path_);
-    raw.exec("UPDATE clips SET header_checksum = 7 WHERE id = " + std::to_string(id_));
+    Bytes body = raw.blob("SELECT body FROM clips WHERE id = " + std::to_string(id_));
+    body[0] = 'X';  // the header's magic
+    raw.set_blob("UPDATE clips SET body = ?1 WHERE id = " + std::to_string(id_), body);
     Bytes definition = raw.blob("SELECT definition FROM skeletons");
     definition[0] = 'X';  // bad magic
     raw.set_blob("UPDATE skeletons SET definition = ?1", definition);
@@ -911,46 +906,10 @@ TEST_F(ArchiveFile, VerifyFindsADamagedHeaderAndSkeleton) {
   EXPECT_EQ(loaded.error().code, ErrorCode::kCorrupt);
 }
 
-TEST_F(ArchiveFile, RemoveDeletesModelsAndSegmentsOnlyItUsed) {
-  std::int64_t skeleton_id = 0;
-  {
-    RawDb raw(path_);
-    skeleton_id = raw.integer("SELECT skeleton_id FROM clips WHERE id = " + std::to_string(id_));
-    const Bytes model = framed(static_cast<BlobKind>(50), 12, 1);
-    raw.exec(
-        "INSERT INTO models(id, skeleton_id, kind, format_version, checksum, payload)"
-        " VALUES (1, " +
-        std::to_string(skeleton_id) + ", 'pga', 1, " +
-        std::to_string(static_cast<std::int64_t>(checksum64(model))) + ", x'00')");
-    raw.set_blob("UPDATE models SET payload = ?1 WHERE id = 1", model);
-    raw.exec(
-        "INSERT INTO segments(clip_id, first_frame, frame_count, model_id)"
-        " VALUES (" +
-        std::to_string(id_) + ", 0, 25, 1)");
-    // The clip has one row more: measured as the writer would.
-    raw.exec(
-        "UPDATE clips SET stored_bytes = stored_bytes - metadata_bytes + m.n, metadata_bytes = m.n"
-        " FROM (SELECT clip_id, metadata_bytes AS n FROM clip_metadata_bytes) m"
-        " WHERE m.clip_id = clips.id");
-  }
-  auto healthy = archive_->verify_storage();
-  ASSERT_TRUE(healthy.ok());
-  EXPECT_TRUE(healthy->empty()) << healthy->front().where << ": " << healthy->front().what;
-
-  ASSERT_TRUE(archive_->remove_clip(id_).ok());
-  RawDb raw(path_);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM segments"), 0);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM models"), 0);
-  // The other clip still uses the skeleton.
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM skeletons WHERE id = " + std::to_string(skeleton_id)),
-            1);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM blocks WHERE clip_id = " + std::to_string(id_)), 0);
-}
-
 TEST_F(ArchiveFile, ReadersRunWhileAnotherConnectionWrites) {
   RawDb writer(path_);
   writer.exec("BEGIN IMMEDIATE");
-  writer.exec("DELETE FROM blocks");
+  writer.exec("DELETE FROM clip_models; DELETE FROM search_features; DELETE FROM clips");
   // WAL: the archive reads the last committed state while the write is pending.
   auto during = archive_->load_clip(id_, 0, 25);
   ASSERT_TRUE(during.ok()) << during.error().message;
@@ -972,128 +931,6 @@ TEST_F(ArchiveFile, ReadersRunWhileAnotherConnectionWrites) {
 }  // namespace
 }  // namespace mocarc::store
 
-namespace mocarc::store {
-namespace {
-
-// An archive written by a build that knew only schema version 1 is migrated on open, its rows
-// kept, and new columns take their defaults.
-TEST(ArchiveOpen, MigratesAVersionOneFile) {
-  test::TempDir dir;
-  const std::string path = (dir / "v1.db").string();
-  {
-    RawDb raw(path);
-    raw.exec(std::string(migrations().front().sql));
-    raw.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
-    raw.exec("PRAGMA user_version = 1");
-    raw.exec("INSERT INTO collections(name) VALUES ('old')");
-  }
-  ASSERT_GE(migrations().size(), 2u);
-  {
-    auto archive = Archive::open(path);
-    ASSERT_TRUE(archive.ok()) << archive.error().message;
-    EXPECT_EQ((*archive)->schema_version(), migrations().back().version);
-  }
-  RawDb raw(path);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM collections WHERE name = 'old'"), 1);
-  EXPECT_EQ(
-      raw.integer("SELECT COUNT(*) FROM pragma_table_info('clips') WHERE name = 'codec_variant'"),
-      1);
-}
-
-// The columns schema version 5 adds (schema/005_error_metric.sql): an archive made by this build
-// and then rid of them is as an older build left it.
-constexpr const char* kDropErrorMetricColumns =
-    "ALTER TABLE clips DROP COLUMN shell_distance; ALTER TABLE clips DROP COLUMN tolerance_cap;"
-    " ALTER TABLE clips DROP COLUMN metric_max_err";
-// Version 6's column, for a file made as an older build left it (6 measures the metadata again).
-constexpr const char* kDropUnitsDetectedColumn = "ALTER TABLE clips DROP COLUMN units_detected";
-
-// A clip of schema version 4 was held to joint positions: version 5 records that metric, the
-// error reached on it (its max_err), and measures the longer row.
-TEST(ArchiveOpen, MigrationFiveRecordsTheJointMetricOfExistingClips) {
-  test::TempDir dir;
-  const std::string path = (dir / "v4.db").string();
-  std::int64_t id = 0;
-  {
-    auto archive = Archive::open(path);
-    ASSERT_TRUE(archive.ok()) << archive.error().message;
-    NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
-    clip.record.max_err = 0.0071;
-    id = insert_or_die(**archive, clip);
-  }
-  {
-    RawDb raw(path);
-    // A build before migration 5 tracked no migrations and had no search features.
-    raw.exec(
-        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
-        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
-    raw.exec(kDropErrorMetricColumns);
-    raw.exec(kDropUnitsDetectedColumn);
-  }
-  {
-    auto archive = Archive::open(path);
-    ASSERT_TRUE(archive.ok()) << archive.error().message;
-    auto record = (*archive)->resolve_clip(std::to_string(id));
-    ASSERT_TRUE(record.ok()) << record.error().message;
-    EXPECT_EQ(record->shell_distance, 0.0);
-    EXPECT_EQ(record->tolerance_cap, 0.0);
-    EXPECT_EQ(record->metric_max_err, 0.0071);
-  }
-  RawDb raw(path);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
-  EXPECT_EQ(raw.integer("SELECT metadata_bytes FROM clips"),
-            raw.integer("SELECT metadata_bytes FROM clip_metadata_bytes"));
-}
-
-// An archive of schema version 3 held estimated metadata_bytes: version 4 shortens the default
-// variant's name and measures them, and each clip's stored_bytes moves by the same amount.
-TEST(ArchiveOpen, MigrationFourMeasuresTheMetadataOfExistingClips) {
-  test::TempDir dir;
-  const std::string path = (dir / "v3.db").string();
-  std::int64_t id = 0, measured = 0, stored = 0;
-  {
-    auto archive = Archive::open(path);
-    ASSERT_TRUE(archive.ok()) << archive.error().message;
-    NewClip clip = make_clip("cmu", "a", chain_skeleton(5), 25);
-    clip.record.codec_variant = "k=3";
-    // As version 5 will fill them in for a clip of before: joint positions, the error max_err.
-    clip.record.shell_distance = 0.0;
-    clip.record.metric_max_err = clip.record.max_err;
-    id = insert_or_die(**archive, clip);
-  }
-  {
-    RawDb raw(path);
-    measured = raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id));
-    stored = raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id));
-    EXPECT_GT(measured, 0);
-    // As a version 3 build left it: an estimate, the variant's long name, no view, and none of
-    // the later versions' columns.
-    raw.exec(
-        "UPDATE clips SET codec_variant = 'coefficients k=3', metadata_bytes = 999,"
-        " stored_bytes = stored_bytes + 999 - " +
-        std::to_string(measured));
-    // ... and none of the later migrations' tables (a version 3 build tracked no migrations).
-    raw.exec(
-        "DROP VIEW clip_metadata_bytes; DROP TABLE search_features;"
-        " DROP TABLE schema_migrations; PRAGMA user_version = 3");
-    raw.exec(kDropErrorMetricColumns);
-    raw.exec(kDropUnitsDetectedColumn);
-  }
-  {
-    auto archive = Archive::open(path);
-    ASSERT_TRUE(archive.ok()) << archive.error().message;
-  }
-  RawDb raw(path);
-  EXPECT_EQ(raw.integer("PRAGMA user_version"), migrations().back().version);
-  EXPECT_EQ(raw.integer("SELECT metadata_bytes FROM clips WHERE id = " + std::to_string(id)),
-            measured);
-  EXPECT_EQ(raw.integer("SELECT stored_bytes FROM clips WHERE id = " + std::to_string(id)), stored);
-  EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM clips WHERE codec_variant = 'k=3'"), 1);
-}
-
-}  // namespace
-}  // namespace mocarc::store
 
 namespace mocarc::store {
 namespace {
@@ -1106,7 +943,7 @@ NewClip clip_with_models(const std::string& name, const Skeleton& skeleton,
     NewModel m;
     m.payload = framed(BlobKind::kPoseModel, 300, seed);
     m.content_hash = content_hash_hex(m.payload);
-    m.topology_hash = "topology";
+    m.topology_hash = content_hash_hex(std::string_view("topology"));
     m.components = 3;
     clip.models.push_back(std::move(m));
   }
@@ -1155,7 +992,7 @@ TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
   ASSERT_EQ(models->size(), 2u);
   // Most used first: seed 2 serves both clips.
   EXPECT_EQ(models->front().payload, framed(BlobKind::kPoseModel, 300, 2));
-  EXPECT_EQ(models->front().topology_hash, "topology");
+  EXPECT_EQ(models->front().topology_hash, content_hash_hex(std::string_view("topology")));
 
   auto loaded = archive_->load_clip(b, 0, 25);
   ASSERT_TRUE(loaded.ok()) << loaded.error().message;
@@ -1171,13 +1008,16 @@ TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
   };
   const std::int64_t a0 = insert_or_die(*without, bare(clip_with_models("a", s, {1, 2})));
   const std::int64_t b0 = insert_or_die(*without, bare(clip_with_models("b", s, {2})));
-  // A clip's stored bytes less its metadata (whose size depends on the values its rows hold).
+  // A clip's stored bytes less its metadata (whose size depends on the values its rows hold)
+  // and its block index (which names its models).
   auto stored = [](Archive& archive, std::int64_t id) {
     ReportOptions options;
     options.clip_id = id;
     auto r = archive.report(options);
     EXPECT_TRUE(r.ok() && r->clip);
-    return r.ok() && r->clip ? r->clip->record.stored_bytes - r->clip->metadata_bytes : 0;
+    return r.ok() && r->clip ? r->clip->record.stored_bytes - r->clip->metadata_bytes -
+                                   r->clip->index_bytes
+                             : 0;
   };
   std::int64_t model_bytes = 0;
   for (const auto& m : *models) model_bytes += static_cast<std::int64_t>(m.payload.size());

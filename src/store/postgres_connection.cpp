@@ -1,0 +1,428 @@
+#include "store/postgres_connection.h"
+
+#include <libpq-fe.h>
+
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace mocarc::store {
+
+namespace {
+
+// pg_advisory_xact_lock key that serialises schema migrations: "mocarc" in ASCII.
+constexpr std::int64_t kSchemaLockKey = 0x6d6f63617263;
+// Type OIDs of the parameters we send (pg_type.dat).
+constexpr Oid kInt8 = 20, kText = 25, kFloat8 = 701, kBytea = 17;
+// Reconnecting after the server went away, before a statement outside a transaction.
+constexpr int kReconnectAttempts = 20;
+constexpr auto kReconnectPause = std::chrono::milliseconds(500);
+
+// ?1, ?2 ... (the store's placeholders) as $1, $2 ..., outside quoted text and identifiers.
+std::string to_dollar_params(std::string_view sql) {
+  std::string out;
+  out.reserve(sql.size());
+  char quote = 0;
+  for (std::size_t i = 0; i < sql.size(); ++i) {
+    const char ch = sql[i];
+    if (quote != 0) {
+      if (ch == quote) quote = 0;
+    } else if (ch == '\'' || ch == '"') {
+      quote = ch;
+    } else if (ch == '?' && i + 1 < sql.size() && sql[i + 1] >= '0' && sql[i + 1] <= '9') {
+      out += '$';
+      continue;
+    }
+    out += ch;
+  }
+  return out;
+}
+
+// A libpq message on one line, without its "ERROR:  " prefix or trailing newline.
+std::string one_line(const char* message) {
+  std::string s = message ? message : "";
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (char& ch : s) {
+    if (ch == '\n') ch = ' ';
+  }
+  if (s.rfind("ERROR:  ", 0) == 0) s = s.substr(8);
+  return s;
+}
+
+int hex_value(char ch) {
+  if (ch >= '0' && ch <= '9') return ch - '0';
+  if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+  if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+  return -1;
+}
+
+class PostgresConnection;
+
+class PostgresStatement final : public StatementImpl {
+ public:
+  PostgresStatement(PostgresConnection& c, std::string sql, std::string doing)
+      : c_(c), sql_(std::move(sql)), doing_(std::move(doing)) {}
+  ~PostgresStatement() override { PQclear(result_); }
+
+  void bind(int index, std::int64_t value) override {
+    set(index, std::to_string(value), kInt8, 0);
+  }
+  void bind(int index, double value) override {
+    char buffer[64];
+    const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+    set(index, ec == std::errc() ? std::string(buffer, end) : std::string("NaN"), kFloat8, 0);
+  }
+  void bind(int index, std::string_view text) override {
+    set(index, std::string(text), kText, 0);
+  }
+  void bind_blob(int index, ByteView blob) override {
+    set(index, std::string(reinterpret_cast<const char*>(blob.data()), blob.size()), kBytea, 1);
+  }
+  void bind_null(int index) override {
+    set(index, {}, 0, 0);
+    params_[static_cast<std::size_t>(index - 1)].null = true;
+  }
+
+  Result<bool> step() override;
+  void reset() override {
+    PQclear(result_);
+    result_ = nullptr;
+    row_ = -1;
+    params_.clear();
+  }
+  std::int64_t column_int64(int index) const override {
+    const char* v = value(index);
+    std::int64_t out = 0;
+    std::from_chars(v, v + std::strlen(v), out);
+    return out;
+  }
+  double column_double(int index) const override {
+    const char* v = value(index);
+    return std::strtod(v, nullptr);  // "Infinity" and "NaN" as PostgreSQL writes them
+  }
+  std::string column_text(int index) const override { return value(index); }
+  ByteView column_blob(int index) const override;
+  bool column_is_null(int index) const override {
+    return PQgetisnull(result_, row_, index) != 0;
+  }
+  std::string error_prefix() const override;
+  const std::string& doing() const override { return doing_; }
+
+ private:
+  struct Param {
+    std::string value;
+    Oid type = 0;
+    int format = 0;
+    bool null = false;
+  };
+  void set(int index, std::string value, Oid type, int format) {
+    if (index < 1) return;
+    if (params_.size() < static_cast<std::size_t>(index)) params_.resize(index);
+    params_[static_cast<std::size_t>(index - 1)] = Param{std::move(value), type, format, false};
+  }
+  const char* value(int index) const { return PQgetvalue(result_, row_, index); }
+
+  PostgresConnection& c_;
+  std::string sql_;
+  std::string doing_;
+  std::vector<Param> params_;
+  PGresult* result_ = nullptr;
+  int row_ = -1;
+  mutable std::vector<Bytes> blobs_;  // the current row's decoded bytea columns
+};
+
+class PostgresConnection final : public Connection {
+ public:
+  PostgresConnection(PGconn* conn, std::string name) : conn_(conn), name_(std::move(name)) {}
+  ~PostgresConnection() override { PQfinish(conn_); }
+
+  Backend backend() const override { return Backend::kPostgres; }
+  const std::string& name() const override { return name_; }
+  PGconn* conn() const { return conn_; }
+  bool in_transaction() const { return PQtransactionStatus(conn_) != PQTRANS_IDLE; }
+
+  // After the server went away (a restart), a statement outside a transaction reconnects; one
+  // inside fails, and the caller's transaction is retried or reported.
+  void reconnect_if_lost() {
+    if (PQstatus(conn_) == CONNECTION_OK) return;
+    for (int attempt = 0; attempt < kReconnectAttempts; ++attempt) {
+      PQreset(conn_);
+      if (PQstatus(conn_) == CONNECTION_OK) {
+        silence_notices();
+        return;
+      }
+      std::this_thread::sleep_for(kReconnectPause);
+    }
+  }
+  void silence_notices() {
+    // NOTICEs (such as "relation already exists, skipping") would go to stderr.
+    PQsetNoticeProcessor(conn_, [](void*, const char*) {}, nullptr);
+  }
+
+  Error error(std::string_view doing, const PGresult* result) const {
+    const char* state = result ? PQresultErrorField(result, PG_DIAG_SQLSTATE) : nullptr;
+    const std::string message =
+        one_line(result && *PQresultErrorMessage(result) ? PQresultErrorMessage(result)
+                                                         : PQerrorMessage(conn_));
+    ErrorCode code = ErrorCode::kIo;
+    if (state && std::strncmp(state, "XX001", 5) == 0) code = ErrorCode::kCorrupt;
+    return make_error(code, name_ + ": postgres: " + message + " (while " + std::string(doing) +
+                                ")");
+  }
+
+  Result<Statement> prepare(std::string_view sql, std::string doing) override {
+    return Statement(
+        std::make_unique<PostgresStatement>(*this, to_dollar_params(sql), std::move(doing)));
+  }
+  Status exec(std::string_view sql, std::string_view doing) override {
+    if (!in_transaction()) reconnect_if_lost();
+    const std::string text(sql);
+    PGresult* result = PQexec(conn_, text.c_str());
+    const ExecStatusType status = PQresultStatus(result);
+    if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
+      Error e = error(doing, result);
+      PQclear(result);
+      return e;
+    }
+    PQclear(result);
+    return Status::success();
+  }
+  Status begin_write(std::string_view doing) override { return exec("BEGIN", doing); }
+  Status begin_read(std::string_view doing) override {
+    return exec("BEGIN ISOLATION LEVEL REPEATABLE READ, READ ONLY", doing);
+  }
+  Status commit(std::string_view doing) override { return exec("COMMIT", doing); }
+  void rollback() noexcept override {
+    if (PQstatus(conn_) != CONNECTION_OK) return;
+    PQclear(PQexec(conn_, "ROLLBACK"));
+  }
+  Status lock_schema(std::string_view doing) override {
+    return exec("SELECT pg_advisory_xact_lock(" + std::to_string(kSchemaLockKey) + ")", doing);
+  }
+  Result<bool> table_exists(std::string_view table) override {
+    auto q = prepare(
+        "SELECT COUNT(*) FROM pg_tables WHERE schemaname = current_schema() AND tablename = ?1",
+        "reading the schema");
+    if (!q) return q.error();
+    q->bind(1, table);
+    MOCARC_RETURN_IF_ERROR(q->step_row());
+    return q->column_int64(0) > 0;
+  }
+  Status mark_new_archive(std::string_view) override { return Status::success(); }
+
+  std::string glob_condition(std::string_view column, int param) const override {
+    return std::string(column) + " ~ ?" + std::to_string(param);
+  }
+  std::string glob_parameter(const std::string& glob) const override;
+  std::string clip_metadata_expression() const override {
+    // Each column's datum as stored; the tuple header, alignment and TOAST pointers are the
+    // database's overhead in the report.
+    std::string sum;
+    for (const char* column :
+         {"name", "collection_id", "skeleton_id", "frames", "frame_time_s", "channels",
+          "raw_f32_bytes", "source_path", "source_format", "source_hash", "source_bytes", "units",
+          "units_detected", "codec", "codec_variant", "error_target_kind", "error_target",
+          "shell_distance", "tolerance_cap", "max_err", "mean_err", "metric_max_err",
+          "distortion", "ingested_at"}) {
+      sum += (sum.empty() ? "(" : " + ") + std::string("pg_column_size(c.") + column + ")";
+    }
+    return sum + ")";
+  }
+  std::string blob_length(std::string_view column) const override {
+    return "length(" + std::string(column) + ")";
+  }
+  Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
+                               std::string_view doing) override {
+    auto q = prepare("SELECT substring(body FROM CAST(?2 AS integer) FOR CAST(?3 AS integer)), length(body)"
+                     " FROM clips WHERE id = ?1",
+                     std::string(doing));
+    if (!q) return q.error();
+    q->bind(1, clip_id).bind(2, offset + 1).bind(3, size);
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+    const std::int64_t length = q->column_int64(1);
+    if (offset < 0 || size < 0 || offset > length || size > length - offset) {
+      return make_error(ErrorCode::kCorrupt,
+                        name_ + ": clip " + std::to_string(clip_id) +
+                            ": its block index points at " + std::to_string(offset) + "+" +
+                            std::to_string(size) + ", past its body of " +
+                            std::to_string(length) + " bytes");
+    }
+    const ByteView span = q->column_blob(0);
+    return Bytes(span.begin(), span.end());
+  }
+  Result<BackendUsage> usage() override;
+  Status check_integrity(std::vector<VerifyProblem>&) override {
+    // PostgreSQL checks its pages (checksums where initdb enabled them) and enforces the
+    // foreign keys itself; verify checks every stored blob.
+    return Status::success();
+  }
+
+ private:
+  PGconn* conn_;
+  std::string name_;
+};
+
+Result<bool> PostgresStatement::step() {
+  if (result_ == nullptr) {
+    if (!c_.in_transaction()) c_.reconnect_if_lost();
+    std::vector<const char*> values;
+    std::vector<int> lengths, formats;
+    std::vector<Oid> types;
+    for (const Param& p : params_) {
+      values.push_back(p.null ? nullptr : p.value.data());
+      lengths.push_back(static_cast<int>(p.value.size()));
+      formats.push_back(p.format);
+      types.push_back(p.type);
+    }
+    result_ = PQexecParams(c_.conn(), sql_.c_str(), static_cast<int>(params_.size()),
+                           types.data(), values.data(), lengths.data(), formats.data(), 0);
+    const ExecStatusType status = PQresultStatus(result_);
+    if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
+      Error e = c_.error(doing_, result_);
+      PQclear(result_);
+      result_ = nullptr;
+      return e;
+    }
+    row_ = -1;
+  }
+  blobs_.clear();
+  if (row_ + 1 < PQntuples(result_)) {
+    ++row_;
+    return true;
+  }
+  return false;
+}
+
+ByteView PostgresStatement::column_blob(int index) const {
+  if (PQgetisnull(result_, row_, index)) return {};
+  // bytea in text results is hex: "\x0a1b...".
+  const char* v = PQgetvalue(result_, row_, index);
+  const int length = PQgetlength(result_, row_, index);
+  if (blobs_.size() <= static_cast<std::size_t>(index)) blobs_.resize(index + 1);
+  Bytes& out = blobs_[static_cast<std::size_t>(index)];
+  out.clear();
+  if (length >= 2 && v[0] == '\\' && v[1] == 'x') {
+    out.reserve(static_cast<std::size_t>(length - 2) / 2);
+    for (int i = 2; i + 1 < length; i += 2) {
+      const int hi = hex_value(v[i]), lo = hex_value(v[i + 1]);
+      if (hi < 0 || lo < 0) break;
+      out.push_back(static_cast<std::uint8_t>(hi * 16 + lo));
+    }
+  }
+  return out;
+}
+
+std::string PostgresStatement::error_prefix() const { return c_.name() + ": postgres: "; }
+
+std::string PostgresConnection::glob_parameter(const std::string& glob) const {
+  // SQLite GLOB semantics as an anchored POSIX regular expression: * and ? outside sets, sets
+  // as they are (a leading ^ negates in both), every other character literal.
+  std::string re = "^";
+  for (std::size_t i = 0; i < glob.size(); ++i) {
+    const char ch = glob[i];
+    if (ch == '*') {
+      re += ".*";
+    } else if (ch == '?') {
+      re += '.';
+    } else if (ch == '[') {
+      std::size_t j = i + 1;
+      std::string set = "[";
+      if (j < glob.size() && glob[j] == '^') set += glob[j++];
+      if (j < glob.size() && glob[j] == ']') set += glob[j++];
+      while (j < glob.size() && glob[j] != ']') {
+        if (glob[j] == '\\') set += '\\';
+        set += glob[j++];
+      }
+      re += set + "]";
+      i = j;
+    } else {
+      if (std::strchr(".^$|()+{}\\[]", ch) != nullptr) re += '\\';
+      re += ch;
+    }
+  }
+  return re + "$";
+}
+
+Result<BackendUsage> PostgresConnection::usage() {
+  BackendUsage out;
+  auto block = prepare("SELECT current_setting('block_size')::bigint", "reading the storage report");
+  if (!block) return block.error();
+  MOCARC_RETURN_IF_ERROR(block->step_row());
+  out.detail.page_size = block->column_int64(0);
+  // Each of the archive's tables with its TOAST table and indexes.
+  auto q = prepare(
+      "SELECT c.relname, pg_relation_size(c.oid), pg_indexes_size(c.oid),"
+      " COALESCE(pg_total_relation_size(NULLIF(c.reltoastrelid, 0)), 0)"
+      " FROM pg_class c JOIN pg_namespace n ON n.oid = c.relnamespace"
+      " WHERE n.nspname = current_schema() AND c.relkind = 'r' ORDER BY c.relname",
+      "reading the storage report");
+  if (!q) return q.error();
+  while (true) {
+    auto row = q->step();
+    if (!row) return row.error();
+    if (!*row) break;
+    const std::string table = q->column_text(0);
+    const std::int64_t heap = q->column_int64(1), indexes = q->column_int64(2),
+                       toast = q->column_int64(3);
+    out.detail.btrees.push_back({table, false, heap / out.detail.page_size, heap, 0, 0});
+    if (indexes > 0)
+      out.detail.btrees.push_back(
+          {table + " indexes", true, indexes / out.detail.page_size, indexes, 0, 0});
+    if (toast > 0)
+      out.detail.btrees.push_back({table + " toast", false, toast / out.detail.page_size, toast, 0, 0});
+    out.total_bytes += heap + indexes + toast;
+  }
+  out.detail.page_count = out.total_bytes / out.detail.page_size;
+  out.detail.main_file_bytes = out.total_bytes;
+  return out;
+}
+
+}  // namespace
+
+bool is_postgres_uri(const std::string& target) {
+  return target.rfind("postgresql://", 0) == 0 || target.rfind("postgres://", 0) == 0;
+}
+
+std::string redact_uri(const std::string& uri) {
+  const std::size_t scheme = uri.find("://");
+  if (scheme == std::string::npos) return uri;
+  const std::size_t start = scheme + 3;
+  const std::size_t end = uri.find_first_of("/?", start);
+  const std::string authority = uri.substr(start, end == std::string::npos ? end : end - start);
+  std::string rest = end == std::string::npos ? "" : uri.substr(end);
+  // A password may also come as a query parameter.
+  for (std::size_t at = rest.find("password="); at != std::string::npos;
+       at = rest.find("password=", at + 1)) {
+    if (at > 0 && rest[at - 1] != '?' && rest[at - 1] != '&') continue;
+    const std::size_t value_end = rest.find('&', at);
+    rest.replace(at + 9, value_end == std::string::npos ? std::string::npos : value_end - at - 9,
+                 "***");
+  }
+  const std::size_t userinfo_end = authority.rfind('@');
+  if (userinfo_end == std::string::npos) return uri.substr(0, start) + authority + rest;
+  const std::string userinfo = authority.substr(0, userinfo_end);
+  const std::string user = userinfo.substr(0, userinfo.find(':'));
+  return uri.substr(0, start) + user + authority.substr(userinfo_end) + rest;
+}
+
+Result<std::unique_ptr<Connection>> open_postgres(const std::string& uri) {
+  const std::string name = redact_uri(uri);
+  PGconn* conn = PQconnectdb(uri.c_str());
+  auto c = std::make_unique<PostgresConnection>(conn, name);
+  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
+    return make_error(ErrorCode::kIo, name + ": postgres: cannot connect: " +
+                                          one_line(conn ? PQerrorMessage(conn) : "out of memory"));
+  }
+  c->silence_notices();
+  MOCARC_RETURN_IF_ERROR(c->exec("SET client_min_messages = warning", "setting connection options"));
+  return std::unique_ptr<Connection>(std::move(c));
+}
+
+}  // namespace mocarc::store

@@ -1,0 +1,14 @@
+// The schema: each backend's numbered migrations (migrations.h), applied once each, in order,
+// in one transaction per migration, and recorded in schema_migrations. An archive that records
+// a migration this build does not know is newer than this build and is refused.
+#pragma once
+
+#include "core/error.h"
+#include "store/sql.h"
+
+namespace mocarc::store {
+
+// Brings the archive to the newest schema of its backend; returns the newest version applied.
+Result<int> migrate(Connection& c);
+
+}  // namespace mocarc::store
