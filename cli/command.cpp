@@ -23,7 +23,9 @@ int fail(Io& io, const Error& error) {
 }
 
 void add_db_option(CLI::App& sub, std::string& db) {
-  sub.add_option("--db", db, "archive file (default: $MOCARC_DB, else mocarc.db)");
+  sub.add_option("--db", db,
+                 "archive: a file, or a PostgreSQL URI postgresql://user@host/db"
+                 " (default: $MOCARC_DB, else mocarc.db)");
 }
 
 std::string resolve_db_path(const std::string& db_option) {

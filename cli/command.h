@@ -46,6 +46,7 @@ CommandBody setup_extract(CLI::App& app);
 CommandBody setup_report(CLI::App& app);
 CommandBody setup_verify(CLI::App& app);
 CommandBody setup_rm(CLI::App& app);
+CommandBody setup_copy(CLI::App& app);
 CommandBody setup_bench(CLI::App& app);
 CommandBody setup_serve(CLI::App& app);
 CommandBody setup_search(CLI::App& app);

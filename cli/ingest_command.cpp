@@ -24,6 +24,7 @@ struct IngestArgs {
   std::string shared_models = "on";
   std::string asf;
   int jobs = 0;
+  std::int64_t claim_lease_s = 600;
   bool replace = false;
   bool json = false;
   std::vector<std::string> paths;
@@ -37,6 +38,8 @@ const char* outcome_name(service::IngestOutcome o) {
       return "replaced";
     case service::IngestOutcome::kUnchanged:
       return "unchanged";
+    case service::IngestOutcome::kClaimedElsewhere:
+      return "claimed by another worker";
     case service::IngestOutcome::kFailed:
       return "failed";
   }
@@ -78,6 +81,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
   options.codec = args.codec;
   options.replace = args.replace;
   options.jobs = args.jobs;
+  options.claim_lease_s = args.claim_lease_s;
   options.shared_models = args.shared_models == "on";
   if (!args.asf.empty()) options.asf = args.asf;
   auto target =
@@ -143,6 +147,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
                              {"archived", s.archived},
                              {"replaced", replaced},
                              {"unchanged", s.unchanged},
+                             {"claimed_elsewhere", s.claimed_elsewhere},
                              {"failed", s.failed},
                              {"frames", s.frames},
                              {"seconds", s.seconds},
@@ -164,6 +169,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
                   s.archived, replaced_text.c_str(), static_cast<long long>(s.frames), s.unchanged,
                   s.failed, s.seconds, frames_per_second);
     io.out << line;
+    if (s.claimed_elsewhere > 0) io.out << "; " << s.claimed_elsewhere << " taken by other workers";
     if (s.stored_bytes > 0) {
       std::snprintf(line, sizeof line, "; ratio 1:%.1f", ratio);
       io.out << line;
@@ -203,6 +209,11 @@ CommandBody setup_ingest(CLI::App& app) {
       ->check(CLI::IsMember({"on", "off"}));
   sub->add_option("--jobs", args->jobs, "parallel encoders (default: the machine's cores)")
       ->check(CLI::Range(1, 256));
+  sub->add_option("--claim-lease", args->claim_lease_s,
+                  "seconds a worker sharing the archive holds a clip it encodes (then another"
+                  " worker may take it)")
+      ->check(CLI::Range(1, 86400))
+      ->capture_default_str();
   sub->add_option("--asf", args->asf, "the .asf skeleton for every .amc file");
   sub->add_flag("--replace", args->replace, "replace clips whose source changed");
   sub->add_flag("--json", args->json, "print the summary as JSON");

@@ -189,9 +189,15 @@ void print_text(const store::StorageReport& r, const std::string& db, std::ostre
       << counted(r.skeletons, "skeleton") << "\n";
   out << "  raw_f32_bytes " << r.raw_f32_bytes << ", source files " << r.source_bytes << ", stored "
       << r.stored_bytes << ", file " << r.db_file_bytes << " bytes\n";
-  out << "  ratio " << ratio_text(ratio_of(r.raw_f32_bytes, r.stored_bytes)) << " (vs source "
-      << ratio_text(ratio_of(r.source_bytes, r.stored_bytes)) << "; file "
-      << ratio_text(ratio_of(r.raw_f32_bytes, r.db_file_bytes)) << "), "
+  // The file first: it is what users pay for; the stored ratio leaves out the database's own.
+  if (r.db_file_bytes > 0) {
+    out << "  file ratio " << ratio_text(ratio_of(r.raw_f32_bytes, r.db_file_bytes))
+        << " (raw_f32 / file), ";
+  } else {
+    out << "  ";
+  }
+  out << "ratio " << ratio_text(ratio_of(r.raw_f32_bytes, r.stored_bytes)) << " (vs source "
+      << ratio_text(ratio_of(r.source_bytes, r.stored_bytes)) << "), "
       << fixed(bytes_per_second(r.stored_bytes, r.duration_s), 0)
       << " bytes per second of motion\n";
 
@@ -512,7 +518,7 @@ int run_report(const ReportArgs& args, Io& io) {
   } else if (args.csv) {
     print_csv(*r, io.out);
   } else {
-    print_text(*r, resolve_db_path(args.db), io.out);
+    print_text(*r, (*archive)->name(), io.out);
   }
   return kExitOk;
 }

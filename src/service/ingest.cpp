@@ -1,5 +1,7 @@
 #include "service/ingest.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -8,6 +10,7 @@
 #include <deque>
 #include <filesystem>
 #include <mutex>
+#include <random>
 #include <thread>
 #include <unordered_map>
 
@@ -59,7 +62,16 @@ std::string implausible_size_warning(const std::string& path, const UnitGuess& g
 struct Prepared {
   IngestFileResult result;
   std::optional<store::NewClip> clip;
+  bool claimed = false;  // this worker holds the clip's claim
 };
+
+// Who this process is among the workers sharing an archive: host, process and a random part.
+std::string worker_id() {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::random_device random;
+  return std::string(host) + ":" + std::to_string(getpid()) + ":" + std::to_string(random());
+}
 
 // A source whose text is read already (from its file, or sent to the server).
 Prepared prepare_text(const SourceItem& item, const std::string& text, const std::string& asf_text,
@@ -247,6 +259,31 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
   std::condition_variable produced, consumed;
   std::size_t next_item = 0, next_commit = 0;
 
+  // Claims go through a connection of their own, shared by the workers (a claim is one short
+  // transaction); an in-memory archive has no other process to share it with.
+  std::unique_ptr<store::Archive> claims;
+  if (auto another = archive.reopen()) claims = std::move(*another);
+  std::mutex claims_mutex;
+  const std::string me = worker_id();
+  // Claims a new clip (or one to replace) for this worker; false when another worker has it.
+  auto claim = [&](std::size_t i, Prepared& p) {
+    if (!claims || (existing[i] && !options.replace)) return true;
+    std::lock_guard lock(claims_mutex);
+    auto ours = claims->claim_source(options.collection, items[i].name, me, options.claim_lease_s);
+    if (!ours || !*ours) {
+      p.result.name = items[i].name;
+      p.result.path = items[i].path;
+      p.result.outcome = ours ? IngestOutcome::kClaimedElsewhere : IngestOutcome::kFailed;
+      p.result.reason = ours ? "another ingest worker has it" : items[i].path + ": " + ours.error().message;
+      return false;
+    }
+    p.claimed = true;
+    // Another worker may have archived it since this run looked.
+    auto found = claims->find_clip(options.collection, items[i].name);
+    if (found && found->has_value()) existing[i] = std::move(*found);
+    return true;
+  };
+
   auto worker = [&] {
     for (;;) {
       std::size_t i;
@@ -259,7 +296,11 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       }
       Prepared p;
       try {
-        p = prepare(items[i], existing[i], options, *codec, library);
+        if (claim(i, p)) {
+          const bool claimed = p.claimed;
+          p = prepare(items[i], existing[i], options, *codec, library);
+          p.claimed = claimed;
+        }
       } catch (const std::exception& e) {  // e.g. bad_alloc on a clip too large for this machine
         p.result.name = items[i].name;
         p.result.path = items[i].path;
@@ -289,13 +330,18 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       next_commit = i + 1;
     }
     consumed.notify_all();
+    bool inserted = false;
     if (p.clip) {
       auto id = archive.insert_clip(*p.clip, options.replace);
+      inserted = id.ok();
       if (!id) {
         p.result.outcome = IngestOutcome::kFailed;
         p.result.reason = p.result.path + ": " + id.error().message;
       }
     }
+    // The insert dropped the claim; otherwise it is given back for another worker (a failure
+    // to give it back leaves it to expire).
+    if (p.claimed && !inserted) (void)archive.release_claim(options.collection, p.result.name, me);
     switch (p.result.outcome) {
       case IngestOutcome::kArchived:
       case IngestOutcome::kReplaced:
@@ -305,6 +351,9 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
         break;
       case IngestOutcome::kUnchanged:
         ++summary.unchanged;
+        break;
+      case IngestOutcome::kClaimedElsewhere:
+        ++summary.claimed_elsewhere;
         break;
       case IngestOutcome::kFailed:
         ++summary.failed;

@@ -23,12 +23,17 @@ struct IngestOptions {
   int jobs = 0;  // 0: the machine's cores
   // Offer the archive's pose models (and this ingest's) to every clip; off: each clip's own.
   bool shared_models = true;
+  // Workers that share an archive (several ingest processes, on one machine or several) claim
+  // each new clip before encoding it, for this many seconds; a worker killed mid-clip leaves a
+  // claim that expires, and another worker takes the file then (store::Archive::claim_source).
+  std::int64_t claim_lease_s = 600;
   std::optional<std::string> asf;
 
   Status validate() const;
 };
 
-enum class IngestOutcome { kArchived, kReplaced, kUnchanged, kFailed };
+// kClaimedElsewhere: another ingest worker holds the clip's claim and encodes it.
+enum class IngestOutcome { kArchived, kReplaced, kUnchanged, kClaimedElsewhere, kFailed };
 
 struct IngestFileResult {
   std::string name;
@@ -50,7 +55,7 @@ struct IngestFileResult {
 
 struct IngestSummary {
   std::vector<IngestFileResult> files;
-  int archived = 0, unchanged = 0, failed = 0;
+  int archived = 0, unchanged = 0, claimed_elsewhere = 0, failed = 0;
   std::int64_t frames = 0;  // frames encoded in this run
   std::int64_t raw_f32_bytes = 0, stored_bytes = 0;
   double seconds = 0.0;

@@ -174,6 +174,9 @@ nlohmann::json storage_report_json(const store::StorageReport& r) {
                       {"db_file_bytes", r.db_file_bytes},
                       {"sqlite_overhead_bytes", r.sqlite_overhead_bytes},
                       {"ratio", ratio_of(r.raw_f32_bytes, r.stored_bytes)},
+                      // What users pay for: the archive's file (or database) against raw_f32.
+                      {"file_ratio", ratio_of(r.raw_f32_bytes, r.db_file_bytes)},
+                      {"index_bytes", r.index_bytes},
                       {"ratio_vs_source", ratio_of(r.source_bytes, r.stored_bytes)},
                       {"bytes_per_second", bytes_per_second},
                       {"by_stream", streams},

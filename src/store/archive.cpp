@@ -272,7 +272,12 @@ bool all_digits(const std::string& s) {
 
 // ---- Archive
 
-Archive::Archive(std::unique_ptr<Connection> connection) : c_(std::move(connection)) {}
+std::string display_name(const std::string& target) {
+  return is_postgres_uri(target) ? redact_uri(target) : target;
+}
+
+Archive::Archive(std::unique_ptr<Connection> connection, std::string target)
+    : c_(std::move(connection)), target_(std::move(target)) {}
 
 Archive::~Archive() = default;
 
@@ -281,7 +286,7 @@ Result<std::unique_ptr<Archive>> Archive::open(const std::string& target, OpenMo
                         ? open_postgres(target)
                         : open_sqlite(target, mode == OpenMode::kMustExist);
   if (!connection) return connection.error();
-  std::unique_ptr<Archive> archive(new Archive(std::move(*connection)));
+  std::unique_ptr<Archive> archive(new Archive(std::move(*connection), target));
   auto version = migrate(*archive->c_);
   if (!version) return version.error();
   archive->schema_version_ = *version;
@@ -289,6 +294,13 @@ Result<std::unique_ptr<Archive>> Archive::open(const std::string& target, OpenMo
 }
 
 int Archive::schema_version() const { return schema_version_; }
+
+Result<std::unique_ptr<Archive>> Archive::reopen() const {
+  if (target_ == ":memory:" || target_.empty()) {
+    return make_error(ErrorCode::kUsage, "an in-memory archive has no second connection");
+  }
+  return open(target_, OpenMode::kMustExist);
+}
 const std::string& Archive::name() const { return c_->name(); }
 bool Archive::is_postgres() const { return c_->backend() == Backend::kPostgres; }
 

@@ -18,6 +18,9 @@ namespace mocarc::store {
 
 class Connection;
 
+// A target as messages may show it: a PostgreSQL URI without its password, a path as it is.
+std::string display_name(const std::string& target);
+
 class Archive {
  public:
   // Opens or creates an archive and migrates it to the newest schema. `target` is a file path
@@ -34,6 +37,8 @@ class Archive {
   Archive& operator=(const Archive&) = delete;
 
   int schema_version() const;
+  // Another connection to the same archive (for a second thread).
+  Result<std::unique_ptr<Archive>> reopen() const;
   // The archive as messages name it (a URI's password left out).
   const std::string& name() const;
   bool is_postgres() const;
@@ -69,7 +74,7 @@ class Archive {
 
   Status remove_clip(std::int64_t clip_id);
 
-  // Claims for ingest workers that share an archive (archive_claims.cpp): claim_source takes
+  // Claims for ingest workers that share an archive (clip_writer.cpp): claim_source takes
   // collection/name for `worker` for `lease_s` seconds and is true when the claim is this
   // worker's (none was there, the last one expired, or it was this worker's already); false
   // while another worker holds it. insert_clip drops the clip's claim in its transaction; a
@@ -105,8 +110,9 @@ class Archive {
   Result<std::vector<VerifyProblem>> verify_storage();
 
  private:
-  explicit Archive(std::unique_ptr<Connection> connection);
+  Archive(std::unique_ptr<Connection> connection, std::string target);
   std::unique_ptr<Connection> c_;
+  std::string target_;  // as opened, password included: never in messages
   int schema_version_ = 0;
 };
 

@@ -85,7 +85,7 @@ class PostgresStatement final : public StatementImpl {
   }
   void bind_null(int index) override {
     set(index, {}, 0, 0);
-    params_[static_cast<std::size_t>(index - 1)].null = true;
+    if (index >= 1) params_[static_cast<std::size_t>(index - 1)].null = true;
   }
 
   Result<bool> step() override;
@@ -114,11 +114,13 @@ class PostgresStatement final : public StatementImpl {
   const std::string& doing() const override { return doing_; }
 
  private:
+  // A parameter never bound (a gap in ?1..?n that the SQL does not use) is a NULL of type
+  // text: PostgreSQL wants a type for every parameter up to the highest.
   struct Param {
     std::string value;
-    Oid type = 0;
+    Oid type = kText;
     int format = 0;
-    bool null = false;
+    bool null = true;
   };
   void set(int index, std::string value, Oid type, int format) {
     if (index < 1) return;

@@ -1,8 +1,8 @@
 // The SQL function mocarc_record_bytes(v1, ..., vn): the bytes SQLite's record format takes for
 // a row of those values (file format 4: a header of varints, its own length and one serial type
-// per column, then the values), which is what dbstat counts as payload. Schema version 4 uses
-// it for each clip's metadata_bytes (view clip_metadata_bytes), so that the metadata a clip
-// stores is measured, not estimated.
+// per column, then the values), which is what dbstat counts as payload. The SQLite backend
+// measures each clip row's metadata with it (SqliteConnection::clip_metadata_expression), so
+// that the metadata a clip stores is measured, not estimated.
 #pragma once
 
 #include "core/error.h"

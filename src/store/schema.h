@@ -1,5 +1,5 @@
 // The schema: each backend's numbered migrations (migrations.h), applied once each, in order,
-// in one transaction per migration, and recorded in schema_migrations. An archive that records
+// all pending ones in one transaction, and recorded in schema_migrations. An archive that records
 // a migration this build does not know is newer than this build and is refused.
 #pragma once
 

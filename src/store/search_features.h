@@ -1,4 +1,4 @@
-// Rows of the search_features table (schema/007_search_features.sql): per clip, the features
+// Rows of the search_features table (schema/sqlite/001_archive.sql): per clip, the features
 // of search by example as the search module stores them (an opaque framed blob here), or why
 // the clip has none. Written with the clip (NewClip::search_features) or by `mocarc reindex`
 // (Archive::put_search_features), read by Archive::load_search_features; the functions are in

@@ -173,7 +173,8 @@ class SqliteConnection final : public Connection {
 
   Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
                                std::string_view doing) override {
-    // Incremental blob I/O reads only the pages that hold the span.
+    // Incremental blob I/O copies only the span (it follows the overflow chain to the offset,
+    // but never copies the rest of the body).
     sqlite3_blob* blob = nullptr;
     int rc = sqlite3_blob_open(db_, "main", "clips", "body", clip_id, 0, &blob);
     if (rc != SQLITE_OK) {

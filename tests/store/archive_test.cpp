@@ -87,7 +87,7 @@ class RawDb {
   explicit RawDb(const std::string& path) {
     EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
     sqlite3_busy_timeout(db_, 5000);
-    EXPECT_TRUE(register_record_bytes(db_).ok());  // for the view clip_metadata_bytes
+    EXPECT_TRUE(register_record_bytes(db_).ok());
   }
   ~RawDb() { sqlite3_close(db_); }
   void exec(const std::string& sql) {

@@ -1,0 +1,190 @@
+// An archive shared by several processes and machines: --db as a PostgreSQL URI, concurrent
+// ingest workers, a worker killed mid-clip, and `mocarc copy` between backends. Runs on an SQLite
+// file and on the PostgreSQL test cluster (support/archive_targets.h).
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cli_run.h"
+#include "store/archive.h"
+#include "support/archive_targets.h"
+#include "support/test_support.h"
+
+namespace mocarc::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using test::ArchiveBackend;
+
+// Starts the mocarc binary with `args`, its stdout in `out_file`.
+pid_t spawn(const std::vector<std::string>& args, const std::string& out_file) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const int out = open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int null_fd = open("/dev/null", O_WRONLY);
+  dup2(out, 1);
+  dup2(null_fd, 2);
+  std::vector<const char*> argv{"mocarc"};
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  argv.push_back(nullptr);
+  execv(test::mocarc_binary().c_str(), const_cast<char* const*>(argv.data()));
+  _exit(127);
+}
+
+int wait_for(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// `copies` clips in a folder: each data file under several names.
+fs::path source_folder(const test::TempDir& dir, int copies) {
+  const fs::path src = dir / "src";
+  fs::create_directories(src);
+  for (int i = 0; i < copies; ++i) {
+    fs::copy_file(test::data_file(i % 2 ? "dataset-1_walk_normal_002.bvh" : "02_01.bvh"),
+                  src / ("take_" + std::to_string(i) + ".bvh"));
+  }
+  return src;
+}
+
+class SharedArchive : public ::testing::TestWithParam<ArchiveBackend> {
+ protected:
+  void SetUp() override { db_ = test::fresh_archive_target(GetParam(), dir_); }
+  test::TempDir dir_;
+  std::string db_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, SharedArchive,
+                         ::testing::ValuesIn(test::archive_backends(/*with_memory=*/false)),
+                         [](const auto& info) { return test::backend_name(info.param); });
+
+// Three ingest processes over the same folder split it: each clip is encoded by one of them.
+TEST_P(SharedArchive, ThreeConcurrentIngestsArchiveEachClipExactlyOnce) {
+  const fs::path src = source_folder(dir_, 18);
+  std::vector<pid_t> workers;
+  for (int w = 0; w < 3; ++w) {
+    workers.push_back(spawn({"ingest", "--db", db_, "--jobs", "1", "--json", src.string()},
+                            (dir_ / ("worker" + std::to_string(w) + ".json")).string()));
+  }
+  int archived = 0, elsewhere = 0;
+  for (int w = 0; w < 3; ++w) {
+    EXPECT_EQ(wait_for(workers[w]), 0) << "worker " << w;
+    const auto summary = nlohmann::json::parse(
+        test::read_text(dir_ / ("worker" + std::to_string(w) + ".json")), nullptr, false);
+    ASSERT_FALSE(summary.is_discarded()) << "worker " << w;
+    archived += summary["archived"].get<int>();
+    elsewhere += summary["claimed_elsewhere"].get<int>() + summary["unchanged"].get<int>();
+  }
+  // Encoded once in all: what one worker archived the others found claimed or archived.
+  EXPECT_EQ(archived, 18);
+  EXPECT_EQ(elsewhere, 2 * 18);
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db_, "--json"}).out);
+  EXPECT_EQ(clips.size(), 18u);
+  const CliRun verify = mocarc({"verify", "--db", db_});
+  EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
+}
+
+// A worker killed mid-ingest leaves whole clips only; its claim expires and another worker
+// finishes the folder.
+TEST_P(SharedArchive, AWorkerKilledMidClipLeavesWholeClipsAndItsClaimExpires) {
+  const fs::path src = source_folder(dir_, 60);
+  ASSERT_EQ(mocarc({"ls", "--db", db_}).status, GetParam() == ArchiveBackend::kFile ? 3 : 0);
+  const pid_t pid = spawn({"ingest", "--db", db_, "--jobs", "1", "--claim-lease", "1",
+                           src.string()},
+                          (dir_ / "killed.txt").string());
+  usleep(700 * 1000);
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before the kill; the test needs more files";
+  const CliRun verify = mocarc({"verify", "--db", db_});
+  EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
+  // Claims are held to the second: a lease of 1 s has surely passed 2.2 s on.
+  usleep(2200 * 1000);
+  const CliRun finish = mocarc({"ingest", "--db", db_, "--json", src.string()});
+  EXPECT_EQ(finish.status, 0) << finish.err;
+  const auto summary = nlohmann::json::parse(finish.out);
+  EXPECT_EQ(summary["claimed_elsewhere"].get<int>(), 0);
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db_, "--json"}).out);
+  EXPECT_EQ(clips.size(), 60u);
+  EXPECT_EQ(mocarc({"verify", "--db", db_}).status, 0);
+}
+
+// copy goes between backends without re-encoding: every clip extracts byte for byte the same.
+TEST_P(SharedArchive, CopyThereAndBackExtractsEveryClipByteForByte) {
+  const std::string first = (dir_ / "first.db").string(), back = (dir_ / "back.db").string();
+  ASSERT_EQ(mocarc({"ingest", "--db", first, "--collection", "c", test::data_dir().string() +
+                                                                     "/02_01.bvh"})
+                .status,
+            0);
+  ASSERT_EQ(mocarc({"ingest", "--db", first, "--collection", "d",
+                    test::data_dir().string() + "/dataset-1_walk_normal_002.bvh"})
+                .status,
+            0);
+  const CliRun there = mocarc({"copy", first, db_});
+  ASSERT_EQ(there.status, 0) << there.err;
+  EXPECT_NE(there.out.find("copy: 2 clips"), std::string::npos) << there.out;
+  const CliRun again = mocarc({"copy", first, db_});
+  EXPECT_NE(again.out.find("2 already there"), std::string::npos) << again.out;
+  ASSERT_EQ(mocarc({"copy", db_, back}).status, 0);
+  for (const std::string& archive : {first, db_, back}) {
+    EXPECT_EQ(mocarc({"verify", "--db", archive}).status, 0) << archive;
+  }
+  for (const std::string clip : {"02_01", "dataset-1_walk_normal_002"}) {
+    const CliRun a = mocarc({"extract", "--db", first, clip});
+    const CliRun b = mocarc({"extract", "--db", back, clip});
+    const CliRun c = mocarc({"extract", "--db", db_, clip, "--format", "csv"});
+    const CliRun d = mocarc({"extract", "--db", first, clip, "--format", "csv"});
+    ASSERT_EQ(a.status, 0) << a.err;
+    EXPECT_FALSE(a.out.empty());
+    EXPECT_EQ(a.out, b.out) << clip;
+    EXPECT_EQ(c.out, d.out) << clip;
+  }
+  // The records came over: same frames, errors and source.
+  const auto left = nlohmann::json::parse(mocarc({"ls", "--db", first, "--json"}).out);
+  const auto right = nlohmann::json::parse(mocarc({"ls", "--db", back, "--json"}).out);
+  ASSERT_EQ(left.size(), right.size());
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    for (const char* key : {"name", "collection", "frames", "max_err", "d", "source_path"}) {
+      EXPECT_EQ(left[i][key], right[i][key]) << key;
+    }
+  }
+}
+
+// A URI's mistakes are clear errors (exit status 1), and its password is never printed.
+TEST(PostgresUri, AWrongPasswordOrHostIsAClearErrorWithoutThePassword) {
+  if (test::postgres_test_uri().empty()) {
+    GTEST_SKIP() << "needs the PostgreSQL test cluster (MOCARC_TEST_POSTGRES_URI, set by "
+                    "scripts/test.sh)";
+  }
+  std::string uri = test::postgres_test_uri();
+  const std::size_t colon = uri.find(':', uri.find("://") + 3);
+  const std::size_t at = uri.find('@');
+  ASSERT_NE(colon, std::string::npos);
+  const std::string wrong = uri.substr(0, colon + 1) + "not-the-password-42" + uri.substr(at);
+  const CliRun bad_password = mocarc({"ls", "--db", wrong});
+  EXPECT_EQ(bad_password.status, 1) << bad_password.err;
+  EXPECT_NE(bad_password.err.find("password authentication failed"), std::string::npos)
+      << bad_password.err;
+  EXPECT_EQ(bad_password.err.find("not-the-password-42"), std::string::npos) << bad_password.err;
+
+  const std::string no_host =
+      uri.substr(0, uri.find('?')) + "?host=/nonexistent-mocarc-socket-dir";
+  const CliRun bad_host = mocarc({"report", "--db", no_host});
+  EXPECT_EQ(bad_host.status, 1) << bad_host.err;
+  EXPECT_NE(bad_host.err.find("cannot connect"), std::string::npos) << bad_host.err;
+  EXPECT_EQ(bad_host.err.find(uri.substr(colon + 1, at - colon - 1)), std::string::npos)
+      << bad_host.err;
+}
+
+}  // namespace
+}  // namespace mocarc::cli
