@@ -17,10 +17,10 @@ int run(int argc, const char* const* argv, std::ostream& out, std::ostream& err)
   app.require_subcommand(1);
   CommandBody body;
   const std::pair<const char*, CommandBody (*)(CLI::App&)> commands[] = {
-      {"ingest", setup_ingest}, {"ls", setup_ls},         {"extract", setup_extract},
-      {"report", setup_report}, {"verify", setup_verify}, {"rm", setup_rm}, {"copy", setup_copy},
-      {"bench", setup_bench},   {"serve", setup_serve},   {"search", setup_search},
-      {"reindex", setup_reindex},
+      {"ingest", setup_ingest}, {"ls", setup_ls},           {"extract", setup_extract},
+      {"report", setup_report}, {"verify", setup_verify},   {"rm", setup_rm},
+      {"copy", setup_copy},     {"bench", setup_bench},     {"serve", setup_serve},
+      {"search", setup_search}, {"reindex", setup_reindex},
   };
   std::vector<std::pair<CLI::App*, CommandBody>> bodies;
   for (const auto& [name, setup] : commands) {

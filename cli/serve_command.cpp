@@ -103,8 +103,8 @@ int run_serve(ServeArgs& args, Io& io) {
   }
   {
     signals.stop_on_signal(*server);
-    io.out << "mocarc: serving " << store::display_name(args.options.db_path) << " on " << server->url() << " with "
-           << server->threads() << " I/O threads" << std::endl;
+    io.out << "mocarc: serving " << store::display_name(args.options.db_path) << " on "
+           << server->url() << " with " << server->threads() << " I/O threads" << std::endl;
     server->run();
   }
   io.err << "mocarc: server stopped\n";

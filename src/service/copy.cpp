@@ -7,9 +7,9 @@ namespace mocarc::service {
 
 namespace {
 
-Result<store::NewClip> clip_to_copy(store::Archive& source, const store::ClipRecord& record,
-                                    const std::map<std::int64_t, store::StoredSearchFeatures>&
-                                        features) {
+Result<store::NewClip> clip_to_copy(
+    store::Archive& source, const store::ClipRecord& record,
+    const std::map<std::int64_t, store::StoredSearchFeatures>& features) {
   auto payload = source.load_clip(record.id, 0, std::numeric_limits<std::int64_t>::max());
   if (!payload) return payload.error();
   auto segments = source.clip_segments(record.id);
@@ -21,15 +21,16 @@ Result<store::NewClip> clip_to_copy(store::Archive& source, const store::ClipRec
   std::map<std::int64_t, int> model_index;
   for (store::StoredModel& m : payload->models) {
     model_index[m.id] = static_cast<int>(clip.models.size());
-    clip.models.push_back(
-        {std::move(m.content_hash), std::move(m.topology_hash), m.components, std::move(m.payload)});
+    clip.models.push_back({std::move(m.content_hash), std::move(m.topology_hash), m.components,
+                           std::move(m.payload)});
   }
   for (const store::SegmentRecord& g : *segments) {
     const int model = g.model_id ? model_index.at(*g.model_id) : -1;
     clip.segments.push_back({g.first_frame, g.frame_count, model, g.variant});
   }
   for (store::StoredBlock& b : payload->blocks) {
-    clip.blocks.push_back({std::move(b.stream), b.first_frame, b.frame_count, std::move(b.payload)});
+    clip.blocks.push_back(
+        {std::move(b.stream), b.first_frame, b.frame_count, std::move(b.payload)});
   }
   auto f = features.find(record.id);
   if (f != features.end() && f->second.present) {

@@ -274,7 +274,8 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       p.result.name = items[i].name;
       p.result.path = items[i].path;
       p.result.outcome = ours ? IngestOutcome::kClaimedElsewhere : IngestOutcome::kFailed;
-      p.result.reason = ours ? "another ingest worker has it" : items[i].path + ": " + ours.error().message;
+      p.result.reason =
+          ours ? "another ingest worker has it" : items[i].path + ": " + ours.error().message;
       return false;
     }
     p.claimed = true;

@@ -205,7 +205,8 @@ Result<StoredIndex> load_index(Connection& c, std::int64_t clip_id, const std::s
   StoredIndex stored;
   stored.where = "clip " + std::to_string(clip_id) + " (" +
                  clip_label(q->column_text(0), q->column_text(1)) + ")";
-  auto index = decode_clip_index(q->column_blob(2), q->column_int64(3), c.name() + ": " + stored.where);
+  auto index =
+      decode_clip_index(q->column_blob(2), q->column_int64(3), c.name() + ": " + stored.where);
   if (!index) return index.error();
   stored.index = std::move(*index);
   return stored;
@@ -238,14 +239,14 @@ Result<std::vector<StoredBlock>> read_blocks(Connection& c, std::int64_t clip_id
     // The codec opens the framing (and checks its checksum) before it reads a byte; a block
     // that is not even framed is named here, where the store still knows which one it is.
     if (block.payload.size() < kBlobHeaderBytes || block.payload[0] != 'M') {
-      return corrupt(c.name() + ": " + stored.where + " block " + std::to_string(i) +
-                     " (stream '" + block.stream + "', frame " +
-                     std::to_string(block.first_frame) + "): not a framed blob");
+      return corrupt(c.name() + ": " + stored.where + " block " + std::to_string(i) + " (stream '" +
+                     block.stream + "', frame " + std::to_string(block.first_frame) +
+                     "): not a framed blob");
     }
-    auto framing = check_framing(block.payload, c.name() + ": " + stored.where + " block " +
-                                                    std::to_string(i) + " (stream '" +
-                                                    block.stream + "', frame " +
-                                                    std::to_string(block.first_frame) + ")");
+    auto framing =
+        check_framing(block.payload, c.name() + ": " + stored.where + " block " +
+                                         std::to_string(i) + " (stream '" + block.stream +
+                                         "', frame " + std::to_string(block.first_frame) + ")");
     if (!framing) return framing.error();
     blocks.push_back(std::move(block));
   }
@@ -282,9 +283,8 @@ Archive::Archive(std::unique_ptr<Connection> connection, std::string target)
 Archive::~Archive() = default;
 
 Result<std::unique_ptr<Archive>> Archive::open(const std::string& target, OpenMode mode) {
-  auto connection = is_postgres_uri(target)
-                        ? open_postgres(target)
-                        : open_sqlite(target, mode == OpenMode::kMustExist);
+  auto connection = is_postgres_uri(target) ? open_postgres(target)
+                                            : open_sqlite(target, mode == OpenMode::kMustExist);
   if (!connection) return connection.error();
   std::unique_ptr<Archive> archive(new Archive(std::move(*connection), target));
   auto version = migrate(*archive->c_);
@@ -406,9 +406,9 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
     }
   }
   if (count > 0) {
-    auto blocks = read_blocks(*c_, clip_id, *stored,
-                              blocks_overlapping(stored->index, first, saturated_end(first, count)),
-                              doing);
+    auto blocks =
+        read_blocks(*c_, clip_id, *stored,
+                    blocks_overlapping(stored->index, first, saturated_end(first, count)), doing);
     if (!blocks) return blocks.error();
     payload.blocks = std::move(*blocks);
   }

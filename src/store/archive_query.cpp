@@ -89,8 +89,8 @@ Result<ClipPage> Archive::query_clips(const ClipQuery& query) {
     MOCARC_RETURN_IF_ERROR(count->step_row());
     page.total = count->column_int64(0);
   }
-  auto ids = c_->prepare("SELECT c.id" + from + " ORDER BY col.name, c.name LIMIT ?6 OFFSET ?7",
-                         doing);
+  auto ids =
+      c_->prepare("SELECT c.id" + from + " ORDER BY col.name, c.name LIMIT ?6 OFFSET ?7", doing);
   if (!ids) return ids.error();
   bind_filter(*ids);
   ids->bind(6, query.limit ? *query.limit : std::numeric_limits<std::int64_t>::max())

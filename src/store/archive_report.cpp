@@ -28,8 +28,7 @@ constexpr const char* kDoing = "reading the storage report";
 
 // Runs `sql` and calls `on_row` for each row.
 template <typename OnRow>
-Status for_each_row(Connection& c, std::string_view sql, OnRow&& on_row,
-                    std::int64_t bound = -1) {
+Status for_each_row(Connection& c, std::string_view sql, OnRow&& on_row, std::int64_t bound = -1) {
   auto q = c.prepare(sql, kDoing);
   if (!q) return q.error();
   if (bound >= 0) q->bind(1, bound);
@@ -86,8 +85,7 @@ std::string model_usage_query(std::string_view where) {
          " GROUP BY m.id ORDER BY m.id";
 }
 
-Status read_totals(Connection& c, const std::vector<ClipRecord>& records,
-                   StorageReport& report) {
+Status read_totals(Connection& c, const std::vector<ClipRecord>& records, StorageReport& report) {
   std::map<std::int64_t, SkeletonUsage> by_skeleton;
   std::map<std::tuple<std::string, double, double, double>, std::int64_t> targets;
   std::vector<double> distortion, max_err, metric_max_err, tolerance_uses, distortion_uses;
@@ -224,9 +222,9 @@ Status read_payloads(Connection& c, StorageReport& report) {
                      report.skeletons = q.column_int64(0);
                      report.skeleton_bytes = q.column_int64(1);
                    }));
-  MOCARC_RETURN_IF_ERROR(for_each_row(
-      c, "SELECT COALESCE(SUM(" + c.clip_metadata_expression() + "), 0) FROM clips c",
-      [&](const Statement& q) { report.metadata_bytes = q.column_int64(0); }));
+  MOCARC_RETURN_IF_ERROR(
+      for_each_row(c, "SELECT COALESCE(SUM(" + c.clip_metadata_expression() + "), 0) FROM clips c",
+                   [&](const Statement& q) { report.metadata_bytes = q.column_int64(0); }));
   MOCARC_RETURN_IF_ERROR(
       read_streams(c, std::nullopt, report.streams, report.header_bytes, report.index_bytes));
   // Search features are a stream kind of their own ("search"), outside the clips' stored bytes:
@@ -246,15 +244,14 @@ Status read_model_sharing(Connection& c, std::int64_t top, ModelSharing& sharing
   MOCARC_RETURN_IF_ERROR(for_each_row(c, model_usage_query(""), [&](const Statement& q) {
     models.push_back(read_model_usage(q));
   }));
-  MOCARC_RETURN_IF_ERROR(
-      for_each_row(c, "SELECT block_index FROM clips", [&](const Statement& q) {
-        auto index = decode_clip_index(q.column_blob(0), -1, "a clip");
-        if (!index) return;  // verify names it
-        for (const IndexedSegment& g : index->segments) {
-          sharing.segments += 1;
-          if (g.model_id) sharing.segments_with_model += 1;
-        }
-      }));
+  MOCARC_RETURN_IF_ERROR(for_each_row(c, "SELECT block_index FROM clips", [&](const Statement& q) {
+    auto index = decode_clip_index(q.column_blob(0), -1, "a clip");
+    if (!index) return;  // verify names it
+    for (const IndexedSegment& g : index->segments) {
+      sharing.segments += 1;
+      if (g.model_id) sharing.segments_with_model += 1;
+    }
+  }));
   sharing.models = static_cast<std::int64_t>(models.size());
   std::int64_t clip_uses = 0;
   for (const ModelUsage& m : models) {
@@ -337,9 +334,9 @@ Status split_streams(Connection& c, const std::map<std::string, BlockSplitter>& 
     if (whole == streams.end() || !split) continue;
     streams.erase(whole);
     std::map<std::string, StreamUsage> parts;
-    auto q = c.prepare(std::string("SELECT id, block_index, body FROM clips") +
-                           (clip_id ? " WHERE id = ?1" : ""),
-                       kDoing);
+    auto q = c.prepare(
+        std::string("SELECT id, block_index, body FROM clips") + (clip_id ? " WHERE id = ?1" : ""),
+        kDoing);
     if (!q) return q.error();
     if (clip_id) q->bind(1, *clip_id);
     while (true) {
@@ -352,8 +349,8 @@ Status split_streams(Connection& c, const std::map<std::string, BlockSplitter>& 
       if (!index) continue;  // counted whole by read_streams' figures; verify names it
       for (const IndexedBlock& b : index->blocks) {
         if (b.stream != name) continue;
-        const ByteView blob = body.subspan(static_cast<std::size_t>(b.offset),
-                                           static_cast<std::size_t>(b.size));
+        const ByteView blob =
+            body.subspan(static_cast<std::size_t>(b.offset), static_cast<std::size_t>(b.size));
         const auto size = static_cast<std::int64_t>(blob.size());
         auto sections = split(blob);
         std::int64_t sum = 0;

@@ -41,16 +41,15 @@ void check_blob(ByteView blob, const std::string& where, std::vector<VerifyProbl
 void check_clip(Statement& q, std::vector<VerifyProblem>& problems,
                 std::map<std::pair<std::int64_t, std::int64_t>, std::int64_t>& uses) {
   const std::int64_t clip_id = q.column_int64(0);
-  const std::string where =
-      "clip " + std::to_string(clip_id) + " (" + clip_label(q.column_text(1), q.column_text(2)) + ")";
+  const std::string where = "clip " + std::to_string(clip_id) + " (" +
+                            clip_label(q.column_text(1), q.column_text(2)) + ")";
   const ByteView body = q.column_blob(4);
   auto index = decode_clip_index(q.column_blob(3), static_cast<std::int64_t>(body.size()), "index");
   if (!index) {
     problems.push_back({where, index.error().message});
     return;
   }
-  check_blob(body.first(static_cast<std::size_t>(index->header_size)), where + " header",
-             problems);
+  check_blob(body.first(static_cast<std::size_t>(index->header_size)), where + " header", problems);
   for (std::size_t i = 0; i < index->blocks.size(); ++i) {
     const IndexedBlock& b = index->blocks[i];
     const std::size_t before = problems.size();
@@ -93,11 +92,11 @@ Result<std::vector<VerifyProblem>> Archive::verify_storage() {
         }
       }));
   std::map<std::pair<std::int64_t, std::int64_t>, std::int64_t> uses;  // (model, clip): segments
-  MOCARC_RETURN_IF_ERROR(scan_rows(
-      c,
-      "SELECT c.id, col.name, c.name, c.block_index, c.body FROM clips c"
-      " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
-      "verifying clips", problems, [&](Statement& q) { check_clip(q, problems, uses); }));
+  MOCARC_RETURN_IF_ERROR(
+      scan_rows(c,
+                "SELECT c.id, col.name, c.name, c.block_index, c.body FROM clips c"
+                " LEFT JOIN collections col ON col.id = c.collection_id ORDER BY c.id",
+                "verifying clips", problems, [&](Statement& q) { check_clip(q, problems, uses); }));
   MOCARC_RETURN_IF_ERROR(scan_rows(
       c, "SELECT model_id, clip_id, segments FROM clip_models ORDER BY clip_id, model_id",
       "verifying which clips use which models", problems, [&](Statement& q) {
@@ -117,15 +116,15 @@ Result<std::vector<VerifyProblem>> Archive::verify_storage() {
                         "its index names model " + std::to_string(key.first) + " in " +
                             std::to_string(segments) + " segments, clip_models has no row"});
   }
-  MOCARC_RETURN_IF_ERROR(scan_rows(
-      c, "SELECT id, content_hash, payload FROM models ORDER BY id", "verifying models", problems,
-      [&](Statement& q) {
-        const std::string where = "model " + std::to_string(q.column_int64(0));
-        check_blob(q.column_blob(2), where, problems);
-        if (content_hash_hex(q.column_blob(2)) != hash_hex(q.column_blob(1))) {
-          problems.push_back({where, "content hash does not match the payload"});
-        }
-      }));
+  MOCARC_RETURN_IF_ERROR(
+      scan_rows(c, "SELECT id, content_hash, payload FROM models ORDER BY id", "verifying models",
+                problems, [&](Statement& q) {
+                  const std::string where = "model " + std::to_string(q.column_int64(0));
+                  check_blob(q.column_blob(2), where, problems);
+                  if (content_hash_hex(q.column_blob(2)) != hash_hex(q.column_blob(1))) {
+                    problems.push_back({where, "content hash does not match the payload"});
+                  }
+                }));
   MOCARC_RETURN_IF_ERROR(verify_search_features(c, problems));
   return problems;
 }

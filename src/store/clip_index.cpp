@@ -106,9 +106,8 @@ Bytes encode_clip_index(ClipIndex& index) {
     g.first_frame = next_frame;
     next_frame += g.frame_count;
     put_varint(out, static_cast<std::uint64_t>(g.frame_count));
-    const auto model = g.model_id ? std::find(models.begin(), models.end(), *g.model_id) -
-                                        models.begin() + 1
-                                  : 0;
+    const auto model =
+        g.model_id ? std::find(models.begin(), models.end(), *g.model_id) - models.begin() + 1 : 0;
     put_varint(out, static_cast<std::uint64_t>(model));
     put_text(out, g.variant);
   }
@@ -238,8 +237,8 @@ Result<ClipIndex> decode_clip_index(ByteView bytes, std::int64_t body_size,
     return in.fail(std::to_string(covered.size() - 1 - in.at()) + " bytes after the last block");
   }
   if (body_size >= 0 && offset != body_size) {
-    return r.fail("the header and blocks take " + std::to_string(offset) +
-                  " bytes, the body has " + std::to_string(body_size));
+    return r.fail("the header and blocks take " + std::to_string(offset) + " bytes, the body has " +
+                  std::to_string(body_size));
   }
   return index;
 }

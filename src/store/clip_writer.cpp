@@ -72,12 +72,13 @@ Result<std::int64_t> find_or_insert(Connection& c, const std::string& find, Stat
 
 Result<std::int64_t> store_collection(Connection& c, const std::string& name,
                                       const std::string& doing) {
-  auto insert = c.prepare(
-      "INSERT INTO collections(name) VALUES (?1) ON CONFLICT(name) DO NOTHING", doing);
+  auto insert =
+      c.prepare("INSERT INTO collections(name) VALUES (?1) ON CONFLICT(name) DO NOTHING", doing);
   if (!insert) return insert.error();
   insert->bind(1, name);
-  return find_or_insert(c, "SELECT id FROM collections WHERE name = ?1", *insert,
-                        [&](Statement& q) { q.bind(1, name); }, doing);
+  return find_or_insert(
+      c, "SELECT id FROM collections WHERE name = ?1", *insert,
+      [&](Statement& q) { q.bind(1, name); }, doing);
 }
 
 Result<std::int64_t> store_skeleton(Connection& c, const motion::Skeleton& skeleton,
@@ -96,8 +97,9 @@ Result<std::int64_t> store_skeleton(Connection& c, const motion::Skeleton& skele
       .bind(2, static_cast<std::int64_t>(skeleton.joint_count()))
       .bind(3, static_cast<std::int64_t>(skeleton.channel_count()))
       .bind_blob(4, definition);
-  return find_or_insert(c, "SELECT id FROM skeletons WHERE content_hash = ?1", *insert,
-                        [&](Statement& q) { q.bind_blob(1, *hash); }, doing);
+  return find_or_insert(
+      c, "SELECT id FROM skeletons WHERE content_hash = ?1", *insert,
+      [&](Statement& q) { q.bind_blob(1, *hash); }, doing);
 }
 
 // A model is stored once by content; a clip reuses one any writer committed.
@@ -124,8 +126,9 @@ Result<std::int64_t> store_model(Connection& c, const NewModel& m, std::int64_t 
       .bind_blob(3, *topology)
       .bind(4, static_cast<std::int64_t>(m.components))
       .bind_blob(5, m.payload);
-  return find_or_insert(c, "SELECT id FROM models WHERE content_hash = ?1", *insert,
-                        [&](Statement& q) { q.bind_blob(1, *hash); }, doing);
+  return find_or_insert(
+      c, "SELECT id FROM models WHERE content_hash = ?1", *insert,
+      [&](Statement& q) { q.bind_blob(1, *hash); }, doing);
 }
 
 // The clip's block index and body: the header, then the blocks by stream and first frame.
@@ -141,9 +144,9 @@ Result<Body> build_body(const NewClip& clip, const std::vector<std::int64_t>& mo
   std::vector<const NewBlock*> order;
   for (std::size_t i = 0; i < clip.blocks.size(); ++i) {
     const NewBlock& b = clip.blocks[i];
-    auto framing = check_framing(b.payload, label + ": block " + std::to_string(i) +
-                                                " (stream '" + b.stream + "', frame " +
-                                                std::to_string(b.first_frame) + ")");
+    auto framing =
+        check_framing(b.payload, label + ": block " + std::to_string(i) + " (stream '" + b.stream +
+                                     "', frame " + std::to_string(b.first_frame) + ")");
     if (!framing) return framing.error();
     order.push_back(&b);
   }
@@ -170,10 +173,9 @@ Result<Body> build_body(const NewClip& clip, const std::vector<std::int64_t>& mo
   return out;
 }
 
-Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip,
-                                     std::int64_t collection_id, std::int64_t skeleton_id,
-                                     const Body& body, const std::string& label,
-                                     const std::string& doing) {
+Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip, std::int64_t collection_id,
+                                     std::int64_t skeleton_id, const Body& body,
+                                     const std::string& label, const std::string& doing) {
   const ClipRecord& r = clip.record;
   auto source_hash = hash_bytes(r.source_hash, label + ": source hash");
   if (!source_hash) return source_hash.error();
@@ -231,8 +233,8 @@ Status insert_clip_models(Connection& c, std::int64_t clip_id, const NewClip& cl
   for (const NewSegment& g : clip.segments) {
     if (g.model >= 0) segments_per_model[model_ids[static_cast<std::size_t>(g.model)]] += 1;
   }
-  auto insert = c.prepare(
-      "INSERT INTO clip_models(model_id, clip_id, segments) VALUES (?1, ?2, ?3)", doing);
+  auto insert =
+      c.prepare("INSERT INTO clip_models(model_id, clip_id, segments) VALUES (?1, ?2, ?3)", doing);
   if (!insert) return insert.error();
   for (const auto& [model, segments] : segments_per_model) {
     insert->reset();
@@ -379,7 +381,8 @@ Status Archive::remove_clip(std::int64_t clip_id) {
   const std::string doing = "removing clip " + std::to_string(clip_id);
   auto tx = Transaction::begin(c, doing);
   if (!tx) return tx.error();
-  auto refs = clip_refs(c, "id = ?1", [&](Statement& q) { q.bind(1, clip_id); }, doing);
+  auto refs = clip_refs(
+      c, "id = ?1", [&](Statement& q) { q.bind(1, clip_id); }, doing);
   if (!refs) return refs.error();
   if (!refs->has_value())
     return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
@@ -414,9 +417,9 @@ Result<bool> Archive::claim_source(const std::string& collection, const std::str
 
 Status Archive::release_claim(const std::string& collection, const std::string& name,
                               const std::string& worker) {
-  auto q = c_->prepare(
-      "DELETE FROM ingest_claims WHERE collection = ?1 AND name = ?2 AND worker = ?3",
-      "releasing the claim on " + clip_label(collection, name));
+  auto q =
+      c_->prepare("DELETE FROM ingest_claims WHERE collection = ?1 AND name = ?2 AND worker = ?3",
+                  "releasing the claim on " + clip_label(collection, name));
   if (!q) return q.error();
   q->bind(1, collection).bind(2, name).bind(3, worker);
   return q->run();

@@ -69,17 +69,13 @@ class PostgresStatement final : public StatementImpl {
       : c_(c), sql_(std::move(sql)), doing_(std::move(doing)) {}
   ~PostgresStatement() override { PQclear(result_); }
 
-  void bind(int index, std::int64_t value) override {
-    set(index, std::to_string(value), kInt8, 0);
-  }
+  void bind(int index, std::int64_t value) override { set(index, std::to_string(value), kInt8, 0); }
   void bind(int index, double value) override {
     char buffer[64];
     const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
     set(index, ec == std::errc() ? std::string(buffer, end) : std::string("NaN"), kFloat8, 0);
   }
-  void bind(int index, std::string_view text) override {
-    set(index, std::string(text), kText, 0);
-  }
+  void bind(int index, std::string_view text) override { set(index, std::string(text), kText, 0); }
   void bind_blob(int index, ByteView blob) override {
     set(index, std::string(reinterpret_cast<const char*>(blob.data()), blob.size()), kBytea, 1);
   }
@@ -107,9 +103,7 @@ class PostgresStatement final : public StatementImpl {
   }
   std::string column_text(int index) const override { return value(index); }
   ByteView column_blob(int index) const override;
-  bool column_is_null(int index) const override {
-    return PQgetisnull(result_, row_, index) != 0;
-  }
+  bool column_is_null(int index) const override { return PQgetisnull(result_, row_, index) != 0; }
   std::string error_prefix() const override;
   const std::string& doing() const override { return doing_; }
 
@@ -163,7 +157,8 @@ class PostgresConnection final : public Connection {
   }
   void silence_notices() {
     // NOTICEs (such as "relation already exists, skipping") would go to stderr.
-    PQsetNoticeProcessor(conn_, [](void*, const char*) {}, nullptr);
+    PQsetNoticeProcessor(
+        conn_, [](void*, const char*) {}, nullptr);
   }
 
   Error error(std::string_view doing, const PGresult* result) const {
@@ -173,8 +168,8 @@ class PostgresConnection final : public Connection {
                                                          : PQerrorMessage(conn_));
     ErrorCode code = ErrorCode::kIo;
     if (state && std::strncmp(state, "XX001", 5) == 0) code = ErrorCode::kCorrupt;
-    return make_error(code, name_ + ": postgres: " + message + " (while " + std::string(doing) +
-                                ")");
+    return make_error(code,
+                      name_ + ": postgres: " + message + " (while " + std::string(doing) + ")");
   }
 
   Result<Statement> prepare(std::string_view sql, std::string doing) override {
@@ -226,11 +221,12 @@ class PostgresConnection final : public Connection {
     // database's overhead in the report.
     std::string sum;
     for (const char* column :
-         {"name", "collection_id", "skeleton_id", "frames", "frame_time_s", "channels",
-          "raw_f32_bytes", "source_path", "source_format", "source_hash", "source_bytes", "units",
-          "units_detected", "codec", "codec_variant", "error_target_kind", "error_target",
-          "shell_distance", "tolerance_cap", "max_err", "mean_err", "metric_max_err",
-          "distortion", "ingested_at"}) {
+         {"name",           "collection_id",  "skeleton_id",   "frames",
+          "frame_time_s",   "channels",       "raw_f32_bytes", "source_path",
+          "source_format",  "source_hash",    "source_bytes",  "units",
+          "units_detected", "codec",          "codec_variant", "error_target_kind",
+          "error_target",   "shell_distance", "tolerance_cap", "max_err",
+          "mean_err",       "metric_max_err", "distortion",    "ingested_at"}) {
       sum += (sum.empty() ? "(" : " + ") + std::string("pg_column_size(c.") + column + ")";
     }
     return sum + ")";
@@ -240,21 +236,23 @@ class PostgresConnection final : public Connection {
   }
   Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
                                std::string_view doing) override {
-    auto q = prepare("SELECT substring(body FROM CAST(?2 AS integer) FOR CAST(?3 AS integer)), length(body)"
-                     " FROM clips WHERE id = ?1",
-                     std::string(doing));
+    auto q = prepare(
+        "SELECT substring(body FROM CAST(?2 AS integer) FOR CAST(?3 AS integer)), length(body)"
+        " FROM clips WHERE id = ?1",
+        std::string(doing));
     if (!q) return q.error();
     q->bind(1, clip_id).bind(2, offset + 1).bind(3, size);
     auto row = q->step();
     if (!row) return row.error();
-    if (!*row) return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
+    if (!*row)
+      return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
     const std::int64_t length = q->column_int64(1);
     if (offset < 0 || size < 0 || offset > length || size > length - offset) {
-      return make_error(ErrorCode::kCorrupt,
-                        name_ + ": clip " + std::to_string(clip_id) +
-                            ": its block index points at " + std::to_string(offset) + "+" +
-                            std::to_string(size) + ", past its body of " +
-                            std::to_string(length) + " bytes");
+      return make_error(ErrorCode::kCorrupt, name_ + ": clip " + std::to_string(clip_id) +
+                                                 ": its block index points at " +
+                                                 std::to_string(offset) + "+" +
+                                                 std::to_string(size) + ", past its body of " +
+                                                 std::to_string(length) + " bytes");
     }
     const ByteView span = q->column_blob(0);
     return Bytes(span.begin(), span.end());
@@ -283,8 +281,8 @@ Result<bool> PostgresStatement::step() {
       formats.push_back(p.format);
       types.push_back(p.type);
     }
-    result_ = PQexecParams(c_.conn(), sql_.c_str(), static_cast<int>(params_.size()),
-                           types.data(), values.data(), lengths.data(), formats.data(), 0);
+    result_ = PQexecParams(c_.conn(), sql_.c_str(), static_cast<int>(params_.size()), types.data(),
+                           values.data(), lengths.data(), formats.data(), 0);
     const ExecStatusType status = PQresultStatus(result_);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
       Error e = c_.error(doing_, result_);
@@ -354,7 +352,8 @@ std::string PostgresConnection::glob_parameter(const std::string& glob) const {
 
 Result<BackendUsage> PostgresConnection::usage() {
   BackendUsage out;
-  auto block = prepare("SELECT current_setting('block_size')::bigint", "reading the storage report");
+  auto block =
+      prepare("SELECT current_setting('block_size')::bigint", "reading the storage report");
   if (!block) return block.error();
   MOCARC_RETURN_IF_ERROR(block->step_row());
   out.detail.page_size = block->column_int64(0);
@@ -378,7 +377,8 @@ Result<BackendUsage> PostgresConnection::usage() {
       out.detail.btrees.push_back(
           {table + " indexes", true, indexes / out.detail.page_size, indexes, 0, 0});
     if (toast > 0)
-      out.detail.btrees.push_back({table + " toast", false, toast / out.detail.page_size, toast, 0, 0});
+      out.detail.btrees.push_back(
+          {table + " toast", false, toast / out.detail.page_size, toast, 0, 0});
     out.total_bytes += heap + indexes + toast;
   }
   out.detail.page_count = out.total_bytes / out.detail.page_size;
@@ -423,7 +423,8 @@ Result<std::unique_ptr<Connection>> open_postgres(const std::string& uri) {
                                           one_line(conn ? PQerrorMessage(conn) : "out of memory"));
   }
   c->silence_notices();
-  MOCARC_RETURN_IF_ERROR(c->exec("SET client_min_messages = warning", "setting connection options"));
+  MOCARC_RETURN_IF_ERROR(
+      c->exec("SET client_min_messages = warning", "setting connection options"));
   return std::unique_ptr<Connection>(std::move(c));
 }
 

@@ -61,15 +61,13 @@ Result<int> migrate(Connection& c) {
   if (now_applied->empty()) {
     MOCARC_RETURN_IF_ERROR(c.mark_new_archive(doing));
     MOCARC_RETURN_IF_ERROR(c.exec(
-        "CREATE TABLE schema_migrations (version INTEGER PRIMARY KEY, file TEXT NOT NULL)",
-        doing));
+        "CREATE TABLE schema_migrations (version INTEGER PRIMARY KEY, file TEXT NOT NULL)", doing));
   }
   for (const Migration& m : known) {
     if (now_applied->count(m.version)) continue;
     const std::string step = "applying schema migration " + std::string(m.file);
     MOCARC_RETURN_IF_ERROR(c.exec(m.sql, step));
-    auto record =
-        c.prepare("INSERT INTO schema_migrations(version, file) VALUES (?1, ?2)", step);
+    auto record = c.prepare("INSERT INTO schema_migrations(version, file) VALUES (?1, ?2)", step);
     if (!record) return record.error();
     record->bind(1, static_cast<std::int64_t>(m.version)).bind(2, m.file);
     MOCARC_RETURN_IF_ERROR(record->run());

@@ -72,8 +72,8 @@ Status Archive::put_search_features(std::int64_t clip_id, const NewSearchFeature
   const std::string where = "clip " + std::to_string(clip_id);
   auto tx = Transaction::begin(*c_, "storing the search features of " + where);
   if (!tx) return tx.error();
-  auto exists = query_int(*c_, "SELECT COUNT(*) FROM clips WHERE id = " + std::to_string(clip_id),
-                          where);
+  auto exists =
+      query_int(*c_, "SELECT COUNT(*) FROM clips WHERE id = " + std::to_string(clip_id), where);
   if (!exists) return exists.error();
   if (*exists == 0) {
     return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
@@ -112,9 +112,9 @@ Result<std::vector<StoredSearchFeatures>> Archive::load_search_features(
       f.problem = q->column_text(8);
       if (!q->column_is_null(9)) {
         const ByteView blob = q->column_blob(9);
-        MOCARC_RETURN_IF_ERROR(check_features(
-            blob, "clip " + std::to_string(f.clip_id) + " (" + f.collection + "/" + f.name +
-                      "): search features"));
+        MOCARC_RETURN_IF_ERROR(check_features(blob, "clip " + std::to_string(f.clip_id) + " (" +
+                                                        f.collection + "/" + f.name +
+                                                        "): search features"));
         f.features.assign(blob.begin(), blob.end());
       }
     }

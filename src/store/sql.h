@@ -114,8 +114,8 @@ class Connection {
   // An expression over the same row for the bytes of one named blob column as stored.
   virtual std::string blob_length(std::string_view column) const = 0;
   // Reads `size` bytes at `offset` of clip `clip_id`'s body without reading the rest.
-  virtual Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset,
-                                       std::int64_t size, std::string_view doing) = 0;
+  virtual Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
+                                       std::string_view doing) = 0;
   // The bytes the archive takes, within the transaction the caller holds.
   virtual Result<BackendUsage> usage() = 0;
   // Integrity checks the database itself offers, as problems ("database", ...).

@@ -49,8 +49,8 @@ class SqliteStatement final : public StatementImpl {
   }
   void bind(int index, double value) override { check(sqlite3_bind_double(stmt_, index, value)); }
   void bind(int index, std::string_view text) override {
-    check(sqlite3_bind_text64(stmt_, index, text.data(), text.size(), SQLITE_TRANSIENT,
-                              SQLITE_UTF8));
+    check(
+        sqlite3_bind_text64(stmt_, index, text.data(), text.size(), SQLITE_TRANSIENT, SQLITE_UTF8));
   }
   void bind_blob(int index, ByteView blob) override {
     // A zero-length blob is bound as an empty blob, not NULL: NOT NULL columns accept it.
@@ -74,9 +74,7 @@ class SqliteStatement final : public StatementImpl {
     sqlite3_clear_bindings(stmt_);
     bind_rc_ = SQLITE_OK;
   }
-  std::int64_t column_int64(int index) const override {
-    return sqlite3_column_int64(stmt_, index);
-  }
+  std::int64_t column_int64(int index) const override { return sqlite3_column_int64(stmt_, index); }
   double column_double(int index) const override { return sqlite3_column_double(stmt_, index); }
   std::string column_text(int index) const override {
     const unsigned char* text = sqlite3_column_text(stmt_, index);
@@ -119,8 +117,8 @@ class SqliteConnection final : public Connection {
 
   Result<Statement> prepare(std::string_view sql, std::string doing) override {
     sqlite3_stmt* stmt = nullptr;
-    const int rc = sqlite3_prepare_v2(db_, sql.data(), static_cast<int>(sql.size()), &stmt,
-                                      nullptr);
+    const int rc =
+        sqlite3_prepare_v2(db_, sql.data(), static_cast<int>(sql.size()), &stmt, nullptr);
     if (rc != SQLITE_OK) {
       sqlite3_finalize(stmt);
       return sqlite_error(db_, path_, rc, doing);
@@ -188,13 +186,13 @@ class SqliteConnection final : public Connection {
     if (offset < 0 || size < 0 || offset > length || size > length - offset) {
       sqlite3_blob_close(blob);
       return corrupt(path_ + ": clip " + std::to_string(clip_id) + ": its block index points at " +
-                     std::to_string(offset) + "+" + std::to_string(size) +
-                     ", past its body of " + std::to_string(length) + " bytes");
+                     std::to_string(offset) + "+" + std::to_string(size) + ", past its body of " +
+                     std::to_string(length) + " bytes");
     }
     Bytes out(static_cast<std::size_t>(size));
-    rc = size > 0 ? sqlite3_blob_read(blob, out.data(), static_cast<int>(size),
-                                      static_cast<int>(offset))
-                  : SQLITE_OK;
+    rc = size > 0
+             ? sqlite3_blob_read(blob, out.data(), static_cast<int>(size), static_cast<int>(offset))
+             : SQLITE_OK;
     sqlite3_blob_close(blob);
     if (rc != SQLITE_OK) return sqlite_error(db_, path_, rc, doing);
     return out;
@@ -284,13 +282,11 @@ Status scan_pragma(Connection& c, const char* sql, const char* doing,
 }
 
 Status SqliteConnection::check_integrity(std::vector<VerifyProblem>& problems) {
-  MOCARC_RETURN_IF_ERROR(scan_pragma(*this, "PRAGMA integrity_check", "checking database integrity",
-                                     problems, [&](Statement& q) {
-                                       const std::string line = q.column_text(0);
-                                       if (line != "ok")
-                                         problems.push_back(
-                                             {"database", "integrity check: " + line});
-                                     }));
+  MOCARC_RETURN_IF_ERROR(scan_pragma(
+      *this, "PRAGMA integrity_check", "checking database integrity", problems, [&](Statement& q) {
+        const std::string line = q.column_text(0);
+        if (line != "ok") problems.push_back({"database", "integrity check: " + line});
+      }));
   return scan_pragma(
       *this, "PRAGMA foreign_key_check", "checking foreign keys", problems, [&](Statement& q) {
         problems.push_back({"database", "row " + std::to_string(q.column_int64(1)) + " of table " +
@@ -298,6 +294,8 @@ Status SqliteConnection::check_integrity(std::vector<VerifyProblem>& problems) {
                                             q.column_text(2)});
       });
 }
+
+Status prepare_connection(SqliteConnection& c);
 
 // Checks that the file is an archive of this layout, or empty, and sets the connection's
 // pragmas.
@@ -331,6 +329,12 @@ Status prepare_file(SqliteConnection& c) {
     // it that holds anything belongs to another program: do not add tables to it.
     auto objects = query_int(c, "SELECT COUNT(*) FROM sqlite_master", "reading the schema");
     if (!objects) return objects.error();
+    // Another process may have created the archive between the two reads: then it is ours.
+    auto again = pragma_int(c, "application_id", "reading the application id");
+    if (!again) return again.error();
+    if (*objects != 0 && static_cast<std::int32_t>(*again) == kApplicationId) {
+      return prepare_connection(c);
+    }
     if (*objects != 0) {
       return corrupt(path + ": not a mocarc archive: an SQLite database of another program (" +
                      std::to_string(*objects) + " schema objects, no mocarc application_id)");
@@ -339,6 +343,12 @@ Status prepare_file(SqliteConnection& c) {
     MOCARC_RETURN_IF_ERROR(c.exec("PRAGMA page_size = " + std::to_string(kNewArchivePageSize),
                                   "setting the page size"));
   }
+  return prepare_connection(c);
+}
+
+// WAL, foreign keys and the sync level, on a file that is an archive of this layout or empty.
+Status prepare_connection(SqliteConnection& c) {
+  const std::string& path = c.name();
   if (!c.in_memory()) {
     // WAL lets readers run while a writer commits; NORMAL sync is durable at checkpoints and
     // never corrupts the file in WAL mode.

@@ -285,7 +285,7 @@ TEST(CliKill, KillDuringIngestLeavesTheArchiveConsistent) {
       dup2(null_fd, 1);
       dup2(null_fd, 2);
       execl(test::mocarc_binary().c_str(), "mocarc", "ingest", "--db", db.c_str(), "--jobs", "1",
-            src.c_str(), static_cast<char*>(nullptr));
+            "--claim-lease", "1", src.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
     usleep(delay_ms * 1000);
@@ -301,6 +301,8 @@ TEST(CliKill, KillDuringIngestLeavesTheArchiveConsistent) {
     const CliRun verify = mocarc({"verify", "--db", db});
     EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
   }
+  // The killed ingests' claims (held to the second) have expired 2.2 s on.
+  usleep(2200 * 1000);
   const CliRun finish = mocarc({"ingest", "--db", db, src.string()});
   EXPECT_EQ(finish.status, 0) << finish.err;
   const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", db, "--json"}).out);

@@ -98,14 +98,15 @@ TEST_P(SharedArchive, ThreeConcurrentIngestsArchiveEachClipExactlyOnce) {
 TEST_P(SharedArchive, AWorkerKilledMidClipLeavesWholeClipsAndItsClaimExpires) {
   const fs::path src = source_folder(dir_, 60);
   ASSERT_EQ(mocarc({"ls", "--db", db_}).status, GetParam() == ArchiveBackend::kFile ? 3 : 0);
-  const pid_t pid = spawn({"ingest", "--db", db_, "--jobs", "1", "--claim-lease", "1",
-                           src.string()},
-                          (dir_ / "killed.txt").string());
+  const pid_t pid =
+      spawn({"ingest", "--db", db_, "--jobs", "1", "--claim-lease", "1", src.string()},
+            (dir_ / "killed.txt").string());
   usleep(700 * 1000);
   kill(pid, SIGKILL);
   int status = 0;
   waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before the kill; the test needs more files";
+  ASSERT_TRUE(WIFSIGNALED(status))
+      << "the ingest finished before the kill; the test needs more files";
   const CliRun verify = mocarc({"verify", "--db", db_});
   EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
   // Claims are held to the second: a lease of 1 s has surely passed 2.2 s on.
@@ -122,8 +123,8 @@ TEST_P(SharedArchive, AWorkerKilledMidClipLeavesWholeClipsAndItsClaimExpires) {
 // copy goes between backends without re-encoding: every clip extracts byte for byte the same.
 TEST_P(SharedArchive, CopyThereAndBackExtractsEveryClipByteForByte) {
   const std::string first = (dir_ / "first.db").string(), back = (dir_ / "back.db").string();
-  ASSERT_EQ(mocarc({"ingest", "--db", first, "--collection", "c", test::data_dir().string() +
-                                                                     "/02_01.bvh"})
+  ASSERT_EQ(mocarc({"ingest", "--db", first, "--collection", "c",
+                    test::data_dir().string() + "/02_01.bvh"})
                 .status,
             0);
   ASSERT_EQ(mocarc({"ingest", "--db", first, "--collection", "d",
@@ -177,8 +178,7 @@ TEST(PostgresUri, AWrongPasswordOrHostIsAClearErrorWithoutThePassword) {
       << bad_password.err;
   EXPECT_EQ(bad_password.err.find("not-the-password-42"), std::string::npos) << bad_password.err;
 
-  const std::string no_host =
-      uri.substr(0, uri.find('?')) + "?host=/nonexistent-mocarc-socket-dir";
+  const std::string no_host = uri.substr(0, uri.find('?')) + "?host=/nonexistent-mocarc-socket-dir";
   const CliRun bad_host = mocarc({"report", "--db", no_host});
   EXPECT_EQ(bad_host.status, 1) << bad_host.err;
   EXPECT_NE(bad_host.err.find("cannot connect"), std::string::npos) << bad_host.err;

@@ -294,8 +294,9 @@ TEST(ArchiveLoadBlocks, ADamagedBlockIsCorrupt) {
             SQLITE_OK);
   ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
   const auto* bytes = static_cast<const std::uint8_t*>(sqlite3_column_blob(q, 0));
-  auto index = decode_clip_index(ByteView(bytes, static_cast<std::size_t>(sqlite3_column_bytes(q, 0))),
-                                 sqlite3_column_int64(q, 1), "test");
+  auto index =
+      decode_clip_index(ByteView(bytes, static_cast<std::size_t>(sqlite3_column_bytes(q, 0))),
+                        sqlite3_column_int64(q, 1), "test");
   sqlite3_finalize(q);
   ASSERT_TRUE(index.ok()) << index.error().message;
   bool zeroed = false;

@@ -13,8 +13,8 @@
 #include "core/hash.h"
 #include "store/migrations.h"
 #include "store/record_bytes.h"
-#include "store/store_fixtures.h"
 #include "store/sqlite_connection.h"
+#include "store/store_fixtures.h"
 #include "support/archive_targets.h"
 #include "support/test_support.h"
 
@@ -351,8 +351,7 @@ class ArchiveClips : public ::testing::TestWithParam<test::ArchiveBackend> {
   std::unique_ptr<Archive> archive_;
 };
 
-INSTANTIATE_TEST_SUITE_P(Backends, ArchiveClips,
-                         ::testing::ValuesIn(test::archive_backends()),
+INSTANTIATE_TEST_SUITE_P(Backends, ArchiveClips, ::testing::ValuesIn(test::archive_backends()),
                          [](const auto& info) { return test::backend_name(info.param); });
 
 TEST_P(ArchiveClips, InsertThenFindReturnsTheRecord) {
@@ -860,8 +859,7 @@ TEST_F(ArchiveFile, VerifyFindsADamagedBlockIndex) {
   auto loaded = archive_->load_blocks(id_, 0, 25);
   ASSERT_FALSE(loaded.ok());
   EXPECT_EQ(loaded.error().code, ErrorCode::kCorrupt);
-  EXPECT_NE(loaded.error().message.find("cmu/07_01"), std::string::npos)
-      << loaded.error().message;
+  EXPECT_NE(loaded.error().message.find("cmu/07_01"), std::string::npos) << loaded.error().message;
 }
 
 TEST_F(ArchiveFile, VerifyFindsABodyThatIsNotTheSizeItsIndexSays) {
@@ -930,7 +928,6 @@ TEST_F(ArchiveFile, ReadersRunWhileAnotherConnectionWrites) {
 
 }  // namespace
 }  // namespace mocarc::store
-
 
 namespace mocarc::store {
 namespace {
@@ -1015,9 +1012,9 @@ TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
     options.clip_id = id;
     auto r = archive.report(options);
     EXPECT_TRUE(r.ok() && r->clip);
-    return r.ok() && r->clip ? r->clip->record.stored_bytes - r->clip->metadata_bytes -
-                                   r->clip->index_bytes
-                             : 0;
+    return r.ok() && r->clip
+               ? r->clip->record.stored_bytes - r->clip->metadata_bytes - r->clip->index_bytes
+               : 0;
   };
   std::int64_t model_bytes = 0;
   for (const auto& m : *models) model_bytes += static_cast<std::int64_t>(m.payload.size());
