@@ -106,8 +106,7 @@ std::string record_columns(const Connection& c) {
   return "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
          "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
          "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
-         "c.distortion, " +
-         c.blob_length("c.block_index") + " + " + c.blob_length("c.body") + " + " +
+         "c.distortion, length(c.block_index) + length(c.body) + " +
          c.clip_metadata_expression() +
          ", c.ingested_at, length(s.definition), c.codec_variant, "
          "(SELECT COALESCE(SUM(length(m.payload) * (" +
@@ -194,8 +193,8 @@ Result<std::optional<ClipRecord>> read_optional_record(Statement& q) {
 
 Result<StoredIndex> load_index(Connection& c, std::int64_t clip_id, const std::string& doing) {
   auto q = c.prepare(
-      "SELECT col.name, c.name, c.block_index, " + c.blob_length("c.body") +
-          " FROM clips c JOIN collections col ON col.id = c.collection_id WHERE c.id = ?1",
+      "SELECT col.name, c.name, c.block_index, length(c.body)"
+      " FROM clips c JOIN collections col ON col.id = c.collection_id WHERE c.id = ?1",
       doing);
   if (!q) return q.error();
   q->bind(1, clip_id);
@@ -236,13 +235,7 @@ Result<std::vector<StoredBlock>> read_blocks(Connection& c, std::int64_t clip_id
     const auto at = static_cast<std::size_t>(b.offset - begin);
     block.payload.assign(span->begin() + static_cast<std::ptrdiff_t>(at),
                          span->begin() + static_cast<std::ptrdiff_t>(at + b.size));
-    // The codec opens the framing (and checks its checksum) before it reads a byte; a block
-    // that is not even framed is named here, where the store still knows which one it is.
-    if (block.payload.size() < kBlobHeaderBytes || block.payload[0] != 'M') {
-      return corrupt(c.name() + ": " + stored.where + " block " + std::to_string(i) + " (stream '" +
-                     block.stream + "', frame " + std::to_string(block.first_frame) +
-                     "): not a framed blob");
-    }
+    // Checked here, where the store still knows which block it is, so that messages name it.
     auto framing =
         check_framing(block.payload, c.name() + ": " + stored.where + " block " +
                                          std::to_string(i) + " (stream '" + block.stream +
@@ -264,11 +257,6 @@ Result<StoredModel> read_model_row(const Statement& q, const std::string& where)
   if (!framing) return framing.error();
   m.payload.assign(blob.begin(), blob.end());
   return m;
-}
-
-bool all_digits(const std::string& s) {
-  if (s.empty() || s.size() > 18) return false;
-  return s.find_first_not_of("0123456789") == std::string::npos;
 }
 
 // ---- Archive

@@ -197,7 +197,7 @@ Status read_streams(Connection& c, std::optional<std::int64_t> clip_id,
   Status decoded = Status::success();
   MOCARC_RETURN_IF_ERROR(for_each_row(
       c,
-      std::string("SELECT id, block_index, ") + c.blob_length("body") + " FROM clips" +
+      std::string("SELECT id, block_index, length(body) FROM clips") +
           (clip_id ? " WHERE id = ?1" : ""),
       [&](const Statement& q) {
         auto index = decode_clip_index(q.column_blob(1), q.column_int64(2),
@@ -289,8 +289,8 @@ Result<ClipDetail> read_clip_detail(Connection& c, const std::vector<ClipRecord>
   std::int64_t own_bytes = 0;
   MOCARC_RETURN_IF_ERROR(for_each_row(
       c,
-      "SELECT " + c.clip_metadata_expression() + ", " + c.blob_length("c.block_index") + " + " +
-          c.blob_length("c.body") + " FROM clips c WHERE c.id = ?1",
+      "SELECT " + c.clip_metadata_expression() +
+          ", length(c.block_index) + length(c.body) FROM clips c WHERE c.id = ?1",
       [&](const Statement& q) {
         detail.metadata_bytes = q.column_int64(0);
         own_bytes = q.column_int64(0) + q.column_int64(1);

@@ -72,6 +72,4 @@ Result<std::vector<StoredBlock>> read_blocks(Connection& c, std::int64_t clip_id
 // checked.
 Result<StoredModel> read_model_row(const Statement& q, const std::string& where);
 
-bool all_digits(const std::string& s);
-
 }  // namespace mocarc::store

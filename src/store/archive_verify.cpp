@@ -14,25 +14,6 @@ namespace mocarc::store {
 
 namespace {
 
-// Runs `sql` and calls `on_row` for each row; a scan that stops on a damaged file is a problem
-// to report, any other failure an error.
-Status scan_rows(Connection& c, std::string_view sql, std::string_view what,
-                 std::vector<VerifyProblem>& problems,
-                 const std::function<void(Statement&)>& on_row) {
-  auto q = c.prepare(sql, std::string(what));
-  if (!q) return q.error();
-  while (true) {
-    auto row = q->step();
-    if (!row) {
-      if (row.error().code != ErrorCode::kCorrupt) return row.error();
-      problems.push_back({"database", row.error().message});
-      return Status::success();
-    }
-    if (!*row) return Status::success();
-    on_row(*q);
-  }
-}
-
 void check_blob(ByteView blob, const std::string& where, std::vector<VerifyProblem>& problems) {
   auto framing = check_framing(blob, "framing");
   if (!framing) problems.push_back({where, framing.error().message});

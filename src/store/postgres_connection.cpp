@@ -231,9 +231,6 @@ class PostgresConnection final : public Connection {
     }
     return sum + ")";
   }
-  std::string blob_length(std::string_view column) const override {
-    return "length(" + std::string(column) + ")";
-  }
   Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
                                std::string_view doing) override {
     auto q = prepare(

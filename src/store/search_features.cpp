@@ -43,29 +43,20 @@ Status insert_search_features(Connection& c, std::int64_t clip_id,
 }
 
 Status verify_search_features(Connection& c, std::vector<VerifyProblem>& problems) {
-  auto q = c.prepare(
+  // Presence is the service's check (verify.cpp); a clip without roles has no blob.
+  return scan_rows(
+      c,
       "SELECT c.id, col.name, c.name, f.features FROM clips c"
       " JOIN collections col ON col.id = c.collection_id"
       " JOIN search_features f ON f.clip_id = c.id WHERE f.features IS NOT NULL ORDER BY c.id",
-      "verifying search features");
-  if (!q) return q.error();
-  while (true) {
-    auto row = q->step();
-    if (!row) {
-      if (row.error().code != ErrorCode::kCorrupt) return row.error();
-      problems.push_back({"database", row.error().message});
-      return Status::success();
-    }
-    if (!*row) break;
-    // Presence is the service's check (verify.cpp); a clip without roles has no blob.
-    const std::string where = "clip " + std::to_string(q->column_int64(0)) + " (" +
-                              clip_label(q->column_text(1), q->column_text(2)) +
-                              ") search features";
-    if (Status st = check_features(q->column_blob(3), "framing"); !st) {
-      problems.push_back({where, st.error().message});
-    }
-  }
-  return Status::success();
+      "verifying search features", problems, [&](Statement& q) {
+        const std::string where = "clip " + std::to_string(q.column_int64(0)) + " (" +
+                                  clip_label(q.column_text(1), q.column_text(2)) +
+                                  ") search features";
+        if (Status st = check_features(q.column_blob(3), "framing"); !st) {
+          problems.push_back({where, st.error().message});
+        }
+      });
 }
 
 Status Archive::put_search_features(std::int64_t clip_id, const NewSearchFeatures& features) {

@@ -51,6 +51,27 @@ Status Transaction::commit() {
   return Status::success();
 }
 
+Status scan_rows(Connection& c, std::string_view sql, std::string_view doing,
+                 std::vector<VerifyProblem>& problems,
+                 const std::function<void(Statement&)>& on_row) {
+  auto q = c.prepare(sql, std::string(doing));
+  if (!q) {
+    if (q.error().code != ErrorCode::kCorrupt) return q.error();
+    problems.push_back({"database", q.error().message});
+    return Status::success();
+  }
+  while (true) {
+    auto row = q->step();
+    if (!row) {
+      if (row.error().code != ErrorCode::kCorrupt) return row.error();
+      problems.push_back({"database", row.error().message});
+      return Status::success();
+    }
+    if (!*row) return Status::success();
+    on_row(*q);
+  }
+}
+
 Result<std::int64_t> query_int(Connection& c, std::string_view sql, std::string doing) {
   auto q = c.prepare(sql, std::move(doing));
   if (!q) return q.error();

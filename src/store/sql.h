@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -111,8 +112,6 @@ class Connection {
   // An expression over a clip row `c` for the bytes its columns take as stored, less the
   // block_index and body blobs (counted on their own).
   virtual std::string clip_metadata_expression() const = 0;
-  // An expression over the same row for the bytes of one named blob column as stored.
-  virtual std::string blob_length(std::string_view column) const = 0;
   // Reads `size` bytes at `offset` of clip `clip_id`'s body without reading the rest.
   virtual Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
                                        std::string_view doing) = 0;
@@ -147,6 +146,12 @@ class Transaction {
 // The uint64 bit pattern of a checksum as a signed 64-bit column, and back.
 inline std::int64_t to_sql_bits(std::uint64_t v) { return static_cast<std::int64_t>(v); }
 inline std::uint64_t from_sql_bits(std::int64_t v) { return static_cast<std::uint64_t>(v); }
+
+// Runs `sql` and calls `on_row` for each row. A scan that stops on a damaged database is a
+// problem to report (where "database"), not an error; any other failure is an error.
+Status scan_rows(Connection& c, std::string_view sql, std::string_view doing,
+                 std::vector<VerifyProblem>& problems,
+                 const std::function<void(Statement&)>& on_row);
 
 // One value of a query that returns one row.
 Result<std::int64_t> query_int(Connection& c, std::string_view sql, std::string doing);

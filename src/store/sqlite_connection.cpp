@@ -165,9 +165,6 @@ class SqliteConnection final : public Connection {
            " zeroblob(length(c.block_index)), zeroblob(length(c.body)))"
            " - length(c.block_index) - length(c.body)";
   }
-  std::string blob_length(std::string_view column) const override {
-    return "length(" + std::string(column) + ")";
-  }
 
   Result<Bytes> read_body_span(std::int64_t clip_id, std::int64_t offset, std::int64_t size,
                                std::string_view doing) override {
@@ -259,35 +256,14 @@ Result<BackendUsage> SqliteConnection::usage() {
   return out;
 }
 
-// A scan that stops on a damaged file is a problem to report; any other failure is an error.
-Status scan_pragma(Connection& c, const char* sql, const char* doing,
-                   std::vector<VerifyProblem>& problems,
-                   const std::function<void(Statement&)>& on_row) {
-  auto q = c.prepare(sql, doing);
-  if (!q) {
-    if (q.error().code != ErrorCode::kCorrupt) return q.error();
-    problems.push_back({"database", q.error().message});
-    return Status::success();
-  }
-  while (true) {
-    auto row = q->step();
-    if (!row) {
-      if (row.error().code != ErrorCode::kCorrupt) return row.error();
-      problems.push_back({"database", row.error().message});
-      return Status::success();
-    }
-    if (!*row) return Status::success();
-    on_row(*q);
-  }
-}
-
 Status SqliteConnection::check_integrity(std::vector<VerifyProblem>& problems) {
-  MOCARC_RETURN_IF_ERROR(scan_pragma(
-      *this, "PRAGMA integrity_check", "checking database integrity", problems, [&](Statement& q) {
-        const std::string line = q.column_text(0);
-        if (line != "ok") problems.push_back({"database", "integrity check: " + line});
-      }));
-  return scan_pragma(
+  MOCARC_RETURN_IF_ERROR(scan_rows(*this, "PRAGMA integrity_check", "checking database integrity",
+                                   problems, [&](Statement& q) {
+                                     const std::string line = q.column_text(0);
+                                     if (line != "ok")
+                                       problems.push_back({"database", "integrity check: " + line});
+                                   }));
+  return scan_rows(
       *this, "PRAGMA foreign_key_check", "checking foreign keys", problems, [&](Statement& q) {
         problems.push_back({"database", "row " + std::to_string(q.column_int64(1)) + " of table " +
                                             q.column_text(0) + " refers to a missing row of " +
