@@ -13,13 +13,16 @@ CREATE TABLE collections (
 );
 
 -- Shared by every clip with the same definition (Skeleton::serialize() bytes), found by content:
--- content_hash is the XXH3-128 of the definition.
+-- content_hash is the XXH3-128 of the definition. clip_count: the clips using it, whose
+-- skeleton_rank are 0 to clip_count - 1; a clip's exact share of the row comes from its rank
+-- (docs/format.md, "Shares").
 CREATE TABLE skeletons (
   id            INTEGER PRIMARY KEY,
   content_hash  BLOB    NOT NULL UNIQUE,
   joint_count   INTEGER NOT NULL,
   channel_count INTEGER NOT NULL,
-  definition    BLOB    NOT NULL
+  definition    BLOB    NOT NULL,
+  clip_count    INTEGER NOT NULL DEFAULT 0
 );
 
 -- PGA pose models, stored once by content (XXH3-128 of the framed payload) and offered to later
@@ -31,7 +34,8 @@ CREATE TABLE models (
   content_hash  BLOB    NOT NULL UNIQUE,
   topology_hash BLOB    NOT NULL,
   components    INTEGER NOT NULL,
-  payload       BLOB    NOT NULL
+  payload       BLOB    NOT NULL,
+  clip_count    INTEGER NOT NULL DEFAULT 0  -- clips using it; their clip_rank 0 to n - 1
 );
 
 -- AUTOINCREMENT: clip ids are what users type (mocarc rm 12), so a removed clip's id is never
@@ -43,6 +47,7 @@ CREATE TABLE clips (
   name              TEXT    NOT NULL,
   collection_id     INTEGER NOT NULL REFERENCES collections(id),
   skeleton_id       INTEGER NOT NULL REFERENCES skeletons(id),
+  skeleton_rank     INTEGER NOT NULL,  -- among the clips of its skeleton (skeletons.clip_count)
   frames            INTEGER NOT NULL,
   frame_time_s      REAL    NOT NULL,
   channels          INTEGER NOT NULL,  -- per frame in the source
@@ -68,17 +73,20 @@ CREATE TABLE clips (
   body              BLOB    NOT NULL,
   UNIQUE (name, collection_id)
 );
+-- Ranks are unique per skeleton; removing a clip moves the last-ranked one into its rank.
+CREATE UNIQUE INDEX clips_by_skeleton ON clips(skeleton_id, skeleton_rank);
 
 -- Which clips use which models (the body's index says which segment uses which): model sharing
 -- in the report, and a model is removed with the last clip that uses it.
 CREATE TABLE clip_models (
-  model_id INTEGER NOT NULL REFERENCES models(id),
-  clip_id  INTEGER NOT NULL REFERENCES clips(id) ON DELETE CASCADE,
-  segments INTEGER NOT NULL,
-  PRIMARY KEY (model_id, clip_id)
+  model_id  INTEGER NOT NULL REFERENCES models(id),
+  clip_id   INTEGER NOT NULL REFERENCES clips(id) ON DELETE CASCADE,
+  clip_rank INTEGER NOT NULL,  -- among the clips using the model (models.clip_count)
+  segments  INTEGER NOT NULL,
+  PRIMARY KEY (model_id, clip_rank)
 ) WITHOUT ROWID;
--- The cascade from clips needs to find a clip's rows.
-CREATE INDEX clip_models_by_clip ON clip_models(clip_id);
+-- A clip's models, and the cascade from clips; a clip names a model once.
+CREATE UNIQUE INDEX clip_models_by_clip ON clip_models(clip_id, model_id);
 
 -- Features for search by example (search/pose_features.h, docs/search.md), one row per clip,
 -- written in the clip's own transaction or by `mocarc reindex`. A clip whose skeleton has no

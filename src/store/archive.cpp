@@ -98,45 +98,46 @@ std::int64_t share_of(std::int64_t total, std::int64_t rank, std::int64_t sharer
 }
 
 std::string record_columns(const Connection& c) {
-  // The clip's exact shares (share_of) of the models it uses, from its rank among and the
-  // number of the clips using each model.
-  const std::string rank =
-      "(SELECT COUNT(*) FROM clip_models o WHERE o.model_id = cm.model_id AND o.clip_id < c.id)";
-  const std::string users = "(SELECT COUNT(*) FROM clip_models o WHERE o.model_id = cm.model_id)";
+  // The clip's exact shares (share_of) of the models it uses, from its rank among the clips
+  // using each (docs/format.md, "Shares").
   return "c.id, c.name, col.name, c.skeleton_id, s.joint_count, c.source_path, c.source_format, "
          "c.source_hash, c.source_bytes, c.frames, c.frame_time_s, c.channels, c.raw_f32_bytes, "
          "c.units, c.codec, c.error_target_kind, c.error_target, c.max_err, c.mean_err, "
          "c.distortion, length(c.block_index) + length(c.body) + " +
          c.clip_metadata_expression() +
          ", c.ingested_at, length(s.definition), c.codec_variant, "
-         "(SELECT COALESCE(SUM(length(m.payload) * (" +
-         rank + " + 1) / " + users + " - length(m.payload) * " + rank + " / " + users +
-         "), 0) FROM clip_models cm JOIN models m ON m.id = cm.model_id WHERE cm.clip_id = c.id), "
-         "c.shell_distance, c.tolerance_cap, c.metric_max_err, c.units_detected";
+         "(SELECT COALESCE(SUM(length(m.payload) * (cm.clip_rank + 1) / m.clip_count"
+         " - length(m.payload) * cm.clip_rank / m.clip_count), 0)"
+         " FROM clip_models cm JOIN models m ON m.id = cm.model_id WHERE cm.clip_id = c.id), "
+         "c.shell_distance, c.tolerance_cap, c.metric_max_err, c.units_detected, "
+         "c.skeleton_rank, s.clip_count";
 }
+
+const char* const kRecordTables =
+    " FROM clips c JOIN collections col ON col.id = c.collection_id"
+    " JOIN skeletons s ON s.id = c.skeleton_id";
 
 }  // namespace
 
 std::string single_clip_query(const Connection& c, std::string_view where) {
-  return "SELECT " + record_columns(c) +
-         ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id AND o.id < c.id)"
-         ", (SELECT COUNT(*) FROM clips o WHERE o.skeleton_id = c.skeleton_id)"
-         " FROM clips c JOIN collections col ON col.id = c.collection_id"
-         " JOIN skeletons s ON s.id = c.skeleton_id WHERE " +
-         std::string(where);
+  return "SELECT " + record_columns(c) + kRecordTables + " WHERE " + std::string(where);
 }
 
 std::string many_clips_query(const Connection& c, std::string_view where) {
-  // Window functions over the whole table, so that filtering does not change the shares.
-  return "SELECT " + record_columns(c) +
-         ", r.sharer_rank, r.sharers FROM clips c"
-         " JOIN (SELECT id, ROW_NUMBER() OVER (PARTITION BY skeleton_id ORDER BY id) - 1"
-         " AS sharer_rank, COUNT(*) OVER (PARTITION BY skeleton_id) AS sharers FROM clips) r"
-         " ON r.id = c.id"
-         " JOIN collections col ON col.id = c.collection_id"
-         " JOIN skeletons s ON s.id = c.skeleton_id" +
+  return "SELECT " + record_columns(c) + kRecordTables +
          (where.empty() ? std::string() : " WHERE " + std::string(where)) +
          " ORDER BY col.name, c.name";
+}
+
+Status check_collection_exists(Connection& c, const std::string& collection) {
+  auto exists = c.prepare("SELECT COUNT(*) FROM collections WHERE name = ?1",
+                          "finding collection " + collection);
+  if (!exists) return exists.error();
+  exists->bind(1, collection);
+  MOCARC_RETURN_IF_ERROR(exists->step_row());
+  if (exists->column_int64(0) == 0)
+    return make_error(ErrorCode::kNotFound, "no collection named '" + collection + "'");
+  return Status::success();
 }
 
 ClipRecord read_record(const Statement& q) {
@@ -317,15 +318,7 @@ Result<ClipRecord> Archive::resolve_clip(const std::string& id_or_name) {
 }
 
 Result<std::vector<ClipRecord>> Archive::list_clips(const std::optional<std::string>& collection) {
-  if (collection) {
-    auto exists = c_->prepare("SELECT COUNT(*) FROM collections WHERE name = ?1",
-                              "finding collection " + *collection);
-    if (!exists) return exists.error();
-    exists->bind(1, *collection);
-    MOCARC_RETURN_IF_ERROR(exists->step_row());
-    if (exists->column_int64(0) == 0)
-      return make_error(ErrorCode::kNotFound, "no collection named '" + *collection + "'");
-  }
+  if (collection) MOCARC_RETURN_IF_ERROR(check_collection_exists(*c_, *collection));
   auto q = c_->prepare(many_clips_query(*c_, collection ? "col.name = ?1" : ""), "listing clips");
   if (!q) return q.error();
   if (collection) q->bind(1, *collection);

@@ -1,7 +1,6 @@
 // The archive's read paths for queries: filtered clip listings (`mocarc ls`, the server's
 // /clips) and block loads for callers that keep a clip's header and skeleton cached.
 #include <limits>
-#include <unordered_set>
 
 #include "store/archive.h"
 #include "store/archive_rows.h"
@@ -61,18 +60,13 @@ Result<ClipPage> Archive::query_clips(const ClipQuery& query) {
   auto read = Transaction::begin_read(*c_, doing);
   if (!read) return read.error();
 
-  // The records come from list_clips, so that a clip reads the same (its share of shared rows
-  // included) whichever way it is listed; the filter picks which of them, in the same order.
-  auto records = list_clips(query.collection);
-  if (!records) return records.error();
-
-  std::string where = " WHERE TRUE";
+  if (query.collection) MOCARC_RETURN_IF_ERROR(check_collection_exists(*c_, *query.collection));
+  std::string where = "TRUE";
   if (query.collection) where += " AND col.name = ?1";
   if (query.name_glob) where += " AND " + c_->glob_condition("c.name", 2);
   if (query.skeleton_id) where += " AND c.skeleton_id = ?3";
   if (query.min_frames) where += " AND c.frames >= ?4";
   if (query.max_frames) where += " AND c.frames <= ?5";
-  const std::string from = " FROM clips c JOIN collections col ON col.id = c.collection_id" + where;
   auto bind_filter = [&](Statement& q) {
     if (query.collection) q.bind(1, *query.collection);
     if (query.name_glob) q.bind(2, c_->glob_parameter(*query.name_glob));
@@ -83,28 +77,24 @@ Result<ClipPage> Archive::query_clips(const ClipQuery& query) {
 
   ClipPage page;
   {
-    auto count = c_->prepare("SELECT COUNT(*)" + from, doing);
+    auto count = c_->prepare(
+        "SELECT COUNT(*) FROM clips c JOIN collections col ON col.id = c.collection_id WHERE " +
+            where,
+        doing);
     if (!count) return count.error();
     bind_filter(*count);
     MOCARC_RETURN_IF_ERROR(count->step_row());
     page.total = count->column_int64(0);
   }
-  auto ids =
-      c_->prepare("SELECT c.id" + from + " ORDER BY col.name, c.name LIMIT ?6 OFFSET ?7", doing);
-  if (!ids) return ids.error();
-  bind_filter(*ids);
-  ids->bind(6, query.limit ? *query.limit : std::numeric_limits<std::int64_t>::max())
+  // Records read the same whichever way they are listed: their shares come from stored ranks.
+  auto q = c_->prepare(many_clips_query(*c_, where) + " LIMIT ?6 OFFSET ?7", doing);
+  if (!q) return q.error();
+  bind_filter(*q);
+  q->bind(6, query.limit ? *query.limit : std::numeric_limits<std::int64_t>::max())
       .bind(7, query.offset);
-  std::unordered_set<std::int64_t> selected;
-  while (true) {
-    auto row = ids->step();
-    if (!row) return row.error();
-    if (!*row) break;
-    selected.insert(ids->column_int64(0));
-  }
-  for (ClipRecord& r : *records) {
-    if (selected.count(r.id) != 0) page.clips.push_back(std::move(r));
-  }
+  auto records = read_records(*q);
+  if (!records) return records.error();
+  page.clips = std::move(*records);
   return page;
 }
 

@@ -48,11 +48,14 @@ struct Framing {
 Result<Framing> check_framing(ByteView blob, const std::string& what);
 
 // A clip's record columns; `where` filters (aliases: c clips, col collections, s skeletons).
-// single: one clip, its rank among its skeleton's sharers by index lookups; many: ranks over all
-// clips in one pass, ordered by collection, then name.
+// single: one clip; many: ordered by collection, then name. Shares of shared rows come from the
+// ranks stored with the clip (docs/format.md, "Shares"): one lookup each, whatever the archive's
+// size.
 std::string single_clip_query(const Connection& c, std::string_view where);
 std::string many_clips_query(const Connection& c, std::string_view where);
 ClipRecord read_record(const Statement& q);
+// kNotFound when no collection has that name.
+Status check_collection_exists(Connection& c, const std::string& collection);
 Result<std::vector<ClipRecord>> read_records(Statement& q);
 Result<std::optional<ClipRecord>> read_optional_record(Statement& q);
 

@@ -1,6 +1,7 @@
 // Archive::verify_storage: the database's own checks, then every stored blob's framing and
 // checksum, every clip's block index against its body, and the rows that say which clips use
-// which models against the indexes. Decoding is the service's part (service/verify.h).
+// which models against the indexes, and the clips' ranks on shared rows. Decoding is the
+// service's part (service/verify.h).
 #include <functional>
 #include <map>
 
@@ -44,6 +45,28 @@ void check_clip(Statement& q, std::vector<VerifyProblem>& problems,
   for (const IndexedSegment& g : index->segments) {
     if (g.model_id) uses[{*g.model_id, clip_id}] += 1;
   }
+}
+
+// Each row of `sql`: a shared row's id, its clip_count, and the count, lowest and highest rank of
+// the clips that use it. Ranks must be 0 to clip_count - 1 (uniqueness is the database's), or
+// clips' shares of the row would not add up to it (docs/format.md, "Shares").
+Status check_ranks(Connection& c, const std::string& sql, const std::string& what,
+                   std::vector<VerifyProblem>& problems) {
+  return scan_rows(
+      c, sql, "verifying the clip ranks of " + what + "s", problems, [&](Statement& q) {
+        const std::int64_t recorded = q.column_int64(1);
+        const std::int64_t users = q.column_int64(2);
+        const std::string where = what + " " + std::to_string(q.column_int64(0));
+        if (recorded != users) {
+          problems.push_back({where, "clip_count says " + std::to_string(recorded) + ", " +
+                                         std::to_string(users) + " clips use it"});
+        } else if (users > 0 && (q.column_int64(3) != 0 || q.column_int64(4) != users - 1)) {
+          problems.push_back({where, "its clips' ranks run from " +
+                                         std::to_string(q.column_int64(3)) + " to " +
+                                         std::to_string(q.column_int64(4)) + ", not 0 to " +
+                                         std::to_string(users - 1)});
+        }
+      });
 }
 
 }  // namespace
@@ -106,6 +129,18 @@ Result<std::vector<VerifyProblem>> Archive::verify_storage() {
                     problems.push_back({where, "content hash does not match the payload"});
                   }
                 }));
+  MOCARC_RETURN_IF_ERROR(check_ranks(
+      c,
+      "SELECT s.id, s.clip_count, COUNT(c.id), MIN(c.skeleton_rank), MAX(c.skeleton_rank)"
+      " FROM skeletons s LEFT JOIN clips c ON c.skeleton_id = s.id"
+      " GROUP BY s.id, s.clip_count ORDER BY s.id",
+      "skeleton", problems));
+  MOCARC_RETURN_IF_ERROR(
+      check_ranks(c,
+                  "SELECT m.id, m.clip_count, COUNT(u.clip_id), MIN(u.clip_rank), MAX(u.clip_rank)"
+                  " FROM models m LEFT JOIN clip_models u ON u.model_id = m.id"
+                  " GROUP BY m.id, m.clip_count ORDER BY m.id",
+                  "model", problems));
   MOCARC_RETURN_IF_ERROR(verify_search_features(c, problems));
   return problems;
 }

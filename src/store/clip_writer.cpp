@@ -173,6 +173,21 @@ Result<Body> build_body(const NewClip& clip, const std::vector<std::int64_t>& mo
   return out;
 }
 
+// Adds `delta` clips to a shared row's clip_count (skeletons or models) and returns the new count.
+// A clip takes rank count - 1 when it comes and gives the last rank back when it goes: the ranks
+// stay 0 to count - 1, which makes each clip's share of the row exact with one lookup
+// (docs/format.md, "Shares"). The UPDATE locks the row, so concurrent writers take turns.
+Result<std::int64_t> count_clips(Connection& c, const char* table, std::int64_t id,
+                                 std::int64_t delta, const std::string& doing) {
+  auto q = c.prepare(std::string("UPDATE ") + table +
+                         " SET clip_count = clip_count + ?2 WHERE id = ?1 RETURNING clip_count",
+                     doing);
+  if (!q) return q.error();
+  q->bind(1, id).bind(2, delta);
+  MOCARC_RETURN_IF_ERROR(q->step_row());
+  return q->column_int64(0);
+}
+
 Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip, std::int64_t collection_id,
                                      std::int64_t skeleton_id, const Body& body,
                                      const std::string& label, const std::string& doing) {
@@ -188,13 +203,16 @@ Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip, std::in
     }
     ingested_at = *parsed;
   }
+  auto skeleton_clips = count_clips(c, "skeletons", skeleton_id, 1, doing);
+  if (!skeleton_clips) return skeleton_clips.error();
   auto insert = c.prepare(
-      "INSERT INTO clips(name, collection_id, skeleton_id, frames, frame_time_s, channels,"
+      "INSERT INTO clips(name, collection_id, skeleton_id, skeleton_rank, frames, frame_time_s, "
+      "channels,"
       " raw_f32_bytes, source_path, source_format, source_hash, source_bytes, units,"
       " units_detected, codec, codec_variant, error_target_kind, error_target, shell_distance,"
       " tolerance_cap, max_err, mean_err, metric_max_err, distortion, ingested_at, block_index,"
-      " body) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17,"
-      " ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26) RETURNING id",
+      " body) VALUES (?1, ?2, ?3, ?27, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,"
+      " ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26) RETURNING id",
       doing);
   if (!insert) return insert.error();
   insert->bind(1, r.name)
@@ -222,7 +240,8 @@ Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip, std::in
       .bind(23, r.distortion)
       .bind(24, ingested_at)
       .bind_blob(25, body.index)
-      .bind_blob(26, body.body);
+      .bind_blob(26, body.body)
+      .bind(27, *skeleton_clips - 1);
   MOCARC_RETURN_IF_ERROR(insert->step_row());
   return insert->column_int64(0);
 }
@@ -233,12 +252,15 @@ Status insert_clip_models(Connection& c, std::int64_t clip_id, const NewClip& cl
   for (const NewSegment& g : clip.segments) {
     if (g.model >= 0) segments_per_model[model_ids[static_cast<std::size_t>(g.model)]] += 1;
   }
-  auto insert =
-      c.prepare("INSERT INTO clip_models(model_id, clip_id, segments) VALUES (?1, ?2, ?3)", doing);
+  auto insert = c.prepare(
+      "INSERT INTO clip_models(model_id, clip_id, clip_rank, segments) VALUES (?1, ?2, ?3, ?4)",
+      doing);
   if (!insert) return insert.error();
-  for (const auto& [model, segments] : segments_per_model) {
+  for (const auto& [model, segments] : segments_per_model) {  // by id: locks in one order
+    auto model_clips = count_clips(c, "models", model, 1, doing);
+    if (!model_clips) return model_clips.error();
     insert->reset();
-    insert->bind(1, model).bind(2, clip_id).bind(3, segments);
+    insert->bind(1, model).bind(2, clip_id).bind(3, *model_clips - 1).bind(4, segments);
     MOCARC_RETURN_IF_ERROR(insert->run());
   }
   return Status::success();
@@ -249,28 +271,30 @@ struct ClipRefs {
   std::int64_t id = 0;
   std::int64_t skeleton_id = 0;
   std::int64_t collection_id = 0;
-  std::set<std::int64_t> models;
+  std::int64_t skeleton_rank = 0;
+  std::map<std::int64_t, std::int64_t> models;  // id: the clip's rank among the model's clips
 };
 
 Result<std::optional<ClipRefs>> clip_refs(Connection& c, std::string_view where,
                                           const std::function<void(Statement&)>& bind,
                                           const std::string& doing) {
-  auto q = c.prepare("SELECT id, skeleton_id, collection_id FROM clips WHERE " + std::string(where),
-                     doing);
+  auto q = c.prepare(
+      "SELECT id, skeleton_id, collection_id, skeleton_rank FROM clips WHERE " + std::string(where),
+      doing);
   if (!q) return q.error();
   bind(*q);
   auto row = q->step();
   if (!row) return row.error();
   if (!*row) return std::optional<ClipRefs>();
-  ClipRefs refs{q->column_int64(0), q->column_int64(1), q->column_int64(2), {}};
-  auto models = c.prepare("SELECT model_id FROM clip_models WHERE clip_id = ?1", doing);
+  ClipRefs refs{q->column_int64(0), q->column_int64(1), q->column_int64(2), q->column_int64(3), {}};
+  auto models = c.prepare("SELECT model_id, clip_rank FROM clip_models WHERE clip_id = ?1", doing);
   if (!models) return models.error();
   models->bind(1, refs.id);
   while (true) {
     auto next = models->step();
     if (!next) return next.error();
     if (!*next) break;
-    refs.models.insert(models->column_int64(0));
+    refs.models.emplace(models->column_int64(0), models->column_int64(1));
   }
   return std::optional<ClipRefs>(std::move(refs));
 }
@@ -286,7 +310,7 @@ Status delete_orphans(Connection& c, const ClipRefs& refs, bool collection) {
       " (SELECT 1 FROM clip_models WHERE model_id = ?1)",
       "deleting unused models");
   if (!drop_model) return drop_model.error();
-  for (std::int64_t id : refs.models) {
+  for (const auto& [id, rank] : refs.models) {
     model_skeleton->reset();
     model_skeleton->bind(1, id);
     auto row = model_skeleton->step();
@@ -317,12 +341,41 @@ Status delete_orphans(Connection& c, const ClipRefs& refs, bool collection) {
   return drop_collection->run();
 }
 
-Status delete_clip(Connection& c, std::int64_t clip_id, const std::string& doing) {
+// Moves the last-ranked clip of a shared row into the rank the removed clip leaves (no move when
+// the removed clip was the last).
+Status move_last_rank(Connection& c, const char* sql, std::int64_t row_id, std::int64_t rank,
+                      std::int64_t last, const std::string& doing) {
+  if (rank == last) return Status::success();
+  auto move = c.prepare(sql, doing);
+  if (!move) return move.error();
+  move->bind(1, rank).bind(2, row_id).bind(3, last);
+  return move->run();
+}
+
+Status delete_clip(Connection& c, const ClipRefs& refs, const std::string& doing) {
+  // Skeleton, then models by id: the order insert_clip locks them in.
+  auto skeleton_last = count_clips(c, "skeletons", refs.skeleton_id, -1, doing);
+  if (!skeleton_last) return skeleton_last.error();
+  std::map<std::int64_t, std::int64_t> model_last;
+  for (const auto& [id, rank] : refs.models) {
+    auto last = count_clips(c, "models", id, -1, doing);
+    if (!last) return last.error();
+    model_last[id] = *last;
+  }
   // clip_models and search_features go by cascade.
   auto drop = c.prepare("DELETE FROM clips WHERE id = ?1", doing);
   if (!drop) return drop.error();
-  drop->bind(1, clip_id);
-  return drop->run();
+  drop->bind(1, refs.id);
+  MOCARC_RETURN_IF_ERROR(drop->run());
+  MOCARC_RETURN_IF_ERROR(move_last_rank(
+      c, "UPDATE clips SET skeleton_rank = ?1 WHERE skeleton_id = ?2 AND skeleton_rank = ?3",
+      refs.skeleton_id, refs.skeleton_rank, *skeleton_last, doing));
+  for (const auto& [id, rank] : refs.models) {
+    MOCARC_RETURN_IF_ERROR(move_last_rank(
+        c, "UPDATE clip_models SET clip_rank = ?1 WHERE model_id = ?2 AND clip_rank = ?3", id, rank,
+        model_last[id], doing));
+  }
+  return Status::success();
 }
 
 }  // namespace
@@ -348,7 +401,7 @@ Result<std::int64_t> Archive::insert_clip(const NewClip& clip, bool replace) {
                                                   std::to_string((*replaced)->id) +
                                                   "); replace it to store it again");
     }
-    MOCARC_RETURN_IF_ERROR(delete_clip(c, (*replaced)->id, doing));
+    MOCARC_RETURN_IF_ERROR(delete_clip(c, **replaced, doing));
   }
   auto skeleton_id = store_skeleton(c, clip.skeleton, label, doing);
   if (!skeleton_id) return skeleton_id.error();
@@ -386,7 +439,7 @@ Status Archive::remove_clip(std::int64_t clip_id) {
   if (!refs) return refs.error();
   if (!refs->has_value())
     return make_error(ErrorCode::kNotFound, "no clip with id " + std::to_string(clip_id));
-  MOCARC_RETURN_IF_ERROR(delete_clip(c, clip_id, doing));
+  MOCARC_RETURN_IF_ERROR(delete_clip(c, **refs, doing));
   MOCARC_RETURN_IF_ERROR(delete_orphans(c, **refs, true));
   return tx->commit();
 }

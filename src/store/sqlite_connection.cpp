@@ -157,7 +157,8 @@ class SqliteConnection final : public Connection {
   std::string glob_parameter(const std::string& glob) const override { return glob; }
   std::string clip_metadata_expression() const override {
     // The row's record as SQLite stores it (record_bytes.h), the two blobs at their length.
-    return "mocarc_record_bytes(NULL, c.name, c.collection_id, c.skeleton_id, c.frames,"
+    return "mocarc_record_bytes(NULL, c.name, c.collection_id, c.skeleton_id, c.skeleton_rank,"
+           " c.frames,"
            " c.frame_time_s, c.channels, c.raw_f32_bytes, c.source_path, c.source_format,"
            " c.source_hash, c.source_bytes, c.units, c.units_detected, c.codec, c.codec_variant,"
            " c.error_target_kind, c.error_target, c.shell_distance, c.tolerance_cap, c.max_err,"

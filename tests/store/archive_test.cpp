@@ -822,6 +822,27 @@ class ArchiveFile : public ::testing::Test {
   std::int64_t id_ = 0;
 };
 
+TEST_F(ArchiveFile, VerifyFindsClipRanksThatNoLongerAddUp) {
+  {
+    RawDb raw(path_);
+    // A lost decrement, and two clips whose ranks skip one (their shares would not add up).
+    raw.exec("UPDATE skeletons SET clip_count = clip_count + 1");
+  }
+  auto counted = problems_at("skeleton 1");
+  ASSERT_EQ(counted.size(), 1u);
+  EXPECT_NE(counted[0].what.find("clip_count says 3, 2 clips use it"), std::string::npos)
+      << counted[0].what;
+  {
+    RawDb raw(path_);
+    raw.exec("UPDATE skeletons SET clip_count = clip_count - 1");
+    raw.exec("UPDATE clips SET skeleton_rank = 2 WHERE skeleton_rank = 1");
+  }
+  auto ranked = problems_at("skeleton 1");
+  ASSERT_EQ(ranked.size(), 1u);
+  EXPECT_NE(ranked[0].what.find("ranks run from 0 to 2, not 0 to 1"), std::string::npos)
+      << ranked[0].what;
+}
+
 // The clip's body holds its header, then its blocks by stream: block 3 (stream 'b') is last.
 TEST_F(ArchiveFile, VerifyFindsAFlippedByteInABlockPayload) {
   {
@@ -978,6 +999,47 @@ TEST_P(ArchiveClips, ModelRecordNamesEveryClipThatUsesIt) {
   auto missing = archive_->model_record(shared + 100);
   ASSERT_FALSE(missing.ok());
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
+}
+
+// Shares of a shared row come from ranks kept as clips come and go (a removed clip's rank goes
+// to the last-ranked one): after removals from the middle, a replace and new clips, every
+// clip's share is still exact, however it is read.
+TEST_P(ArchiveClips, SharesStayExactAsClipsComeAndGo) {
+  const Skeleton s = chain_skeleton(5);
+  std::vector<std::int64_t> ids;
+  for (const char* name : {"a", "b", "c", "d", "e", "f"}) {
+    ids.push_back(insert_or_die(*archive_, clip_with_models(name, s, {1, 2})));
+  }
+  ASSERT_TRUE(archive_->remove_clip(ids[1]).ok());
+  ASSERT_TRUE(archive_->remove_clip(ids[3]).ok());
+  insert_or_die(*archive_, clip_with_models("e", s, {2, 3}), true);
+  insert_or_die(*archive_, clip_with_models("g", s, {1}));
+
+  auto problems = archive_->verify_storage();
+  ASSERT_TRUE(problems.ok()) << problems.error().message;
+  for (const VerifyProblem& p : *problems) ADD_FAILURE() << p.where << ": " << p.what;
+  auto listed = archive_->list_clips(std::nullopt);
+  ASSERT_TRUE(listed.ok()) << listed.error().message;
+  ASSERT_EQ(listed->size(), 5u);
+  auto report = archive_->report();
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  std::int64_t stored = 0;
+  for (const ClipRecord& r : *listed) {
+    stored += r.stored_bytes;
+    auto one = archive_->resolve_clip(std::to_string(r.id));
+    ASSERT_TRUE(one.ok()) << one.error().message;
+    EXPECT_EQ(one->stored_bytes, r.stored_bytes) << r.name;
+  }
+  EXPECT_EQ(stored, report->stored_bytes);
+  ClipQuery page;
+  page.offset = 1;
+  page.limit = 2;
+  auto paged = archive_->query_clips(page);
+  ASSERT_TRUE(paged.ok()) << paged.error().message;
+  EXPECT_EQ(paged->total, 5);
+  ASSERT_EQ(paged->clips.size(), 2u);
+  EXPECT_EQ(paged->clips[0].name, (*listed)[1].name);
+  EXPECT_EQ(paged->clips[1].stored_bytes, (*listed)[2].stored_bytes);
 }
 
 TEST_P(ArchiveClips, SharedModelsAreStoredOnceAndRemovedWithTheirLastClip) {
