@@ -123,7 +123,20 @@ void MotionIndex::add(IndexedClip clip, const FeatureSequence& features) {
 
 bool MotionIndex::admits(const IndexedClip& c, const MatchFilter& filter) const {
   if (c.samples <= 0 || c.clip_id == filter.exclude_clip) return false;
+  if (!filter.only_collection.empty() && c.collection != filter.only_collection) return false;
   return filter.only_skeleton < 0 || c.skeleton_id == filter.only_skeleton;
+}
+
+QuerySequence MotionIndex::query_of(std::size_t clip, std::int32_t first_sample,
+                                    std::int32_t sample_count) const {
+  const IndexedClip& c = clips_[clip];
+  first_sample = std::clamp(first_sample, 0, c.samples);
+  sample_count = std::clamp(sample_count, 0, c.samples - first_sample);
+  QuerySequence q;
+  q.samples = sample_count;
+  const float* begin = sample(c, first_sample);
+  q.descriptors.assign(begin, begin + static_cast<std::ptrdiff_t>(sample_count) * kDescriptorDims);
+  return q;
 }
 
 double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m) {
@@ -133,8 +146,8 @@ double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t
   const std::int32_t band = dtw_band(n, m);
   for (std::int32_t i = 0; i < n; ++i) {
     const float* ai = a + i * kDescriptorDims;
-    const auto diagonal = static_cast<std::int32_t>(static_cast<std::int64_t>(i) * (m - 1) /
-                                                    std::max(1, n - 1));
+    const auto diagonal =
+        static_cast<std::int32_t>(static_cast<std::int64_t>(i) * (m - 1) / std::max(1, n - 1));
     const std::int32_t from = std::max(0, diagonal - band);
     const std::int32_t to = std::min(m, diagonal + band + 1);
     std::fill(current.begin(), current.end(), kInf);

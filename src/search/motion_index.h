@@ -46,6 +46,7 @@ QuerySequence make_query(const FeatureSequence& features, std::int32_t first_sam
 struct MatchFilter {
   std::int64_t exclude_clip = -1;   // the query's own clip, unless it is asked for
   std::int64_t only_skeleton = -1;  // --same-skeleton
+  std::string only_collection;      // --collection; empty: every collection
 };
 
 struct Match {
@@ -63,6 +64,12 @@ class MotionIndex {
     return static_cast<std::int64_t>(descriptors_.size()) / kDescriptorDims;
   }
 
+  // Samples [first, first + count) of an indexed clip as a query: what make_query gives from the
+  // features the clip was added with.
+  QuerySequence query_of(std::size_t clip, std::int32_t first_sample,
+                         std::int32_t sample_count) const;
+  bool admits(const IndexedClip& c, const MatchFilter& filter) const;
+
   // The `top` whole clips closest to `query`, best first.
   std::vector<Match> match_clips(const QuerySequence& query, std::size_t top,
                                  const MatchFilter& filter) const;
@@ -71,7 +78,6 @@ class MotionIndex {
                                   const MatchFilter& filter) const;
 
  private:
-  bool admits(const IndexedClip& c, const MatchFilter& filter) const;
   const float* sample(const IndexedClip& c, std::int32_t i) const {
     return descriptors_.data() + (c.first_sample + i) * kDescriptorDims;
   }

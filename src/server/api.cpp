@@ -249,7 +249,8 @@ class StringAppender : public std::streambuf {
 
 // GET /search?like=CLIP&from=A&to=B&top=K&collection=C: `mocarc search --like CLIP
 // [--frames A:B] [--top K] [--collection C] --json`, left-out clips included.
-ApiResponse search_route(ArchivePool& archives, const QueryParams& params) {
+ApiResponse search_route(ArchivePool& archives, service::SearchCorpusCache& corpus_cache,
+                         const QueryParams& params) {
   if (auto bad = check_params(params, {"like", "from", "to", "top", "collection"})) return *bad;
   service::SearchRequest request;
   request.like = param(params, "like");
@@ -266,7 +267,11 @@ ApiResponse search_route(ArchivePool& archives, const QueryParams& params) {
   if (!collection.empty()) request.collection = collection;
   auto archive = archives.acquire();
   if (!archive) return from_error(archive.error());
-  auto result = service::search_archive(**archive, request);
+  // A bad request is refused before the corpus is loaded for it.
+  if (Status valid = request.validate(); !valid.ok()) return from_error(valid.error());
+  auto corpus = corpus_cache.get(**archive);
+  if (!corpus) return from_error(corpus.error());
+  auto result = service::search_corpus(**corpus, **archive, request);
   if (!result) return from_error(result.error());
   return json_response(service::search_json(*result), Endpoint::kOther);
 }
@@ -341,7 +346,7 @@ ApiResponse Api::handle(const ApiRequest& request) {
     } else if (n == 1 && segments[0] == "report") {
       response = report(request.params);
     } else if (n == 1 && segments[0] == "search") {
-      response = search_route(archives_, request.params);
+      response = search_route(archives_, search_corpus_, request.params);
     } else if (n == 1 && segments[0] == "clips") {
       response = clips(request.params);
     } else if (n >= 3 && segments[0] == "clips" && segments[n - 1] == "frames") {

@@ -5,7 +5,8 @@
 //   GET /clips?collection=&name=&skeleton=&min_frames=&max_frames=&limit=&offset=
 //   GET /clips/{clip}                 a clip's metadata and achieved error
 //   GET /clips/{clip}/frames?from=A&to=B&format=bvh|json|csv|npy&values=channels|positions
-//   PUT /collections/{collection}/clips/{name}?tolerance=&target_distortion=&shell_distance=&units=&replace=
+//   PUT
+//   /collections/{collection}/clips/{name}?tolerance=&target_distortion=&shell_distance=&units=&replace=
 //                                     an upload (server/clip_writer.h)
 //   DELETE /clips/{clip}              as `mocarc rm`
 //   GET /report?top=N&clip=           the storage report, as `mocarc report --json`
@@ -32,6 +33,7 @@
 #include "server/clip_cache.h"
 #include "server/metrics.h"
 #include "server/web_assets.h"
+#include "service/search_corpus_cache.h"
 
 namespace mocarc::server {
 
@@ -99,6 +101,7 @@ class Api {
                               std::int64_t count);
 
   ArchivePool& archives_;
+  service::SearchCorpusCache search_corpus_;  // between /search requests
   ClipCache& heads_;
   TileCache& tiles_;
   ServerMetrics& metrics_;

@@ -1,5 +1,6 @@
 #include "service/search.h"
 
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 
@@ -23,14 +24,14 @@ struct QuerySpan {
   std::int32_t count = 0;
 };
 
-QuerySpan span_of(const search::FeatureSequence& features, std::int64_t frames, double frame_time_s,
+QuerySpan span_of(std::int32_t samples, std::int64_t frames, double frame_time_s,
                   const std::optional<FrameRange>& range) {
-  if (!range) return {0, features.samples};
+  if (!range) return {0, samples};
   std::int32_t first = search::sample_at_frame(range->first, frame_time_s);
   std::int32_t end = search::sample_at_frame(range->first + range->count, frame_time_s);
-  if (range->first + range->count >= frames) end = features.samples;
-  first = std::min(first, features.samples - 1);
-  end = std::clamp(end, first + 1, features.samples);  // at least one sample
+  if (range->first + range->count >= frames) end = samples;
+  first = std::min(first, samples - 1);
+  end = std::clamp(end, first + 1, samples);  // at least one sample
   return {first, end - first};
 }
 
@@ -143,14 +144,55 @@ Status SearchRequest::validate() const {
   return Status::success();
 }
 
-Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest& request) {
+Result<std::shared_ptr<const SearchCorpus>> load_search_corpus(store::Archive& archive) {
+  auto corpus = std::make_shared<SearchCorpus>();
+  auto version = archive.clip_set_version();
+  if (!version) return version.error();
+  corpus->version = *version;
+  auto rows = archive.load_search_features(std::nullopt);
+  if (!rows) return rows.error();
+  for (store::StoredSearchFeatures& row : *rows) {
+    std::string reason;
+    if (!row.present) {
+      reason = "no search features (run mocarc reindex)";
+    } else if (!row.problem.empty()) {
+      reason = row.problem;
+    }
+    if (!reason.empty()) {
+      corpus->excluded.push_back(
+          {{row.clip_id, std::move(row.collection), std::move(row.name), std::move(reason)},
+           row.present});
+      continue;
+    }
+    auto features = search::decode_features(
+        row.features, "clip " + std::to_string(row.clip_id) + " search features");
+    if (!features) return features.error();
+    corpus->by_clip_id[row.clip_id] = corpus->index.clips().size();
+    search::IndexedClip clip;
+    clip.clip_id = row.clip_id;
+    clip.skeleton_id = row.skeleton_id;
+    clip.collection = std::move(row.collection);
+    clip.name = std::move(row.name);
+    clip.frame_time_s = row.frame_time_s;
+    clip.frames = row.frames;
+    corpus->index.add(std::move(clip), *features);
+  }
+  return std::shared_ptr<const SearchCorpus>(std::move(corpus));
+}
+
+Result<SearchResult> search_corpus(const SearchCorpus& corpus, store::Archive& archive,
+                                   const SearchRequest& request) {
   const auto start = std::chrono::steady_clock::now();
   MOCARC_RETURN_IF_ERROR(request.validate());
+  const search::MotionIndex& index = corpus.index;
   SearchResult result;
-  search::FeatureSequence query_features;
+  std::optional<search::FeatureSequence> file_features;  // a query from outside the archive
+  std::optional<std::size_t> query_clip;                 // or one of the index's clips
+  std::int32_t query_samples = 0;
   std::int64_t query_frames = 0;
   double query_frame_time_s = 0.0;
   search::MatchFilter filter;
+  if (request.collection) filter.only_collection = *request.collection;
   if (!request.like.empty()) {
     auto record = archive.resolve_clip(request.like);
     if (!record) return record.error();
@@ -160,6 +202,19 @@ Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest
     query_frame_time_s = record->frame_time_s;
     if (!request.include_self) filter.exclude_clip = record->id;
     if (request.same_skeleton) filter.only_skeleton = record->skeleton_id;
+    auto found = corpus.by_clip_id.find(record->id);
+    if (found == corpus.by_clip_id.end()) {
+      for (const SearchCorpus::Excluded& e : corpus.excluded) {
+        if (e.clip.clip_id != record->id) continue;
+        return make_error(e.has_row ? ErrorCode::kUsage : ErrorCode::kNotFound,
+                          result.query + ": " + e.clip.reason);
+      }
+      // Archived after the corpus was read: the next search reads it anew.
+      return make_error(ErrorCode::kNotFound,
+                        result.query + ": not in the search index yet; search again");
+    }
+    query_clip = found->second;
+    query_samples = index.clips()[found->second].samples;
   } else {
     auto file = io::read_bvh_file(request.like_file);
     if (!file) return file.error();
@@ -171,7 +226,8 @@ Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest
     if (!features) {
       return make_error(ErrorCode::kUsage, request.like_file + ": " + features.error().message);
     }
-    query_features = std::move(*features);
+    query_samples = features->samples;
+    file_features = std::move(*features);
     result.query = request.like_file;
     query_frames = static_cast<std::int64_t>(file->clip.frame_count);
     query_frame_time_s = file->clip.frame_time_s;
@@ -188,57 +244,25 @@ Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest
     }
     range = *parsed;
   }
-
-  // Every clip's features (the query clip's are among them, whatever the collection).
-  auto rows = archive.load_search_features(std::nullopt);
-  if (!rows) return rows.error();
-  search::MotionIndex index;
-  for (store::StoredSearchFeatures& row : *rows) {
-    const bool is_query = result.query_clip_id && row.clip_id == *result.query_clip_id;
-    const bool wanted = !request.collection || row.collection == *request.collection;
-    if (!is_query && !wanted) continue;
-    auto reason = [&]() -> std::string {
-      if (!row.present) return "no search features (run mocarc reindex)";
-      if (!row.problem.empty()) return row.problem;
-      return {};
-    }();
-    std::optional<search::FeatureSequence> features;
-    if (reason.empty()) {
-      auto decoded = search::decode_features(
-          row.features, "clip " + std::to_string(row.clip_id) + " search features");
-      if (!decoded) return decoded.error();
-      features = std::move(*decoded);
-    }
-    if (is_query) {
-      if (!features) {
-        return make_error(row.present ? ErrorCode::kUsage : ErrorCode::kNotFound,
-                          result.query + ": " + reason);
-      }
-      query_features = *features;
-    }
-    if (!wanted) continue;
-    if (!features) {
-      result.left_out.push_back({row.clip_id, row.collection, row.name, reason});
-      continue;
-    }
-    search::IndexedClip clip;
-    clip.clip_id = row.clip_id;
-    clip.skeleton_id = row.skeleton_id;
-    clip.collection = std::move(row.collection);
-    clip.name = std::move(row.name);
-    clip.frame_time_s = row.frame_time_s;
-    clip.frames = row.frames;
-    index.add(std::move(clip), *features);
+  auto in_collection = [&](const std::string& collection) {
+    return !request.collection || collection == *request.collection;
+  };
+  for (const SearchCorpus::Excluded& e : corpus.excluded) {
+    if (in_collection(e.clip.collection)) result.left_out.push_back(e.clip);
   }
-  if (request.collection && index.clips().empty() && result.left_out.empty()) {
+  if (request.collection && result.left_out.empty() &&
+      std::none_of(index.clips().begin(), index.clips().end(),
+                   [&](const search::IndexedClip& c) { return in_collection(c.collection); })) {
     return make_error(ErrorCode::kNotFound, "no clips in collection '" + *request.collection + "'");
   }
 
-  const QuerySpan span = span_of(query_features, query_frames, query_frame_time_s, range);
+  const QuerySpan span = span_of(query_samples, query_frames, query_frame_time_s, range);
   result.whole_clip = !range;
   result.first_frame = range ? range->first : 0;
   result.end_frame = range ? range->first + range->count : query_frames;
-  const search::QuerySequence query = search::make_query(query_features, span.first, span.count);
+  const search::QuerySequence query =
+      query_clip ? index.query_of(*query_clip, span.first, span.count)
+                 : search::make_query(*file_features, span.first, span.count);
   const auto top = static_cast<std::size_t>(request.top);
   const std::vector<search::Match> matches =
       range ? index.match_ranges(query, top, filter) : index.match_clips(query, top, filter);
@@ -256,12 +280,24 @@ Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest
     result.hits.push_back(std::move(hit));
   }
   for (const search::IndexedClip& c : index.clips()) {
-    if (c.clip_id == filter.exclude_clip) continue;
-    if (filter.only_skeleton >= 0 && c.skeleton_id != filter.only_skeleton) continue;
+    if (!index.admits(c, filter)) continue;
     ++result.clips_searched;
     result.samples_searched += c.samples;
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest& request) {
+  const auto start = std::chrono::steady_clock::now();
+  MOCARC_RETURN_IF_ERROR(request.validate());
+  auto corpus = load_search_corpus(archive);
+  if (!corpus) return corpus.error();
+  auto result = search_corpus(**corpus, archive, request);
+  if (result) {
+    result->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
   return result;
 }
 

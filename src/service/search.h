@@ -3,13 +3,16 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "motion/clip.h"
 #include "search/body_roles.h"
+#include "search/motion_index.h"
 #include "store/archive.h"
 
 namespace mocarc::service {
@@ -83,8 +86,27 @@ struct SearchResult {
   double seconds = 0.0;  // loading the features included
 };
 
+// Every clip's stored features, decoded and indexed: what a search looks through, whatever its
+// collection filter. Loading it is most of a search's time on a large archive, so a server
+// keeps one between requests (service/search_corpus_cache.h).
+struct SearchCorpus {
+  store::ClipSetVersion version;  // of the archive, read before the features
+  search::MotionIndex index;      // every clip with features
+  std::unordered_map<std::int64_t, std::size_t> by_clip_id;  // into index.clips()
+  struct Excluded {
+    LeftOutClip clip;
+    bool has_row = false;  // false: no features row at all (archived before search)
+  };
+  std::vector<Excluded> excluded;  // every clip without features, with why
+};
+Result<std::shared_ptr<const SearchCorpus>> load_search_corpus(store::Archive& archive);
+
 // Errors: kUsage for a bad request (K = 0, a range past the end, a query clip whose skeleton
 // has no body roles), kNotFound for an unknown clip or one without features (not reindexed).
+// `archive` resolves the query clip; `corpus` should be of the same archive.
+Result<SearchResult> search_corpus(const SearchCorpus& corpus, store::Archive& archive,
+                                   const SearchRequest& request);
+// Loads the corpus, then searches it: for one search.
 Result<SearchResult> search_archive(store::Archive& archive, const SearchRequest& request);
 
 // {"query": {...}, "matches": [{rank, id, collection, name, from, to, distance}], "left_out":

@@ -104,6 +104,8 @@ class Archive {
   Status put_search_features(std::int64_t clip_id, const NewSearchFeatures& features);
   Result<std::vector<StoredSearchFeatures>> load_search_features(
       const std::optional<std::string>& collection);
+  // Which clips the archive holds, cheaply (ClipSetVersion): what caches of derived data key on.
+  Result<ClipSetVersion> clip_set_version();
 
   // PRAGMA integrity_check and foreign_key_check, every blob's framing and stored checksum.
   // Decoding is the service's part: it iterates clips with load_clip.

@@ -209,4 +209,13 @@ Result<ModelRecord> Archive::model_record(std::int64_t model_id) {
   return model;
 }
 
+Result<ClipSetVersion> Archive::clip_set_version() {
+  // Every index holds the ids: the smallest one (clips_by_skeleton) serves the scan.
+  auto q = c_->prepare("SELECT COUNT(*), COALESCE(MAX(id), 0), COALESCE(SUM(id), 0) FROM clips",
+                       "reading which clips the archive holds");
+  if (!q) return q.error();
+  MOCARC_RETURN_IF_ERROR(q->step_row());
+  return ClipSetVersion{q->column_int64(0), q->column_int64(1), q->column_int64(2)};
+}
+
 }  // namespace mocarc::store

@@ -362,4 +362,13 @@ struct VerifyProblem {
   std::string what;
 };
 
+// Which clips an archive holds, in three numbers. Clip ids are never given twice and a clip's
+// rows never change once written, so an insert, a removal or a replacement changes them.
+struct ClipSetVersion {
+  std::int64_t clips = 0;
+  std::int64_t max_id = 0;
+  std::int64_t id_sum = 0;
+  bool operator==(const ClipSetVersion&) const = default;
+};
+
 }  // namespace mocarc::store

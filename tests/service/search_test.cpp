@@ -7,6 +7,7 @@
 #include "io/bvh_writer.h"
 #include "search/pose_features.h"
 #include "service/ingest.h"
+#include "service/search_corpus_cache.h"
 #include "service/verify.h"
 #include "support/synthetic_motion.h"
 #include "support/test_support.h"
@@ -159,6 +160,64 @@ TEST_F(SearchArchive, AFileOutsideTheArchiveIsAQueryToo) {
   EXPECT_EQ(result->hits[0].name.rfind("wave", 0), 0u);
   EXPECT_LT(rank_of(*result, "wave"), rank_of(*result, "wave_mirrored"));
   EXPECT_LT(rank_of(*result, "wave_moved"), rank_of(*result, "wave_mirrored"));
+}
+
+// A server's corpus is loaded once and again only when the archive's clips change: an insert or
+// a removal is seen by the next search, and an unchanged archive costs no load.
+TEST(SearchCorpusCache, LoadsAgainOnlyWhenTheClipsChange) {
+  test::TempDir dir;
+  const auto s = test::synthetic_humanoid();
+  const motion::Clip walk = test::synthetic_walk(s, 3);
+  test::write_text(dir / "walk.bvh", io::write_bvh(s, walk));
+  test::write_text(dir / "walk_moved.bvh", io::write_bvh(s, test::moved(walk, 40, {90, 0, 20})));
+  test::write_text(dir / "wave.bvh", io::write_bvh(s, test::synthetic_wave(s, 3)));
+  auto archive = store::Archive::open((dir / "a.db").string());
+  ASSERT_TRUE(archive);
+  IngestOptions options;
+  options.codec = "reference";
+  options.jobs = 1;
+  ASSERT_EQ(ingest(**archive, {(dir / "walk.bvh").string(), (dir / "walk_moved.bvh").string()},
+                   options)
+                .archived,
+            2);
+
+  SearchCorpusCache cache;
+  auto first = cache.get(**archive);
+  ASSERT_TRUE(first) << first.error().message;
+  auto again = cache.get(**archive);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(first->get(), again->get());
+  EXPECT_EQ(cache.loads(), 1);
+  SearchRequest request;
+  request.like = "walk";
+  auto found = search_corpus(**again, **archive, request);
+  ASSERT_TRUE(found) << found.error().message;
+  ASSERT_EQ(found->hits.size(), 1u);
+  EXPECT_EQ(found->hits[0].name, "walk_moved");
+
+  // Another connection adds a clip: the next get sees it.
+  auto writer = store::Archive::open((dir / "a.db").string());
+  ASSERT_TRUE(writer);
+  ASSERT_EQ(ingest(**writer, {(dir / "wave.bvh").string()}, options).archived, 1);
+  auto grown = cache.get(**archive);
+  ASSERT_TRUE(grown);
+  EXPECT_EQ(cache.loads(), 2);
+  EXPECT_EQ((*grown)->index.clips().size(), 3u);
+  found = search_corpus(**grown, **archive, request);
+  ASSERT_TRUE(found);
+  EXPECT_EQ(found->hits.size(), 2u);
+
+  ASSERT_TRUE((*writer)->remove_clip((*grown)->index.clips()[1].clip_id));
+  auto shrunk = cache.get(**archive);
+  ASSERT_TRUE(shrunk);
+  EXPECT_EQ(cache.loads(), 3);
+  EXPECT_EQ((*shrunk)->index.clips().size(), 2u);
+
+  // Past its age the corpus is loaded again even when the clips are the same (a reindex).
+  SearchCorpusCache ageless(0.0);
+  ASSERT_TRUE(ageless.get(**archive));
+  ASSERT_TRUE(ageless.get(**archive));
+  EXPECT_EQ(ageless.loads(), 2);
 }
 
 TEST(SearchFeatures, RemovingAClipRemovesItsFeatures) {
