@@ -15,6 +15,8 @@ enum class ErrorCode {
   kConflict,         // a changed file under a name already archived
   kCorrupt,          // stored bytes fail their checksum, version or structure checks
   kIo,               // the operating system or SQLite refused
+  kConnectionLost,   // the database server went away (a restart): the same work may succeed
+                     // once connected again (store::Archive::reconnect)
   kToleranceMissed,  // an encoder could not meet the error target
 };
 

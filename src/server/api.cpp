@@ -44,6 +44,7 @@ int status_of(ErrorCode code) {
     case ErrorCode::kConflict:
       return 409;
     case ErrorCode::kIo:
+    case ErrorCode::kConnectionLost:  // the next request connects again
       return 503;
     case ErrorCode::kCorrupt:
     case ErrorCode::kToleranceMissed:

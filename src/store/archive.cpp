@@ -291,6 +291,7 @@ Result<std::unique_ptr<Archive>> Archive::reopen() const {
 }
 const std::string& Archive::name() const { return c_->name(); }
 bool Archive::is_postgres() const { return c_->backend() == Backend::kPostgres; }
+Status Archive::reconnect(std::chrono::milliseconds wait) { return c_->reconnect(wait); }
 
 Result<std::optional<ClipRecord>> Archive::find_clip(const std::string& collection,
                                                      const std::string& name) {

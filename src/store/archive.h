@@ -5,6 +5,7 @@
 // Layout and schema: docs/format.md.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -42,6 +43,11 @@ class Archive {
   // The archive as messages name it (a URI's password left out).
   const std::string& name() const;
   bool is_postgres() const;
+  // After a kConnectionLost error (the PostgreSQL server restarted or went away): connects
+  // again, trying for up to `wait` while the server comes back; a kConnectionLost error if it
+  // does not. What was in flight was rolled back (or, if the connection went during a commit,
+  // may have been committed): the caller runs it again. A no-op on SQLite.
+  Status reconnect(std::chrono::milliseconds wait);
 
   // The clip of that name in that collection, if any.
   Result<std::optional<ClipRecord>> find_clip(const std::string& collection,

@@ -2,6 +2,7 @@
 
 #include <libpq-fe.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <chrono>
@@ -19,9 +20,11 @@ namespace {
 constexpr std::int64_t kSchemaLockKey = 0x6d6f63617263;
 // Type OIDs of the parameters we send (pg_type.dat).
 constexpr Oid kInt8 = 20, kText = 25, kFloat8 = 701, kBytea = 17;
-// Reconnecting after the server went away, before a statement outside a transaction.
-constexpr int kReconnectAttempts = 20;
+// Between two attempts of reconnect() while the server restarts.
 constexpr auto kReconnectPause = std::chrono::milliseconds(500);
+// A server that does not answer (a host that is down) is given up on after this many seconds,
+// so that reconnect() keeps to its wait; a connect_timeout in the URI wins.
+constexpr const char* kConnectTimeoutS = "10";
 
 // ?1, ?2 ... (the store's placeholders) as $1, $2 ..., outside quoted text and identifiers.
 std::string to_dollar_params(std::string_view sql) {
@@ -43,14 +46,22 @@ std::string to_dollar_params(std::string_view sql) {
   return out;
 }
 
-// A libpq message on one line, without its "ERROR:  " prefix or trailing newline.
+// A libpq message on one line: each line break, with the tabs that indent the next line, as one
+// space; without its "ERROR:  " or "FATAL:  " prefix.
 std::string one_line(const char* message) {
-  std::string s = message ? message : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  for (char& ch : s) {
-    if (ch == '\n') ch = ' ';
+  std::string s;
+  for (const char* p = message ? message : ""; *p != 0; ++p) {
+    if (*p != '\n') {
+      s += *p;
+      continue;
+    }
+    while (p[1] == '\t') ++p;
+    if (p[1] != 0) s += ' ';
   }
-  if (s.rfind("ERROR:  ", 0) == 0) s = s.substr(8);
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  for (const char* prefix : {"ERROR:  ", "FATAL:  "}) {
+    if (s.rfind(prefix, 0) == 0) s = s.substr(std::strlen(prefix));
+  }
   return s;
 }
 
@@ -140,25 +151,44 @@ class PostgresConnection final : public Connection {
   Backend backend() const override { return Backend::kPostgres; }
   const std::string& name() const override { return name_; }
   PGconn* conn() const { return conn_; }
-  bool in_transaction() const { return PQtransactionStatus(conn_) != PQTRANS_IDLE; }
-
-  // After the server went away (a restart), a statement outside a transaction reconnects; one
-  // inside fails, and the caller's transaction is retried or reported.
-  void reconnect_if_lost() {
-    if (PQstatus(conn_) == CONNECTION_OK) return;
-    for (int attempt = 0; attempt < kReconnectAttempts; ++attempt) {
-      PQreset(conn_);
-      if (PQstatus(conn_) == CONNECTION_OK) {
-        silence_notices();
-        return;
-      }
-      std::this_thread::sleep_for(kReconnectPause);
-    }
+  // After the server went away (a restart), a statement outside a transaction tries once to
+  // connect again; one inside fails, since the server rolled its transaction back, and the
+  // caller's transaction is retried (after reconnect()) or reported. False when still not
+  // connected: then PQerrorMessage says why (better than "no connection to the server").
+  bool reconnect_if_lost() {
+    if (in_transaction_ || PQstatus(conn_) == CONNECTION_OK) return true;
+    PQreset(conn_);
+    return PQstatus(conn_) == CONNECTION_OK && configure();
   }
-  void silence_notices() {
+  Status reconnect(std::chrono::milliseconds wait) override {
+    in_transaction_ = false;
+    const auto deadline = std::chrono::steady_clock::now() + wait;
+    while (true) {
+      PQreset(conn_);
+      if (PQstatus(conn_) == CONNECTION_OK && configure()) return Status::success();
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::steady_clock::duration::zero()) break;
+      std::this_thread::sleep_for(
+          std::min<std::chrono::steady_clock::duration>(left, kReconnectPause));
+    }
+    return make_error(
+        ErrorCode::kConnectionLost,
+        name_ + ": postgres: the server did not come back within " +
+            std::to_string(std::chrono::duration_cast<std::chrono::seconds>(wait).count()) +
+            " s: " + one_line(PQerrorMessage(conn_)));
+  }
+  // What every connection gets, again after PQreset (a new session: the old one's settings are
+  // gone). PQexec, not exec: exec may reconnect, which configures.
+  Status configure() {
     // NOTICEs (such as "relation already exists, skipping") would go to stderr.
     PQsetNoticeProcessor(
         conn_, [](void*, const char*) {}, nullptr);
+    PGresult* result = PQexec(conn_, "SET client_min_messages = warning");
+    Status st = PQresultStatus(result) == PGRES_COMMAND_OK
+                    ? Status::success()
+                    : Status(error("setting connection options", result));
+    PQclear(result);
+    return st;
   }
 
   Error error(std::string_view doing, const PGresult* result) const {
@@ -167,9 +197,16 @@ class PostgresConnection final : public Connection {
         one_line(result && *PQresultErrorMessage(result) ? PQresultErrorMessage(result)
                                                          : PQerrorMessage(conn_));
     ErrorCode code = ErrorCode::kIo;
+    std::string what;
     if (state && std::strncmp(state, "XX001", 5) == 0) code = ErrorCode::kCorrupt;
-    return make_error(code,
-                      name_ + ": postgres: " + message + " (while " + std::string(doing) + ")");
+    // A failed statement on a connection libpq now finds broken: the server went away (a
+    // restart), not a statement the server refused (a constraint), which leaves it CONNECTION_OK.
+    if (PQstatus(conn_) == CONNECTION_BAD) {
+      code = ErrorCode::kConnectionLost;
+      what = "the connection to the server was lost: ";
+    }
+    return make_error(
+        code, name_ + ": postgres: " + what + message + " (while " + std::string(doing) + ")");
   }
 
   Result<Statement> prepare(std::string_view sql, std::string doing) override {
@@ -177,7 +214,7 @@ class PostgresConnection final : public Connection {
         std::make_unique<PostgresStatement>(*this, to_dollar_params(sql), std::move(doing)));
   }
   Status exec(std::string_view sql, std::string_view doing) override {
-    if (!in_transaction()) reconnect_if_lost();
+    if (!reconnect_if_lost()) return error(doing, nullptr);
     const std::string text(sql);
     PGresult* result = PQexec(conn_, text.c_str());
     const ExecStatusType status = PQresultStatus(result);
@@ -189,12 +226,17 @@ class PostgresConnection final : public Connection {
     PQclear(result);
     return Status::success();
   }
-  Status begin_write(std::string_view doing) override { return exec("BEGIN", doing); }
+  Status begin_write(std::string_view doing) override { return begin("BEGIN", doing); }
   Status begin_read(std::string_view doing) override {
-    return exec("BEGIN ISOLATION LEVEL REPEATABLE READ, READ ONLY", doing);
+    return begin("BEGIN ISOLATION LEVEL REPEATABLE READ, READ ONLY", doing);
   }
-  Status commit(std::string_view doing) override { return exec("COMMIT", doing); }
+  Status commit(std::string_view doing) override {
+    MOCARC_RETURN_IF_ERROR(exec("COMMIT", doing));
+    in_transaction_ = false;
+    return Status::success();
+  }
   void rollback() noexcept override {
+    in_transaction_ = false;
     if (PQstatus(conn_) != CONNECTION_OK) return;
     PQclear(PQexec(conn_, "ROLLBACK"));
   }
@@ -255,6 +297,11 @@ class PostgresConnection final : public Connection {
     return Bytes(span.begin(), span.end());
   }
   Result<BackendUsage> usage() override;
+  Status begin(const char* sql, std::string_view doing) {
+    MOCARC_RETURN_IF_ERROR(exec(sql, doing));
+    in_transaction_ = true;
+    return Status::success();
+  }
   Status check_integrity(std::vector<VerifyProblem>&) override {
     // PostgreSQL checks its pages (checksums where initdb enabled them) and enforces the
     // foreign keys itself; verify checks every stored blob.
@@ -264,11 +311,14 @@ class PostgresConnection final : public Connection {
  private:
   PGconn* conn_;
   std::string name_;
+  // Ours, not PQtransactionStatus: on a lost connection that is PQTRANS_UNKNOWN, whether or not
+  // a transaction was open.
+  bool in_transaction_ = false;
 };
 
 Result<bool> PostgresStatement::step() {
   if (result_ == nullptr) {
-    if (!c_.in_transaction()) c_.reconnect_if_lost();
+    if (!c_.reconnect_if_lost()) return c_.error(doing_, nullptr);
     std::vector<const char*> values;
     std::vector<int> lengths, formats;
     std::vector<Oid> types;
@@ -413,15 +463,17 @@ std::string redact_uri(const std::string& uri) {
 
 Result<std::unique_ptr<Connection>> open_postgres(const std::string& uri) {
   const std::string name = redact_uri(uri);
-  PGconn* conn = PQconnectdb(uri.c_str());
+  // Parameters are taken in order, the last value of one kept: the URI's own connect_timeout,
+  // expanded from dbname, wins over ours.
+  const char* keywords[] = {"connect_timeout", "dbname", nullptr};
+  const char* values[] = {kConnectTimeoutS, uri.c_str(), nullptr};
+  PGconn* conn = PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
   auto c = std::make_unique<PostgresConnection>(conn, name);
   if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
     return make_error(ErrorCode::kIo, name + ": postgres: cannot connect: " +
                                           one_line(conn ? PQerrorMessage(conn) : "out of memory"));
   }
-  c->silence_notices();
-  MOCARC_RETURN_IF_ERROR(
-      c->exec("SET client_min_messages = warning", "setting connection options"));
+  MOCARC_RETURN_IF_ERROR(c->configure());
   return std::unique_ptr<Connection>(std::move(c));
 }
 

@@ -7,6 +7,7 @@
 // "archive.db: sqlite: database is locked (while inserting clip cmu/07_01)".
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -97,6 +98,11 @@ class Connection {
   // Ends a transaction; rollback ignores failures (the server rolls back on its own).
   virtual Status commit(std::string_view doing) = 0;
   virtual void rollback() noexcept = 0;
+  // After a kConnectionLost error: connects again, trying until `wait` has passed (the server
+  // may be restarting). A statement outside a transaction tries once by itself; one inside a
+  // transaction fails instead, since the server rolled the transaction back. SQLite has no
+  // server to lose.
+  virtual Status reconnect(std::chrono::milliseconds wait) = 0;
 
   // Schema (schema.cpp): inside the migrating transaction, keeps other processes from
   // migrating at the same time (SQLite's write lock does it already; PostgreSQL takes an

@@ -138,6 +138,7 @@ class SqliteConnection final : public Connection {
     // After a failed statement SQLite may already have rolled back: the error is ignored.
     sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
   }
+  Status reconnect(std::chrono::milliseconds) override { return Status::success(); }
   Status lock_schema(std::string_view) override { return Status::success(); }
   Result<bool> table_exists(std::string_view table) override {
     auto q = prepare("SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
