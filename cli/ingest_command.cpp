@@ -109,6 +109,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
   if (progress) io.err << '\n';
   for (const auto& f : s.files) {
     if (!f.warning.empty()) io.err << "mocarc: warning: " << f.warning << '\n';
+    for (const std::string& note : f.notes) io.err << "mocarc: " << note << '\n';
     if (f.outcome == service::IngestOutcome::kFailed) io.err << "mocarc: " << f.reason << '\n';
   }
   int replaced = 0;
@@ -132,6 +133,7 @@ int run_ingest(const IngestArgs& args, Io& io) {
                           {"stored_bytes", f.stored_bytes}};
       if (f.outcome == service::IngestOutcome::kFailed) j["reason"] = f.reason;
       if (!f.warning.empty()) j["warning"] = f.warning;
+      if (!f.notes.empty()) j["notes"] = f.notes;
       if (f.outcome == service::IngestOutcome::kArchived ||
           f.outcome == service::IngestOutcome::kReplaced) {
         j["max_err"] = f.max_err;

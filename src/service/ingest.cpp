@@ -65,6 +65,61 @@ struct Prepared {
   bool claimed = false;  // this worker holds the clip's claim
 };
 
+// A claim or a clip's transaction that failed because the connection to the database server
+// was lost (a restart of a PostgreSQL server) is run again once connected, at most kAttempts
+// times in all; each reconnect waits for up to kReconnectWait while the server comes back.
+constexpr int kAttempts = 3;
+constexpr auto kReconnectWait = std::chrono::seconds(30);
+
+// The retries of one ingest, shared by the writer and the workers' claims.
+class Retries {
+ public:
+  // Runs `attempt(n)` (n from 1) until it succeeds, fails for another reason than a lost
+  // connection (a constraint, a conflict: never retried), or has run kAttempts times;
+  // reconnects `archive` before each retry and notes why in `notes`, as for `path`.
+  template <typename T, typename Attempt>
+  Result<T> run(store::Archive& archive, const std::string& path, std::vector<std::string>& notes,
+                const Attempt& attempt) {
+    for (int n = 1;; ++n) {
+      Result<T> result = attempt(n);
+      if (result) {
+        server_gone_ = false;
+        return result;
+      }
+      if (result.error().code != ErrorCode::kConnectionLost || n == kAttempts || server_gone_)
+        return result;
+      if (Status st = archive.reconnect(kReconnectWait); !st) {
+        // Not waited for again until something succeeds: with the server gone for good, the
+        // remaining clips fail at once rather than after kReconnectWait each.
+        server_gone_ = true;
+        return make_error(ErrorCode::kConnectionLost,
+                          result.error().message + "; " + st.error().message);
+      }
+      notes.push_back(path + ": " + result.error().message + "; reconnected, retrying (attempt " +
+                      std::to_string(n + 1) + " of " + std::to_string(kAttempts) + ")");
+    }
+  }
+
+ private:
+  std::atomic<bool> server_gone_{false};
+};
+
+// Stores a prepared clip, retried after a lost connection (Retries).
+Result<std::int64_t> insert_retried(store::Archive& archive, const store::NewClip& clip,
+                                    bool replace, Retries& retries, IngestFileResult& result) {
+  return retries.run<std::int64_t>(
+      archive, result.path, result.notes, [&](int attempt) -> Result<std::int64_t> {
+        if (attempt > 1) {
+          // A connection lost during COMMIT leaves unknown whether the server committed: if it
+          // did, the clip is there, whole, from this source. Not inserted twice.
+          auto found = archive.find_clip(clip.record.collection, clip.record.name);
+          if (!found) return found.error();
+          if (*found && (*found)->source_hash == clip.record.source_hash) return (*found)->id;
+        }
+        return archive.insert_clip(clip, replace);
+      });
+}
+
 // Who this process is among the workers sharing an archive: host, process and a random part.
 std::string worker_id() {
   char host[256] = {0};
@@ -265,11 +320,15 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
   if (auto another = archive.reopen()) claims = std::move(*another);
   std::mutex claims_mutex;
   const std::string me = worker_id();
+  Retries retries;
   // Claims a new clip (or one to replace) for this worker; false when another worker has it.
   auto claim = [&](std::size_t i, Prepared& p) {
     if (!claims || (existing[i] && !options.replace)) return true;
     std::lock_guard lock(claims_mutex);
-    auto ours = claims->claim_source(options.collection, items[i].name, me, options.claim_lease_s);
+    // Retrying is safe: a claim this worker holds already is its own again.
+    auto ours = retries.run<bool>(*claims, items[i].path, p.result.notes, [&](int) {
+      return claims->claim_source(options.collection, items[i].name, me, options.claim_lease_s);
+    });
     if (!ours || !*ours) {
       p.result.name = items[i].name;
       p.result.path = items[i].path;
@@ -299,8 +358,10 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
       try {
         if (claim(i, p)) {
           const bool claimed = p.claimed;
+          std::vector<std::string> notes = std::move(p.result.notes);
           p = prepare(items[i], existing[i], options, *codec, library);
           p.claimed = claimed;
+          p.result.notes = std::move(notes);
         }
       } catch (const std::exception& e) {  // e.g. bad_alloc on a clip too large for this machine
         p.result.name = items[i].name;
@@ -333,7 +394,7 @@ IngestSummary ingest(store::Archive& archive, const std::vector<std::string>& pa
     consumed.notify_all();
     bool inserted = false;
     if (p.clip) {
-      auto id = archive.insert_clip(*p.clip, options.replace);
+      auto id = insert_retried(archive, *p.clip, options.replace, retries, p.result);
       inserted = id.ok();
       if (!id) {
         p.result.outcome = IngestOutcome::kFailed;

@@ -51,6 +51,9 @@ struct IngestFileResult {
   std::string units;            // the clip's units: declared, detected, or "" (source units)
   bool units_detected = false;  // found from the skeleton's size (service/unit_detection.h)
   std::string warning;          // e.g. a skeleton of no human size when units were detected
+  // Each connection to the database server lost on the way (a restart) and the retry after it,
+  // as "PATH: what failed; reconnected, retrying (attempt 2 of 3)".
+  std::vector<std::string> notes;
 };
 
 struct IngestSummary {
