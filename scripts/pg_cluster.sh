@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Starts and stops a throwaway PostgreSQL 15 cluster for the test suite.
 #   pg_cluster.sh start DIR   initdb into DIR/data, start it, print its libpq URI (also in DIR/uri)
+#   pg_cluster.sh restart DIR fast stop (clients lose their connections), then start it again
 #   pg_cluster.sh stop DIR    stop it if it runs, then remove DIR
 # Unix socket only (in DIR), password (SCRAM) authentication for the superuser "mocarc".
 set -euo pipefail
@@ -9,7 +10,7 @@ bindir="${PG_BINDIR:-/usr/lib/postgresql/15/bin}"
 marker=".pg_cluster"  # marks DIR as ours, so that stop never removes a directory it did not make
 
 die() { echo "pg_cluster.sh: $*" >&2; exit 1; }
-usage() { die "usage: pg_cluster.sh start|stop DIR"; }
+usage() { die "usage: pg_cluster.sh start|restart|stop DIR"; }
 
 # PostgreSQL refuses to run as root: as root, the cluster belongs to and runs as "postgres".
 is_root=false
@@ -33,6 +34,18 @@ uri_encode() {
     esac
   done
   printf '%s' "$out"
+}
+
+# Starts the server of DIR/data, its socket in DIR and its log appended to DIR/server.log, and
+# waits until it takes connections. pg_ctl's chatter goes to stderr: stdout is only the URI.
+run_server() {
+  local dir="$1"
+  if ! (cd "$dir" && as_pg "$bindir/pg_ctl" -D "$dir/data" -w -l "$dir/server.log" \
+          -o "-k $(printf '%q' "$dir") -c listen_addresses='' -c fsync=off -c max_connections=200" \
+          start) >&2; then
+    [ -f "$dir/server.log" ] && cat "$dir/server.log" >&2
+    die "the server did not start (log above, in $dir/server.log)"
+  fi
 }
 
 start() {
@@ -67,13 +80,7 @@ start() {
   fi
   rm -f "$dir/pwfile"
 
-  # pg_ctl's chatter goes to stderr: stdout is only the URI.
-  if ! (cd "$dir" && as_pg "$bindir/pg_ctl" -D "$dir/data" -w -l "$dir/server.log" \
-          -o "-k $(printf '%q' "$dir") -c listen_addresses='' -c fsync=off -c max_connections=200" \
-          start) >&2; then
-    [ -f "$dir/server.log" ] && cat "$dir/server.log" >&2
-    die "the server did not start (log above, in $dir/server.log)"
-  fi
+  run_server "$dir"
 
   local uri
   uri="postgresql://mocarc:$password@/postgres?host=$(uri_encode "$dir")"
@@ -81,6 +88,21 @@ start() {
   "$bindir/psql" "$uri" -Atqc 'select 1' >/dev/null || die "the server runs, but $uri does not connect"
   (umask 077 && printf '%s\n' "$uri" >"$dir/uri")
   printf '%s\n' "$uri"
+}
+
+# For tests of clients whose server restarts. A server that is not running (stopped or killed
+# by a test) is only started.
+restart() {
+  local dir="$1"
+  [ -d "$dir" ] || die "$dir is not a directory"
+  dir="$(cd "$dir" && pwd -P)"
+  [ -e "$dir/$marker" ] && [ -d "$dir/data" ] || die "$dir is not a cluster made by pg_cluster.sh start"
+  [ -x "$bindir/pg_ctl" ] || die "$bindir/pg_ctl not found: install postgresql-15 (scripts/setup.sh) or set PG_BINDIR"
+  if (cd "$dir" && as_pg "$bindir/pg_ctl" -D "$dir/data" status) >/dev/null 2>&1; then
+    (cd "$dir" && as_pg "$bindir/pg_ctl" -D "$dir/data" -m fast -w -t 30 stop) >&2 ||
+      die "the server did not stop (see $dir/server.log)"
+  fi
+  run_server "$dir"
 }
 
 stop() {
@@ -106,6 +128,7 @@ stop() {
 [ $# -eq 2 ] || usage
 case "$1" in
   start) start "$2" ;;
+  restart) restart "$2" ;;
   stop) stop "$2" ;;
   *) usage ;;
 esac

@@ -10,10 +10,13 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build build -j"$(nproc)"
 # A throwaway PostgreSQL cluster for the PostgreSQL backend's tests (scripts/pg_cluster.sh), removed
 # on exit whether or not the tests pass. Under /tmp: the socket path must be short, and reachable
-# by the postgres user when running as root.
+# by the postgres user when running as root. Its directory is exported too, for a test that
+# would restart it (scripts/pg_cluster.sh restart); tests that restart a server while others run
+# make their own cluster instead.
 pgdir="$(mktemp -d /tmp/mocarc-pg.XXXXXX)"
 trap 'scripts/pg_cluster.sh stop "$pgdir"' EXIT
 MOCARC_TEST_POSTGRES_URI="$(scripts/pg_cluster.sh start "$pgdir")"
-export MOCARC_TEST_POSTGRES_URI
+MOCARC_TEST_POSTGRES_DIR="$pgdir"
+export MOCARC_TEST_POSTGRES_URI MOCARC_TEST_POSTGRES_DIR
 ctest --test-dir build --output-on-failure -j"$(nproc)"
 scripts/fuzz.sh smoke
