@@ -162,7 +162,10 @@ if(MOCARC_BUILD_TESTS)
       add_executable(${module}_tests ${test_sources})
       target_link_libraries(${module}_tests PRIVATE mocarc_test_support mocarc_cli GTest::gtest_main)
       add_dependencies(${module}_tests mocarc)
-      gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+      # Listed when CTest runs, not when built: the PostgreSQL cases exist only where
+      # MOCARC_TEST_POSTGRES_URI is set, and scripts/test.sh starts the cluster after the build.
+      gtest_discover_tests(${module}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                           PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
   # The page in a real browser (tests/web, docs/web.md): Debian's chromium and chromedriver,
