@@ -154,6 +154,7 @@ if(MOCARC_BUILD_TESTS)
   target_compile_definitions(mocarc_test_support PUBLIC
     MOCARC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"
+    MOCARC_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
     MOCARC_BINARY="$<TARGET_FILE:mocarc>")
   # One test program per module, one test file per header (tests/MODULE/NAME_test.cpp).
   foreach(module core math motion io codec search store service server cli)

@@ -1,16 +1,21 @@
 // An archive shared by several processes and machines: --db as a PostgreSQL URI, concurrent
 // ingest workers, a worker killed mid-clip, and `mocarc copy` between backends. Runs on an SQLite
-// file and on the PostgreSQL test cluster (support/archive_targets.h).
+// file and on the PostgreSQL test cluster (support/archive_targets.h). The PostgreSQL server
+// restarted, or gone, during an ingest: on a cluster of the test's own.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <libpq-fe.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli_run.h"
@@ -24,14 +29,15 @@ namespace {
 namespace fs = std::filesystem;
 using test::ArchiveBackend;
 
-// Starts the mocarc binary with `args`, its stdout in `out_file`.
-pid_t spawn(const std::vector<std::string>& args, const std::string& out_file) {
+// Starts the mocarc binary with `args`, its stdout in `out_file`, its stderr in `err_file`.
+pid_t spawn(const std::vector<std::string>& args, const std::string& out_file,
+            const std::string& err_file = "/dev/null") {
   const pid_t pid = fork();
   if (pid != 0) return pid;
   const int out = open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  const int null_fd = open("/dev/null", O_WRONLY);
+  const int err = open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   dup2(out, 1);
-  dup2(null_fd, 2);
+  dup2(err, 2);
   std::vector<const char*> argv{"mocarc"};
   for (const std::string& a : args) argv.push_back(a.c_str());
   argv.push_back(nullptr);
@@ -184,6 +190,173 @@ TEST(PostgresUri, AWrongPasswordOrHostIsAClearErrorWithoutThePassword) {
   EXPECT_NE(bad_host.err.find("cannot connect"), std::string::npos) << bad_host.err;
   EXPECT_EQ(bad_host.err.find(uri.substr(colon + 1, at - colon - 1)), std::string::npos)
       << bad_host.err;
+}
+
+// ---- The server restarted, or gone, during an ingest
+
+// An ingest run as a child process, killed by the destructor if a failed assertion leaves it
+// running.
+class Child {
+ public:
+  explicit Child(pid_t pid) : pid_(pid) {}
+  ~Child() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+  bool running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == 0) return true;
+    pid_ = -1;
+    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return false;
+  }
+  // The exit status; -1 if it did not end within `timeout` (then it is killed): a hang fails.
+  int wait(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (running()) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        kill(pid_, SIGKILL);
+        waitpid(pid_, nullptr, 0);
+        pid_ = -1;
+        return -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return status_;
+  }
+
+ private:
+  pid_t pid_;
+  int status_ = -1;
+};
+
+// The rows of `table` in the archive at `uri`; -1 while the server or the table is not there.
+int rows_in(const std::string& uri, const std::string& table) {
+  PGconn* c = PQconnectdb(uri.c_str());
+  int rows = -1;
+  if (PQstatus(c) == CONNECTION_OK) {
+    PGresult* r = PQexec(c, ("SELECT COUNT(*) FROM " + table).c_str());
+    if (PQresultStatus(r) == PGRES_TUPLES_OK) rows = std::atoi(PQgetvalue(r, 0, 0));
+    PQclear(r);
+  }
+  PQfinish(c);
+  return rows;
+}
+
+// Whether the first clip came in while the ingest runs (polled for up to 5 minutes: a loaded
+// machine encodes slowly).
+bool first_clip_in(Child& ingest, const std::string& uri) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (std::chrono::steady_clock::now() < deadline && ingest.running()) {
+    if (rows_in(uri, "clips") >= 1) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+// The first CMU clips of the corpus by name (each takes a second or more to encode here, so the
+// server is restarted with most of them still to come).
+std::vector<std::string> cmu_clips(std::size_t count) {
+  std::vector<std::string> paths;
+  for (const auto& entry : fs::directory_iterator(test::corpus_dir() / "cmu")) {
+    if (entry.path().extension() == ".bvh") paths.push_back(entry.path().string());
+  }
+  std::sort(paths.begin(), paths.end());
+  if (paths.size() > count) paths.resize(count);
+  return paths;
+}
+
+class SharedArchiveRestart : public ::testing::Test {
+ protected:
+  static constexpr std::size_t kClips = 8;
+  void SetUp() override {
+    if (const std::string why = test::OwnPostgresCluster::unavailable(); !why.empty())
+      GTEST_SKIP() << why;
+    MOCARC_SKIP_WITHOUT_CORPUS();
+    clips_ = cmu_clips(kClips);
+    if (clips_.size() < kClips)
+      GTEST_SKIP() << "needs " << kClips << " .bvh files in " << test::corpus_dir() / "cmu";
+    cluster_ = std::make_unique<test::OwnPostgresCluster>();
+    ASSERT_FALSE(cluster_->uri().empty());
+    uri_ = cluster_->uri();
+  }
+  // mocarc ingest --jobs 1 --json of the clips into the cluster, its output in dir_.
+  pid_t start_ingest() {
+    std::vector<std::string> args{"ingest", "--db", uri_, "--jobs", "1", "--json"};
+    args.insert(args.end(), clips_.begin(), clips_.end());
+    return spawn(args, (dir_ / "out.json").string(), (dir_ / "err.txt").string());
+  }
+  nlohmann::json summary() const {
+    return nlohmann::json::parse(test::read_text(dir_ / "out.json"), nullptr, false);
+  }
+  std::string err() const { return test::read_text(dir_ / "err.txt"); }
+
+  test::TempDir dir_;
+  std::vector<std::string> clips_;
+  std::unique_ptr<test::OwnPostgresCluster> cluster_;
+  std::string uri_;
+};
+
+// A server restarted mid-ingest: the clip in flight fails with a message saying the connection
+// was lost, is retried once the server is back, and every clip ends up archived once, whole.
+TEST_F(SharedArchiveRestart, TheClipInFlightIsRetriedAfterAServerRestartAndEveryClipArchivedOnce) {
+  Child ingest(start_ingest());
+  ASSERT_TRUE(first_clip_in(ingest, uri_)) << "no clip came in while the ingest ran: " << err();
+  ASSERT_TRUE(ingest.running())
+      << "the ingest finished before the restart; the test needs more or longer clips";
+  ASSERT_TRUE(cluster_->restart());
+  // Generous: the ingest waits up to 30 s for the server, and a loaded machine encodes slowly.
+  const int status = ingest.wait(std::chrono::minutes(10));
+  const std::string messages = err();
+  EXPECT_EQ(status, 0) << messages;
+  EXPECT_NE(messages.find("the connection to the server was lost"), std::string::npos) << messages;
+  EXPECT_NE(messages.find("reconnected, retrying"), std::string::npos) << messages;
+  const auto s = summary();
+  ASSERT_FALSE(s.is_discarded()) << messages;
+  EXPECT_EQ(s["archived"].get<int>(), static_cast<int>(kClips)) << s.dump(1);
+  EXPECT_EQ(s["failed"].get<int>(), 0) << s.dump(1);
+
+  const CliRun ls = mocarc({"ls", "--db", uri_, "--json"});
+  ASSERT_EQ(ls.status, 0) << ls.err;
+  std::multiset<std::string> names;
+  for (const auto& clip : nlohmann::json::parse(ls.out)) names.insert(clip["name"]);
+  for (const std::string& path : clips_) {
+    EXPECT_EQ(names.count(fs::path(path).stem().string()), 1u) << path;
+  }
+  EXPECT_EQ(names.size(), kClips);
+  // Each insert dropped its claim in its transaction, the retried one's too.
+  EXPECT_EQ(rows_in(uri_, "ingest_claims"), 0);
+  const CliRun verify = mocarc({"verify", "--db", uri_});
+  EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
+}
+
+// A server that does not come back: the ingest gives up on the clip in flight after its wait
+// (30 s) with a message saying so, fails the rest at once, exits 1, and leaves whole clips only.
+TEST_F(SharedArchiveRestart, AServerThatDoesNotComeBackFailsTheIngestWithoutHangingOrHalfClips) {
+  Child ingest(start_ingest());
+  ASSERT_TRUE(first_clip_in(ingest, uri_)) << "no clip came in while the ingest ran: " << err();
+  ASSERT_TRUE(ingest.running())
+      << "the ingest finished before the server stopped; the test needs more or longer clips";
+  ASSERT_TRUE(cluster_->stop_server());
+  const int status = ingest.wait(std::chrono::minutes(10));
+  const std::string messages = err();
+  EXPECT_EQ(status, 1) << messages;
+  EXPECT_NE(messages.find("the server did not come back within 30 s"), std::string::npos)
+      << messages;
+  const auto s = summary();
+  ASSERT_FALSE(s.is_discarded()) << messages;
+  const int archived = s["archived"].get<int>();
+  EXPECT_GE(archived, 1);
+  EXPECT_GE(s["failed"].get<int>(), 1);
+  EXPECT_EQ(archived + s["failed"].get<int>(), static_cast<int>(kClips)) << s.dump(1);
+
+  ASSERT_TRUE(cluster_->restart());
+  const auto clips = nlohmann::json::parse(mocarc({"ls", "--db", uri_, "--json"}).out);
+  EXPECT_EQ(clips.size(), static_cast<std::size_t>(archived));
+  const CliRun verify = mocarc({"verify", "--db", uri_});
+  EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
 }
 
 }  // namespace

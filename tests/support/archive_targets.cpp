@@ -1,11 +1,18 @@
 #include "support/archive_targets.h"
 
 #include <libpq-fe.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <iostream>
+#include <thread>
 
 namespace mocarc::test {
 
@@ -65,6 +72,75 @@ std::string fresh_archive_target(ArchiveBackend backend, const TempDir& dir,
   PQclear(r);
   PQfinish(admin);
   return postgres_uri_for(database);
+}
+
+namespace {
+
+std::string pg_bindir() {
+  const char* dir = std::getenv("PG_BINDIR");  // as pg_cluster.sh takes it
+  return dir && *dir ? dir : "/usr/lib/postgresql/15/bin";
+}
+
+// pg_cluster.sh COMMAND DIR, its stdout; its stderr goes to the test's (shown on failure).
+bool pg_cluster(const std::string& command, const std::string& dir, std::string* out = nullptr) {
+  const std::string line =
+      "'" + (scripts_dir() / "pg_cluster.sh").string() + "' " + command + " '" + dir + "'";
+  FILE* pipe = popen(line.c_str(), "r");
+  if (pipe == nullptr) return false;
+  char buffer[512];
+  std::string text;
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) text += buffer;
+  const int status = pclose(pipe);
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  if (out) *out = text;
+  return status == 0;
+}
+
+}  // namespace
+
+std::string OwnPostgresCluster::unavailable() {
+  const std::string initdb = pg_bindir() + "/initdb";
+  if (access(initdb.c_str(), X_OK) != 0) {
+    return initdb +
+           " not found: this test makes a PostgreSQL 15 cluster of its own "
+           "(scripts/pg_cluster.sh; scripts/setup.sh installs postgresql-15)";
+  }
+  return "";
+}
+
+OwnPostgresCluster::OwnPostgresCluster() {
+  // Under /tmp, as scripts/test.sh does: the socket path must be short.
+  char dir[] = "/tmp/mocarc-pg.XXXXXX";
+  if (mkdtemp(dir) == nullptr) {
+    ADD_FAILURE() << "cannot make a folder for the cluster: " << std::strerror(errno);
+    return;
+  }
+  dir_ = dir;
+  std::string uri;
+  if (!pg_cluster("start", dir_, &uri) || uri.empty()) {
+    ADD_FAILURE() << "pg_cluster.sh start " << dir_ << " failed (its message above)";
+    return;
+  }
+  uri_ = uri;
+}
+
+OwnPostgresCluster::~OwnPostgresCluster() {
+  if (!dir_.empty() && !pg_cluster("stop", dir_))
+    std::cerr << "pg_cluster.sh stop " << dir_ << " failed\n";
+}
+
+bool OwnPostgresCluster::restart() { return !dir_.empty() && pg_cluster("restart", dir_); }
+
+bool OwnPostgresCluster::stop_server() {
+  std::ifstream pid_file(dir_ + "/data/postmaster.pid");
+  pid_t pid = 0;
+  if (!(pid_file >> pid) || pid <= 0 || kill(pid, SIGINT) != 0) return false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (kill(pid, 0) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return true;
 }
 
 }  // namespace mocarc::test

@@ -25,4 +25,29 @@ std::string fresh_archive_target(ArchiveBackend backend, const TempDir& dir,
 // The cluster URI naming another database (a fresh one from fresh_archive_target).
 std::string postgres_uri_for(const std::string& database);
 
+// A PostgreSQL cluster of the test's own (scripts/pg_cluster.sh start in a new folder under
+// /tmp), for a test that restarts or stops its server: the shared cluster's other users, under
+// ctest -j, would lose their connections too. Removed by the destructor (pg_cluster.sh stop).
+class OwnPostgresCluster {
+ public:
+  // Why no cluster can be made on this machine (PostgreSQL 15's binaries absent), "" if one can.
+  static std::string unavailable();
+  // A test failure, and uri() "", if the cluster does not start.
+  OwnPostgresCluster();
+  ~OwnPostgresCluster();
+  OwnPostgresCluster(const OwnPostgresCluster&) = delete;
+  OwnPostgresCluster& operator=(const OwnPostgresCluster&) = delete;
+
+  const std::string& uri() const { return uri_; }
+  // pg_cluster.sh restart: a fast stop (clients lose their connections), then a start. Also
+  // starts a server that stop_server stopped.
+  bool restart();
+  // A fast shutdown (SIGINT to the postmaster), waited for; the cluster stays for restart.
+  bool stop_server();
+
+ private:
+  std::string dir_;
+  std::string uri_;
+};
+
 }  // namespace mocarc::test

@@ -20,6 +20,8 @@ inline std::filesystem::path data_file(const std::string& name) { return data_di
 // ../shared/corpus beside the repository; may be absent.
 inline std::filesystem::path corpus_dir() { return MOCARC_CORPUS_DIR; }
 inline bool corpus_present() { return std::filesystem::is_directory(corpus_dir()); }
+// scripts/ in the source tree (pg_cluster.sh).
+inline std::filesystem::path scripts_dir() { return MOCARC_SCRIPTS_DIR; }
 // The built mocarc executable.
 inline std::string mocarc_binary() { return MOCARC_BINARY; }
 
