@@ -270,10 +270,13 @@ ApiResponse search_route(ArchivePool& archives, service::SearchCorpusCache& corp
   if (!archive) return from_error(archive.error());
   // A bad request is refused before the corpus is loaded for it.
   if (Status valid = request.validate(); !valid.ok()) return from_error(valid.error());
+  const auto start = std::chrono::steady_clock::now();
   auto corpus = corpus_cache.get(**archive);
   if (!corpus) return from_error(corpus.error());
   auto result = service::search_corpus(**corpus, **archive, request);
   if (!result) return from_error(result.error());
+  // As `mocarc search` says it: loading the features (when they were not held) included.
+  result->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return json_response(service::search_json(*result), Endpoint::kOther);
 }
 
