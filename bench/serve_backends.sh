@@ -50,12 +50,12 @@ PY
   serve "$db"
   while read -r path; do curl -sf -o /dev/null "$url$path"; done < "$work/warm.txt"
   printf '{"%s": "warm", "result": ' "$label"
-  REQUESTS="$work/warm.txt" wrk -t1 -c2 -d"${seconds}s" -s "$here/range_list.lua" "$url" | tail -1 | tr -d '\n'
+  REQUESTS="$work/warm.txt" wrk -t1 -c2 -d"${seconds}s" -s "$here/ranges.lua" "$url" | tail -1 | tr -d '\n'
   echo '}'
   kill "$server"; wait "$server" || true
   serve "$db" --frame-cache-mb 0 --head-cache-mb 0
   printf '{"%s": "cold", "result": ' "$label"
-  REQUESTS="$work/cold.txt" wrk -t1 -c2 -d"${seconds}s" -s "$here/range_list.lua" "$url" | tail -1 | tr -d '\n'
+  REQUESTS="$work/cold.txt" wrk -t1 -c2 -d"${seconds}s" -s "$here/ranges.lua" "$url" | tail -1 | tr -d '\n'
   echo '}'
   kill "$server"; wait "$server" || true
 done

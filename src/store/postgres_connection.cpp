@@ -262,13 +262,13 @@ class PostgresConnection final : public Connection {
     // Each column's datum as stored; the tuple header, alignment and TOAST pointers are the
     // database's overhead in the report.
     std::string sum;
-    for (
-        const char* column :
-        {"name",          "collection_id",     "skeleton_id",    "skeleton_rank",  "frames",
-         "frame_time_s",  "channels",          "raw_f32_bytes",  "source_path",    "source_format",
-         "source_hash",   "source_bytes",      "units",          "units_detected", "codec",
-         "codec_variant", "error_target_kind", "error_target",   "shell_distance", "tolerance_cap",
-         "max_err",       "mean_err",          "metric_max_err", "distortion",     "ingested_at"}) {
+    static constexpr const char* kColumns[] = {
+        "name",          "collection_id",     "skeleton_id",    "skeleton_rank",  "frames",
+        "frame_time_s",  "channels",          "raw_f32_bytes",  "source_path",    "source_format",
+        "source_hash",   "source_bytes",      "units",          "units_detected", "codec",
+        "codec_variant", "error_target_kind", "error_target",   "shell_distance", "tolerance_cap",
+        "max_err",       "mean_err",          "metric_max_err", "distortion",     "ingested_at"};
+    for (const char* column : kColumns) {
       sum += (sum.empty() ? "(" : " + ") + std::string("pg_column_size(c.") + column + ")";
     }
     return sum + ")";
