@@ -206,9 +206,8 @@ Result<std::int64_t> insert_clip_row(Connection& c, const NewClip& clip, std::in
   auto skeleton_clips = count_clips(c, "skeletons", skeleton_id, 1, doing);
   if (!skeleton_clips) return skeleton_clips.error();
   auto insert = c.prepare(
-      "INSERT INTO clips(name, collection_id, skeleton_id, skeleton_rank, frames, frame_time_s, "
-      "channels,"
-      " raw_f32_bytes, source_path, source_format, source_hash, source_bytes, units,"
+      "INSERT INTO clips(name, collection_id, skeleton_id, skeleton_rank, frames, frame_time_s,"
+      " channels, raw_f32_bytes, source_path, source_format, source_hash, source_bytes, units,"
       " units_detected, codec, codec_variant, error_target_kind, error_target, shell_distance,"
       " tolerance_cap, max_err, mean_err, metric_max_err, distortion, ingested_at, block_index,"
       " body) VALUES (?1, ?2, ?3, ?27, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,"
