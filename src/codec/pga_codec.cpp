@@ -1016,9 +1016,8 @@ std::string describe_variant(const Params& p) {
          (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
 }
 
-// How far past the tolerance the root's choice may take a frame (DetailChoice::root_slack):
-// 10% measured 1.5% fewer bytes on four CMU clips at 1 cm; 25% made the residuals' repair fail
-// on some frames (docs/benchmarks.md section 12).
+// How far past the tolerance the root's choice may take a frame (DetailChoice::root_slack); the
+// residuals' repair brings it back (docs/codec.md, Design decisions: The root's slack).
 constexpr double kRootSlack = 1.1;
 
 // The residual symbols of a trial's finest `levels`, chosen frame by frame in decoding order:
@@ -2239,8 +2238,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
           std::find(offered.begin() + offered_count, offered.end(), best) != offered.end();
       index = model_index(best, !made_here);
     } else if (!l.governed.empty()) {
-      // Stored with the components this segment uses: keeping more for later users measured
-      // larger archives on bandai1 (docs/benchmarks.md).
+      // Stored with the components this segment uses (docs/codec.md, Design decisions: Offered
+      // models).
       auto made = make_shared_pose_model(write_pose_model(chosen.params.quantised), topology);
       if (!made) return made.error();
       offered.push_back(*made);

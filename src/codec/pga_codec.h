@@ -50,8 +50,8 @@ struct PgaOptions {
   // Numbers of principal geodesics the rate search tries (capped by the data), for a distortion
   // target and for a tolerance (where residuals carry the precision and the model predicts).
   std::vector<int> candidate_components = {1, 2, 3, 5, 8, 12, 16};
-  // Under a tolerance, k = 0 (residuals about the mean pose) won 318 of 320 segments of the
-  // corpus at 1 cm when 3 and 6 were tried too (docs/benchmarks.md), at three times the time.
+  // Under a tolerance, k = 0: residuals about the mean pose (docs/codec.md, Design decisions:
+  // Residuals about the mean pose under a tolerance).
   std::vector<int> tolerance_components = {0};
   // Under a distortion target, how many of the finest pyramid levels the search may omit.
   int max_dropped_levels = 5;
@@ -60,8 +60,8 @@ struct PgaOptions {
   // Blocks of about block_seconds (a power of two frames, at most max_block_frames): a range
   // decodes whole blocks, and every block restarts its pyramids and costs a row.
   double block_seconds = 8.0;
-  // 1024 takes 120 fps clips to 8.5 s blocks: 3% fewer bytes for the corpus at 1 cm than 512,
-  // for twice the frames an uncached range decodes (docs/benchmarks.md section 12).
+  // 1024 takes 120 fps clips to 8.5 s blocks (docs/codec.md, Design decisions: Blocks of at most
+  // 1024 frames).
   std::uint32_t max_block_frames = 1024;
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
@@ -73,8 +73,8 @@ struct PgaOptions {
   bool refine_steps = true;
   // Under a tolerance, then choose the residual symbols of this many of the finest pyramid
   // levels frame by frame: 0, or one step nearer 0, wherever every point of the frame stays
-  // within the tolerance (0: every symbol stays rounded). 4 measured smallest at 1 cm
-  // (docs/benchmarks.md section 12).
+  // within the tolerance (0: every symbol stays rounded). Why 4: docs/codec.md, Design
+  // decisions: Four detail levels chosen per frame, in rounds.
   int chosen_detail_levels = 4;
   // A frame's moves towards 0 go in rounds over its joints until a round moves nothing, at most
   // this many. Should the result miss the tolerance, the choice is made again on one level
