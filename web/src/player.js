@@ -1,6 +1,7 @@
 // The player page (/ui/clips/{clip}): the clip in 3D, its transport and timeline, the panel of
-// its record, segments, models and bytes, downloads of the current range, and a second clip
-// beside it or over it as a ghost on the same timeline.
+// its record, segments, models and bytes, downloads of the current range, clips whose motion is
+// like the current range (GET /search), and a second clip beside it or over it as a ghost on
+// the same timeline.
 import { getJson, download, clipSegment } from './api.js';
 import { FrameSource, serverHasNpy, transport } from './frame_source.js';
 import { FrameStream } from './frame_stream.js';
@@ -21,6 +22,7 @@ class Track {
     this.figure = -1;
     this.drawnFrame = -1;
     this.drawnPositions = null;
+    this.offset = 0;  // where its frame 0 is on the shared timeline, in seconds
   }
 
   async open() {
@@ -29,8 +31,15 @@ class Track {
   }
 
   frameAtTime(t) {
-    return Math.max(0, Math.min(this.frames - 1, Math.floor(t / this.frameTime + 1e-6)));
+    return Math.max(0, Math.min(this.frames - 1, Math.floor((t - this.offset) / this.frameTime + 1e-6)));
   }
+}
+
+// `align=A:B` of the URL: the main clip's frame A plays with the second clip's frame B.
+function parseAlign(text) {
+  const parts = String(text || '').split(':').map(Number);
+  if (parts.length !== 2 || !parts.every((n) => Number.isInteger(n) && n >= 0)) return null;
+  return { at: parts[0], from: parts[1] };
 }
 
 export async function showPlayer(root, clipName, params) {
@@ -106,9 +115,13 @@ class PlayerPage {
     this.compareMessage = el('span', { class: 'message', id: 'compare-message' });
     const compare = el('div', { class: 'compare' }, el('span', { class: 'label' }, 'Compare with '),
       this.compareInput, this.compareList, this.compareSelect, this.compareButton, this.compareMessage);
+    this.similarButton = el('button', { id: 'find-similar', title: 'clips whose motion is like the range (the loop range when looping, else the whole clip)', onclick: () => this.findSimilar() }, 'Find similar');
+    this.similarStatus = el('span', { class: 'message', id: 'similar-status', 'aria-live': 'polite' });
+    this.similarList = el('ol', { class: 'similar-results', id: 'similar-results', hidden: true });
+    const similar = el('div', { class: 'similar' }, el('div', { class: 'similar-bar' }, this.similarButton, this.similarStatus), this.similarList);
     this.panel = el('aside', { class: 'side-panel', id: 'side-panel' });
     const stage = el('section', { class: 'stage' }, this.viewport, this.timeline.element, transportBar,
-      el('div', { class: 'tools' }, this.downloads, compare));
+      el('div', { class: 'tools' }, this.downloads, compare), similar);
     this.root.replaceChildren(el('div', { class: 'player' },
       el('header', { class: 'page-head' },
         el('nav', { class: 'crumbs' }, el('a', { href: '/ui/' }, 'Catalogue'), ' / ', el('span', {}, d.collection), ' / '),
@@ -134,7 +147,7 @@ class PlayerPage {
     this.main.stream.onChunk(() => this.timeline.setHeld(this.main.stream.heldRanges()));
     this.installKeys();
     this.installDebugHook();
-    if (this.params.get('with')) this.compareWith(this.params.get('with'));
+    if (this.params.get('with')) this.compareWith(this.params.get('with'), parseAlign(this.params.get('align')));
     this.updateNpyButton();
     this.frameLoop = this.frameLoop.bind(this);
     requestAnimationFrame(this.frameLoop);
@@ -264,6 +277,59 @@ class PlayerPage {
     }
   }
 
+  // Asks /search for clips like the current range (the whole clip when not looping: then
+  // without from and to, so that whole clips are matched) and lists the answers.
+  async findSimilar() {
+    const [from, to] = this.range();
+    const query = new URLSearchParams({ like: String(this.main.detail.id), top: '10' });
+    if (this.loop) {
+      query.set('from', from);
+      query.set('to', to);
+    }
+    this.similarButton.disabled = true;
+    this.similarStatus.classList.remove('error');
+    this.similarStatus.textContent = 'searching…';
+    try {
+      this.showSimilar(await getJson(`/search?${query}`));
+    } catch (e) {
+      this.similarList.hidden = true;
+      this.similarList.replaceChildren();
+      this.similarStatus.classList.add('error');
+      this.similarStatus.textContent = `cannot search: ${e.message}`;
+    } finally {
+      this.similarButton.disabled = false;
+    }
+  }
+
+  showSimilar(answer) {
+    const q = answer.query;
+    const what = q.whole_clip ? 'the whole clip' : `frames ${q.from}–${q.to - 1}`;
+    const leftOut = answer.left_out || [];
+    this.similarStatus.replaceChildren(
+      `${answer.matches.length === 0 ? 'no match' : answer.matches.length === 1 ? '1 match' : `${answer.matches.length} matches`}`,
+      ` for ${what} among ${integer(answer.searched.clips)} clips (${fixed(answer.seconds * 1000, 1)} ms)`,
+      leftOut.length === 0 ? '' : el('span', { class: 'left-out', title: leftOut.map((c) => `${c.collection}/${c.name}: ${c.reason}`).join('\n') },
+        `; ${leftOut.length} left out`));
+    // By id, not by name: a name may be in several collections.
+    this.similarList.replaceChildren(...answer.matches.map((m) => {
+      const href = `/ui/clips/${m.id}?from=${m.from}&to=${m.to}&loop=1&frame=${m.from}`;
+      return el('li', { dataset: { id: m.id, from: m.from, to: m.to } },
+        el('span', { class: 'rank' }, `${m.rank}.`),
+        el('a', { href, class: 'similar-clip', title: `open ${m.collection}/${m.name} looping over frames ${m.from}–${m.to - 1}` }, `${m.collection}/${m.name}`),
+        el('span', { class: 'frames' }, `frames ${m.from}–${m.to - 1}`),
+        el('span', { class: 'distance', title: 'DTW distance of the search features (0: the same motion)' }, `distance ${fixed(m.distance, 3)}`),
+        el('button', {
+          class: 'similar-compare',
+          title: `play it on this clip's timeline, its frame ${m.from} with frame ${q.from}`,
+          onclick: () => {
+            this.compareInput.value = m.name;
+            this.compareWith(String(m.id), { at: q.from, from: m.from });
+          },
+        }, 'compare'));
+    }));
+    this.similarList.hidden = answer.matches.length === 0;
+  }
+
   async updateNpyButton() {
     const button = this.downloads.querySelector('.dl-npy');
     button.disabled = !(await serverHasNpy());
@@ -294,7 +360,9 @@ class PlayerPage {
     this.view.requestRender();
   }
 
-  async compareWith(name) {
+  // The second clip; with `align`, its frame align.from plays with the main clip's align.at
+  // (a match of /search beside the range it matched), else frame 0 with frame 0.
+  async compareWith(name, align = null) {
     this.compareMessage.textContent = '';
     if (this.tracks[1]) {
       this.view.figures[this.tracks[1].figure].setVisible(false);
@@ -306,6 +374,9 @@ class PlayerPage {
     try {
       const detail = await getJson(`/clips/${clipSegment(name)}`);
       const track = new Track(detail);
+      track.offset = align ? align.at * this.main.frameTime - align.from * track.frameTime : 0;
+      track.align = align;
+      track.ref = name;  // as the URL gives it again
       await track.open();
       // Each figure at its own scale: a clip in other units still stands as tall.
       const first = await track.stream.get(0);
@@ -330,9 +401,12 @@ class PlayerPage {
 
   updateUrl() {
     const url = new URL(window.location.href);
-    if (this.tracks[1]) {
-      url.searchParams.set('with', this.tracks[1].detail.name);
+    const other = this.tracks[1];
+    if (other) {
+      url.searchParams.set('with', other.ref);
       url.searchParams.set('mode', this.compareMode);
+      if (other.align) url.searchParams.set('align', `${other.align.at}:${other.align.from}`);
+      else url.searchParams.delete('align');
     }
     history.replaceState(null, '', url);
   }
@@ -367,6 +441,7 @@ class PlayerPage {
       get frame() { return page.currentFrame(); },
       get drawnFrame() { return page.main.drawnFrame; },
       get drawnPositions() { return page.main.drawnPositions ? Array.from(page.main.drawnPositions) : null; },
+      get withDrawnFrame() { return page.tracks[1] ? page.tracks[1].drawnFrame : -1; },
       get playing() { return page.playing; },
       get points() { return page.main.source.points; },
       get stats() { return { ...page.stats }; },
