@@ -1,5 +1,5 @@
-"""The page in a real browser: catalogue, player, report and errors, against `mocarc serve` over
-a small archive built from tests/data. Screenshots go to --artifacts (docs/web.md).
+"""The page in a real browser: catalogue, player, search, report and errors, against `mocarc serve`
+over a small archive built from tests/data. Screenshots go to --artifacts (docs/web.md).
 
   /usr/bin/python3 tests/web/browser_test.py --mocarc build/mocarc --data tests/data \
       --artifacts build/web-artifacts
@@ -22,6 +22,8 @@ from selenium.webdriver.common.keys import Keys  # noqa: E402
 from selenium.webdriver.support.ui import Select  # noqa: E402
 
 CLIPS = ['02_01.bvh', 'dataset-1_dash_normal_001.bvh', 'dataset-1_walk_normal_002.bvh']
+# A skeleton without body roles (docs/search.md), so without search features: /search refuses it.
+NO_ROLES = 'fixtures/sinusoidal.bvh'
 
 failures = []
 passed = []
@@ -150,6 +152,106 @@ def test_compare(driver, server, a, b, artifacts):
     check('a second clip plays on the same timeline', True)
 
 
+def similar_entries(driver):
+    return driver.find_elements(By.CSS_SELECTOR, '#similar-results li')
+
+
+def shown_matches(driver):
+    """The listed matches as (collection/name, frames text, distance text) and their data-*."""
+    return [(e.find_element(By.CSS_SELECTOR, 'a.similar-clip').text, e.find_element(By.CSS_SELECTOR, '.frames').text,
+             e.find_element(By.CSS_SELECTOR, '.distance').text, int(e.get_attribute('data-id')),
+             int(e.get_attribute('data-from')), int(e.get_attribute('data-to')))
+            for e in similar_entries(driver)]
+
+
+def served_matches(answer):
+    return [(f'{m["collection"]}/{m["name"]}', f'frames {m["from"]}–{m["to"] - 1}', f'distance {m["distance"]:.3f}',
+             m['id'], m['from'], m['to']) for m in answer['matches']]
+
+
+def click_find_similar(driver):
+    """Clicks Find similar; what the button and the status were right after the click (the
+    request is on its way then), and the status once the button is enabled again."""
+    during = driver.execute_script(
+        "const b = document.getElementById('find-similar'); b.click();"
+        " return [b.disabled, document.getElementById('similar-status').textContent];")
+    webtest.wait_for(lambda: driver.find_element(By.ID, 'find-similar').is_enabled(), what='the search to end')
+    return during, driver.find_element(By.ID, 'similar-status')
+
+
+def test_similar(driver, server, clip, listed, artifacts):
+    names = {f'{c["collection"]}/{c["name"]}' for c in listed}
+    driver.get(server.url + '/ui/clips/' + urllib.parse.quote(clip['name']) + '?autoplay=0')
+    webtest.wait_for(lambda: driver.execute_script('return window.__mocarc && window.__mocarc.drawnFrame') == 0,
+                     what='the player')
+    # The whole clip: no loop range, so /search is asked without from and to.
+    during, status = click_find_similar(driver)
+    check('Find similar is disabled and says so while it searches', during == [True, 'searching…'], f'{during}')
+    whole = server.json(f'/search?like={clip["id"]}&top=10')
+    shown = shown_matches(driver)
+    check('the whole clip\'s matches are the server\'s', shown == served_matches(whole) and len(shown) >= 2,
+          f'{shown} vs {served_matches(whole)}')
+    check('the matches are clips of the archive', all(m[0] in names for m in shown), f'{shown}')
+    check('the whole clip is matched with whole clips', all((m[4], m[5]) == (0, next(c['frames'] for c in listed if c['id'] == m[3]))
+                                                             for m in shown), f'{shown}')
+    check('the status names the whole clip and the clip left out',
+          'the whole clip' in status.text and '1 left out' in status.text and
+          'synthetic/sinusoidal: no body roles' in status.find_element(By.CSS_SELECTOR, '.left-out').get_attribute('title'),
+          status.text)
+    # A loop range set with the keys: from 1 s to 2 s (shift-arrows step a second).
+    body = driver.find_element(By.TAG_NAME, 'body')
+    fps = round(clip['fps'])
+    for key in [Keys.HOME, Keys.SHIFT + Keys.ARROW_RIGHT, '[', Keys.SHIFT + Keys.ARROW_RIGHT, ']']:
+        body.send_keys(key)
+    first, end = fps, 2 * fps + 1
+    check('the keys set the loop range', driver.find_element(By.ID, 'loop-range').text == f'{first}–{end - 1}',
+          driver.find_element(By.ID, 'loop-range').text)
+    during, status = click_find_similar(driver)
+    webtest.wait_for(lambda: f'frames {first}–{end - 1}' in status.text, what='the range\'s matches')
+    ranged = server.json(f'/search?like={clip["id"]}&from={first}&to={end}&top=10')
+    shown = shown_matches(driver)
+    check('the range\'s matches are the server\'s', shown == served_matches(ranged) and shown != served_matches(whole),
+          f'{shown} vs {served_matches(ranged)}')
+    check('the range\'s matches are clips of the archive', shown and all(m[0] in names for m in shown), f'{shown}')
+    driver.execute_script("document.getElementById('similar-results').scrollIntoView({ block: 'end' })")
+    driver.save_screenshot(os.path.join(artifacts, 'player-similar.png'))
+    # Compare with the first match: its first matched frame plays with the range's first frame.
+    top = shown[0]
+    similar_entries(driver)[0].find_element(By.CSS_SELECTOR, 'button.similar-compare').click()
+    webtest.wait_for(lambda: top[0].split('/', 1)[1] in driver.find_element(By.ID, 'compare-message').text,
+                     what='the match beside the clip')
+    check('the comparison is in the URL', f'align={first}%3A{top[4]}' in driver.current_url or
+          f'align={first}:{top[4]}' in driver.current_url, driver.current_url)
+    driver.find_element(By.CSS_SELECTOR, '.transport button').click()  # |◀: the loop's first frame
+    webtest.wait_for(lambda: driver.execute_script('return window.__mocarc.withDrawnFrame') == top[4],
+                     what=f'the match\'s frame {top[4]} with frame {first}')
+    check('the match\'s range plays with the clip\'s range', True)
+    driver.save_screenshot(os.path.join(artifacts, 'player-similar-compare.png'))
+    # The first entry opens its clip, looping over the matched range.
+    similar_entries(driver)[0].find_element(By.CSS_SELECTOR, 'a.similar-clip').click()
+    title = top[0].split('/', 1)[1]
+    webtest.wait_for(lambda: driver.find_element(By.ID, 'clip-title').text == title, what=f'the player of {title}')
+    loop_text = webtest.wait_for(lambda: driver.find_element(By.ID, 'loop-range').text, what='the loop range')
+    check('the first match opens its clip', driver.find_element(By.ID, 'clip-title').text == title != clip['name'])
+    check('the opened clip loops over the matched range', loop_text == f'{top[4]}–{top[5] - 1}' and
+          driver.find_element(By.ID, 'loop').is_selected(), f'{loop_text} vs {top[4]}–{top[5] - 1}')
+    frame = driver.execute_script('return window.__mocarc.frame')
+    check('the opened clip plays in the matched range', top[4] <= frame < top[5], f'frame {frame}')
+
+
+def test_similar_error(driver, server, clip, artifacts):
+    driver.get(server.url + '/ui/clips/' + urllib.parse.quote(clip['name']) + '?autoplay=0')
+    webtest.wait_for(lambda: driver.execute_script('return window.__mocarc && window.__mocarc.drawnFrame') == 0,
+                     what='the player')
+    _, status = click_find_similar(driver)
+    check('a clip without body roles shows the server\'s reason',
+          'no body roles' in status.text and 'error' in status.get_attribute('class') and not similar_entries(driver),
+          status.text)
+    driver.save_screenshot(os.path.join(artifacts, 'player-similar-error.png'))
+    # The console logs the 400 of the search; nothing else.
+    return [e for e in driver.get_log('browser') if e.get('level') == 'SEVERE' and '/search?' not in e.get('message', '')]
+
+
 def values(driver, selector):
     return {e.get_attribute('data-key'): e.get_attribute('data-value')
             for e in driver.find_elements(By.CSS_SELECTOR, selector)}
@@ -234,6 +336,8 @@ def main():
         db = os.path.join(tmp, 'web.db')
         webtest.run(args.mocarc, 'ingest', '--db', db, '--collection', 'tests', '--units', 'cm',
                     '--tolerance', '1cm', *[os.path.join(args.data, c) for c in CLIPS])
+        webtest.run(args.mocarc, 'ingest', '--db', db, '--collection', 'synthetic', '--units', 'cm',
+                    '--tolerance', '1cm', os.path.join(args.data, NO_ROLES))
         listed = json.loads(webtest.run(args.mocarc, 'ls', '--db', db, '--json'))
         report = json.loads(webtest.run(args.mocarc, 'report', '--db', db, '--json'))
         server = webtest.Server(args.mocarc, db)
@@ -243,13 +347,17 @@ def main():
             test_catalogue(driver, server, listed, args.artifacts)
             longest = max(listed, key=lambda c: c['frames'])
             test_player(driver, server, longest, args.artifacts)
-            others = [c for c in listed if c['id'] != longest['id']]
+            others = [c for c in listed if c['id'] != longest['id'] and c['collection'] == 'tests']
             test_compare(driver, server, others[0], others[1], args.artifacts)
+            test_similar(driver, server, longest, listed, args.artifacts)
             test_report(driver, server, report, args.artifacts)
             errors = webtest.console_errors(driver)
             check('the console has no error', not errors, json.dumps(errors))
             stray = test_bad_clip(driver, server, args.artifacts)
             check('the console has no other error on the bad page', not stray, json.dumps(stray))
+            no_roles = next(c for c in listed if c['collection'] == 'synthetic')
+            stray = test_similar_error(driver, server, no_roles, args.artifacts)
+            check('the console has no other error on the refused search', not stray, json.dumps(stray))
         finally:
             webtest.close(driver)
             server.stop()
