@@ -139,8 +139,13 @@ QuerySequence MotionIndex::query_of(std::size_t clip, std::int32_t first_sample,
   return q;
 }
 
-double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m) {
+double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m,
+                    double abandon_above) {
   if (n <= 0 || m <= 0) return std::numeric_limits<double>::infinity();
+  // Costs are not negative, so every warping path's cost is at least the smallest cumulative
+  // cost of any one row: past the bound, the rest cannot come back under it. The margin keeps a
+  // distance equal to the bound (a tie, which the clip order breaks) from rounding away.
+  const double abandon_cost = abandon_above * static_cast<double>(n + m) * (1.0 + 1e-6);
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> previous(m, kInf), current(m, kInf);
   const std::int32_t band = dtw_band(n, m);
@@ -164,6 +169,8 @@ double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t
       }
       current[j] = c + best;
     }
+    const float row_min = *std::min_element(current.begin() + from, current.begin() + to);
+    if (static_cast<double>(row_min) > abandon_cost) return std::numeric_limits<double>::infinity();
     std::swap(previous, current);
   }
   return static_cast<double>(previous[m - 1]) / static_cast<double>(n + m);
@@ -226,10 +233,27 @@ std::vector<Match> MotionIndex::match_clips(const QuerySequence& query, std::siz
                     candidates.end(),
                     [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
   candidates.resize(keep);
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+  // Closest summaries first, so that the `top`-th distance so far (`worst`, a max-heap's front)
+  // soon lets DTW give up on candidates that cannot enter the answer. Exact: a candidate is
+  // given up on only when its distance is above that of `top` others.
+  auto farther = [](double a, double b) { return a < b; };
+  std::vector<double> worst;
   for (const Candidate& k : candidates) {
     const IndexedClip& c = clips_[k.clip];
-    out.push_back({k.clip, 0, c.samples,
-                   dtw_distance(query.descriptors.data(), query.samples, sample(c, 0), c.samples)});
+    const double bound =
+        worst.size() < top ? std::numeric_limits<double>::infinity() : worst.front();
+    const double d =
+        dtw_distance(query.descriptors.data(), query.samples, sample(c, 0), c.samples, bound);
+    if (d == std::numeric_limits<double>::infinity()) continue;
+    out.push_back({k.clip, 0, c.samples, d});
+    worst.push_back(d);
+    std::push_heap(worst.begin(), worst.end(), farther);
+    if (worst.size() > top) {
+      std::pop_heap(worst.begin(), worst.end(), farther);
+      worst.pop_back();
+    }
   }
   std::sort(out.begin(), out.end(), [](const Match& a, const Match& b) {
     return a.distance != b.distance ? a.distance < b.distance : a.clip < b.clip;

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -89,8 +90,10 @@ class MotionIndex {
 std::array<float, kSummaryDims> summarise(const float* descriptors, std::int32_t samples);
 
 // DTW of a (n samples) against b (m samples), Euclidean sample distance, divided by n + m, in a
-// band around the diagonal (motion_index.cpp).
-double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m);
+// band around the diagonal (motion_index.cpp). Infinity as soon as the distance is sure to be
+// above `abandon_above` (early abandoning; the answer is otherwise the same).
+double dtw_distance(const float* a, std::int32_t n, const float* b, std::int32_t m,
+                    double abandon_above = std::numeric_limits<double>::infinity());
 // Subsequence DTW: the best match of all of a (n samples) to any run of b (m samples), its
 // cost divided by n, and where the run lies in b ([first, end)).
 struct SubsequenceMatch {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "support/synthetic_motion.h"
 
 namespace mocarc::search {
@@ -119,6 +121,18 @@ TEST_F(SyntheticIndex, FiltersLeaveClipsOut) {
   const auto& f = features[4];
   EXPECT_TRUE(index.match_clips(make_query(f, 0, f.samples), 3, filter).empty());
   EXPECT_TRUE(index.match_ranges(make_query(f, 0, 5), 3, filter).empty());
+}
+
+// Early abandoning gives up only on what is above its bound, and changes no distance it keeps.
+TEST(Dtw, AbandonsOnlyAboveItsBound) {
+  std::vector<float> ramp(10 * kDescriptorDims, 0.0f), flat(10 * kDescriptorDims, 0.5f);
+  for (int i = 0; i < 10; ++i) ramp[i * kDescriptorDims] = static_cast<float>(i) / 10;
+  const double exact = dtw_distance(ramp.data(), 10, flat.data(), 10);
+  ASSERT_GT(exact, 0.0);
+  EXPECT_EQ(dtw_distance(ramp.data(), 10, flat.data(), 10, exact * 1.01), exact);
+  EXPECT_EQ(dtw_distance(ramp.data(), 10, flat.data(), 10, exact), exact);  // a tie is kept
+  EXPECT_EQ(dtw_distance(ramp.data(), 10, flat.data(), 10, exact * 0.5),
+            std::numeric_limits<double>::infinity());
 }
 
 TEST(Dtw, AStretchedSequenceIsCloserThanAnotherOne) {
