@@ -458,7 +458,7 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     const ContentCoding coding = answer.compressible
                                      ? choose_coding(work.accept_encoding, answer.content_type)
                                      : ContentCoding::kIdentity;
-    if (answer.stream && !exchange_.head) return respond_streamed(std::move(answer), coding);
+    if (answer.stream) return respond_streamed(std::move(answer), coding);
     Response res{static_cast<http::status>(answer.status), exchange_.version};
     for (auto& [name, value] : answer.headers) res.set(name, value);
     if (!answer.content_type.empty()) {
@@ -508,6 +508,17 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     exchange_.endpoint = answer.endpoint;
     exchange_.status = answer.status;
 
+    auto header = std::make_shared<http::response<http::empty_body>>(std::move(res));
+    auto serializer = std::make_shared<http::response_serializer<http::empty_body>>(*header);
+    lowest().expires_after(limits_.write_timeout);
+    if (exchange_.head) {
+      // GET's headers (chunked: the length is known only once the body is written), no body.
+      http::async_write_header(stream_, *serializer,
+                               [self = this->shared_from_this(), header, serializer](
+                                   beast::error_code ec, std::size_t) { self->finished(!ec); });
+      return;
+    }
+
     pipe_ = std::make_shared<ChunkPipe>(limits_.write_timeout, shared_->abandoned);
     // The wake keeps the connection alive while it waits for the next piece (no read or write of
     // its own is pending then); close() and the pipe's end let it go.
@@ -526,9 +537,6 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       pipe->finish(ok);
     });
 
-    auto header = std::make_shared<http::response<http::empty_body>>(std::move(res));
-    auto serializer = std::make_shared<http::response_serializer<http::empty_body>>(*header);
-    lowest().expires_after(limits_.write_timeout);
     http::async_write_header(
         stream_, *serializer,
         [self = this->shared_from_this(), header, serializer](beast::error_code ec, std::size_t) {

@@ -287,6 +287,50 @@ TEST_F(ServerTest, EtagAnswersIfNoneMatchWith304) {
   EXPECT_EQ(second.client().get(path)->header("ETag"), etag);
 }
 
+// HEAD answers with the headers GET sends, streamed (chunked) or not, and no body: the next
+// request on the connection is read as a request.
+TEST_F(ServerTest, HeadOfARangeSendsTheHeadersGetSends) {
+  ServerOptions o = options();
+  o.stream_above_values = 96 * 50;  // cmu/02_01 has 96 channels: 0:60 streams, 0:40 does not
+  RunningServer server(o);
+  auto client = server.client();
+  for (const std::string range : {"from=0&to=40", "from=0&to=60"}) {
+    for (const std::string format : {"bvh", "json", "csv", "npy"}) {
+      for (const std::string coding : {"", "br"}) {
+        const std::string path = "/clips/cmu/02_01/frames?" + range + "&format=" + format;
+        const std::string label = path + " " + coding;
+        const test::HttpHeaders asked =
+            coding.empty() ? test::HttpHeaders{} : test::HttpHeaders{{"Accept-Encoding", coding}};
+        auto get = client.request("GET", path, asked);
+        auto head = client.request("HEAD", path, asked);
+        ASSERT_TRUE(get && head) << label << ": " << client.error();
+        EXPECT_EQ(head->status, get->status) << label;
+        EXPECT_EQ(head->wire_body_bytes, 0u) << label;
+        auto without_id = [](test::HttpHeaders headers) {
+          std::erase_if(headers, [](const auto& h) { return h.first == "X-Request-Id"; });
+          return headers;
+        };
+        EXPECT_EQ(without_id(head->headers), without_id(get->headers)) << label;
+        const bool streamed = range == "from=0&to=60";
+        EXPECT_EQ(get->header("Transfer-Encoding"), streamed ? "chunked" : "") << label;
+        EXPECT_FALSE(get->header("ETag").empty()) << label;
+      }
+    }
+  }
+  // Byte for byte: a streamed HEAD's answer ends with its headers (no last chunk), and the
+  // connection goes on.
+  servertest::RawSocket raw(server->port());
+  ASSERT_TRUE(raw.send_text(
+      "HEAD /clips/cmu/02_01/frames?from=0&to=60&format=csv HTTP/1.1\r\nHost: x\r\n\r\n"));
+  const std::string answer = raw.receive_until("\r\n\r\n", std::chrono::seconds(2)) +
+                             raw.receive(std::chrono::milliseconds(200));
+  EXPECT_EQ(servertest::status_of(answer), 200) << answer;
+  EXPECT_NE(answer.find("Transfer-Encoding: chunked\r\n"), std::string::npos) << answer;
+  EXPECT_EQ(answer.find("\r\n\r\n") + 4, answer.size()) << answer;
+  ASSERT_TRUE(raw.send_text("GET /health HTTP/1.1\r\nHost: x\r\n\r\n"));
+  EXPECT_EQ(servertest::status_of(raw.receive_until("}", std::chrono::seconds(2))), 200);
+}
+
 TEST_F(ServerTest, SearchAnswersWhatTheCommandPrints) {
   RunningServer server(options());
   auto client = server.client();

@@ -236,7 +236,8 @@ struct HttpClient::Impl {
     }
     out.body = std::move(res.body());
     out.wire_body_bytes = out.body.size();
-    const std::string coding = out.header("Content-Encoding");
+    // A HEAD answer names the coding of a body it does not carry.
+    const std::string coding = head ? "" : out.header("Content-Encoding");
     if (coding == "gzip") out.body = gunzip(out.body);
     if (coding == "br") out.body = unbrotli(out.body);
     if (!res.keep_alive()) disconnect();
