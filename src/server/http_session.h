@@ -57,6 +57,8 @@ struct SessionShared {
   const std::function<void()> on_drained;  // called once draining and the last connection is gone
 
   std::atomic<std::size_t> connections{0};
+  // TLS connections past --max-connections still being refused (their handshake and 503).
+  std::atomic<std::size_t> tls_refusals{0};
   std::atomic<bool> draining{false};
   // Set when the drain's time is up: streams still being written give up.
   std::atomic<bool> abandoned{false};
@@ -72,8 +74,9 @@ struct SessionShared {
 void start_session(std::shared_ptr<SessionShared> shared, boost::asio::ip::tcp::socket socket,
                    boost::asio::ssl::context* tls);
 
-// Answers a connection past the limit with a 503 and closes it (plain HTTP only; a TLS
-// connection is closed at once).
-void refuse_connection(boost::asio::ip::tcp::socket socket, bool tls);
+// Answers a connection past the limit with a 503 and closes it; over TLS after a handshake
+// bounded in time (and closed at once while too many refusals are under way).
+void refuse_connection(const std::shared_ptr<SessionShared>& shared,
+                       boost::asio::ip::tcp::socket socket, boost::asio::ssl::context* tls);
 
 }  // namespace mocarc::server

@@ -127,7 +127,7 @@ void Server::Impl::accept() {
                           if (ec == net::error::operation_aborted || !acceptor.is_open()) return;
                           if (!ec) {
                             if (shared->connections.load() >= options.limits.max_connections) {
-                              refuse_connection(std::move(socket), tls.has_value());
+                              refuse_connection(shared, std::move(socket), tls ? &*tls : nullptr);
                             } else {
                               start_session(shared, std::move(socket), tls ? &*tls : nullptr);
                             }

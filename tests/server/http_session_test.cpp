@@ -292,6 +292,56 @@ TEST_F(HostileClientTest, ConnectionsPastTheLimitGet503AndTheRestAreServed) {
   EXPECT_EQ(health->status, 200);
 }
 
+// Over TLS too: past the limit, a 503 after the handshake. A client past the limit that never
+// handshakes is let go within the header timeout; the held ones are served meanwhile.
+TEST_F(HostileClientTest, TlsConnectionsPastTheLimitGet503AfterTheHandshake) {
+  const std::string cert = (*dir_ / "cert.pem").string();
+  const std::string key = (*dir_ / "key.pem").string();
+  test::write_self_signed_certificate(cert, key);
+  ServerOptions o = options();
+  o.limits.max_connections = 2;
+  o.limits.idle_timeout = 10s;
+  o.tls_cert_path = cert;
+  o.tls_key_path = key;
+  RunningServer server(o);
+  test::HttpClientOptions tls;
+  tls.tls = true;
+  tls.ca_file = cert;
+  tls.timeout = 5s;
+  std::vector<test::HttpClient> held;
+  for (int i = 0; i < 2; ++i) {
+    held.push_back(server.client(tls));
+    auto res = held.back().get("/health");
+    ASSERT_TRUE(res) << held.back().error();
+    EXPECT_EQ(res->status, 200);
+  }
+  auto extra = server.client(tls);
+  auto refused = extra.get("/health");
+  ASSERT_TRUE(refused) << extra.error();
+  EXPECT_EQ(refused->status, 503) << refused->body;
+  EXPECT_EQ(refused->header("Connection"), "close");
+  EXPECT_EQ(refused->header("Retry-After"), "1");
+  EXPECT_TRUE(nlohmann::json::accept(refused->body)) << refused->body;
+
+  RawSocket stalled(server->port());
+  ASSERT_TRUE(stalled.connected());
+  bool closed = false;
+  const auto start = Clock::now();
+  EXPECT_EQ(stalled.receive(3s, &closed), "");
+  EXPECT_TRUE(closed);
+  EXPECT_LT(Clock::now() - start, 1500ms) << "the header timeout is 400 ms";
+
+  auto again = held[0].get("/health");
+  ASSERT_TRUE(again) << held[0].error();
+  EXPECT_EQ(again->status, 200);
+  held.pop_back();
+  std::this_thread::sleep_for(100ms);
+  auto newcomer = server.client(tls);
+  auto served = newcomer.get("/health");
+  ASSERT_TRUE(served) << newcomer.error();
+  EXPECT_EQ(served->status, 200);
+}
+
 TEST_F(HostileClientTest, StopDrainsRequestsInFlightAndClosesIdleOnes) {
   ServerOptions o = options();
   o.stream_above_values = 1000;
