@@ -176,10 +176,10 @@ TEST(SearchCorpusCache, LoadsAgainOnlyWhenTheClipsChange) {
   IngestOptions options;
   options.codec = "reference";
   options.jobs = 1;
-  ASSERT_EQ(ingest(**archive, {(dir / "walk.bvh").string(), (dir / "walk_moved.bvh").string()},
-                   options)
-                .archived,
-            2);
+  ASSERT_EQ(
+      ingest(**archive, {(dir / "walk.bvh").string(), (dir / "walk_moved.bvh").string()}, options)
+          .archived,
+      2);
 
   SearchCorpusCache cache;
   auto first = cache.get(**archive);
