@@ -1,3 +1,5 @@
+// The API's routes, one function each over the services, with the request parsing and
+// answers they share; a route that grows past a screen goes to a file of its own.
 #include "server/api.h"
 
 #include <algorithm>
