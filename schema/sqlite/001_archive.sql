@@ -7,6 +7,13 @@
 -- header and blocks inside a body) carry their own framing: version, kind, size and an
 -- XXH3-64 checksum (core/blob.h).
 
+-- The archive format: 1 is the first released one (docs/format.md, "Format policy"). An archive
+-- without this table was written by an unreleased build and is refused (store/schema.cpp).
+CREATE TABLE archive_format (
+  version INTEGER PRIMARY KEY
+);
+INSERT INTO archive_format (version) VALUES (1);
+
 CREATE TABLE collections (
   id   INTEGER PRIMARY KEY,
   name TEXT NOT NULL UNIQUE

@@ -48,6 +48,9 @@ struct EncodedClip {
   std::string codec;    // the codec's name
   std::string variant;  // what the encoder chose, for reports ("k=3 -2 levels"); may be empty
   Bytes header;         // a framed blob: whatever the whole clip shares
+  // Of `header`, the clip's Euler anchors (codec/euler_anchor_section.h), which reports count
+  // as a stream of their own.
+  std::size_t euler_anchor_bytes = 0;
   std::vector<EncodedBlock> blocks;  // ascending first_frame, covering every frame once per stream
   std::vector<EncodedModel> models;
   std::vector<EncodedSegment> segments;  // ascending, covering every frame once

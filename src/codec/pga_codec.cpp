@@ -7,6 +7,7 @@
 #include <numbers>
 #include <string>
 
+#include "codec/euler_anchor_section.h"
 #include "codec/pose_model.h"
 #include "codec/segmentation.h"
 #include "codec/step_allocation.h"
@@ -44,6 +45,9 @@ constexpr std::uint16_t kFormatV4 = 4;
 // Version 5: sections may be context-modelled. Version 6: the modelled sections in the code of
 // ModelledCode::kFormat6 (codec/modelled_symbols.h).
 constexpr std::uint16_t kFormatV5 = 5;
+// Version 7: the header ends with the clip's Euler anchors (codec/euler_anchor_section.h; blocks
+// as in 6).
+constexpr std::uint16_t kFormatV7 = 7;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
@@ -388,6 +392,7 @@ struct Header {
   std::vector<std::string> model_hashes;
   std::vector<Params> segments;
   std::vector<int> components;  // per segment, format 2: how many of its model's it uses
+  std::vector<motion::EulerAnchor> euler_anchors;  // format 7
 };
 
 void write_hash(const std::string& hex, ByteWriter& w) {
@@ -450,7 +455,7 @@ std::size_t segment_bytes(const Params& p) {
   return w.size();
 }
 
-Bytes write_header(const Header& h) {
+Bytes write_header(const Header& h, const motion::Skeleton& skeleton) {
   ByteWriter w;
   w.varint(h.frame_count);
   w.f64(h.frame_time_s);
@@ -458,6 +463,7 @@ Bytes write_header(const Header& h) {
   for (const std::string& hash : h.model_hashes) write_hash(hash, w);
   w.varint(h.segments.size());
   for (const Params& p : h.segments) write_segment(p, w);
+  write_euler_anchors(w, skeleton, h.euler_anchors);
   return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
 }
 
@@ -708,6 +714,11 @@ Result<Header> read_header_v2(std::uint16_t version, ByteReader& r, const Skelet
   if (next != frames)
     return corrupt("segments cover " + std::to_string(next) + " of " + std::to_string(frames) +
                    " frames");
+  if (version >= kFormatV7) {
+    auto anchors = read_euler_anchors(r, skeleton, frames, "pga header");
+    if (!anchors) return anchors.error();
+    h.euler_anchors = std::move(*anchors);
+  }
   if (!r.at_end()) return corrupt("trailing bytes in the header");
   return h;
 }
@@ -2149,6 +2160,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
       clip.translations.size() != clip.frame_count * clip.translated_joints.size()) {
     return make_error(ErrorCode::kInvalidInput, "pga: the clip does not match its skeleton");
   }
+  MOCARC_RETURN_IF_ERROR(
+      check_euler_anchors(skeleton, clip.frame_count, clip.euler_anchors, "pga encoder"));
   const SkeletonLayout l = layout_of(skeleton);
   const std::string topology = topology_hash(skeleton);
   const std::size_t F = clip.frame_count;
@@ -2175,6 +2188,7 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
   Header header;
   header.frame_count = static_cast<std::uint32_t>(F);
   header.frame_time_s = clip.frame_time_s;
+  header.euler_anchors = clip.euler_anchors;
   motion::Clip decoded;
   decoded.frame_time_s = clip.frame_time_s;
   decoded.joint_count = clip.joint_count;
@@ -2257,7 +2271,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
     if (out.segments.size() > 1)
       out.variant = std::to_string(out.segments.size()) + " segments, " + out.variant;
   }
-  out.header = write_header(header);
+  out.header = write_header(header, skeleton);
+  out.euler_anchor_bytes = euler_anchors_bytes(skeleton, header.euler_anchors);
   out.achieved = motion::measure_error(
       skeleton, clip, decoded, target.frame_tolerance() > 0.0 ? target.shell_distance : 0.0);
   return out;
@@ -2288,6 +2303,8 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
     MOCARC_RETURN_IF_ERROR(decode_segment(skeleton, l, p, h->version, blocks, a - p.first_frame,
                                           b - p.first_frame, out, a - first));
   }
+  out.euler_anchors =
+      motion::anchors_of_range(h->euler_anchors, skeleton.joint_count(), first, count);
   return out;
 }
 

@@ -18,10 +18,12 @@
 //                  tolerance and where a distortion target is met more cheaply with them
 // Each section is raw varints, zstd, or (from format 5) context-modelled symbols
 // (codec/modelled_symbols.h), whichever is smallest.
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 6.
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 7 (6 with
+// the clip's Euler anchors at the end of the header).
 // Formats 1 (one segment, the model inside the header, one blob per stream), 2 (one residual
 // step per joint), 3 (every step and every slot's kind stored), 4 (sections raw or zstd only)
-// and 5 (modelled sections whose probabilities adapt at a fixed rate) still decode.
+// 5 (modelled sections whose probabilities adapt at a fixed rate) and 6 (no Euler anchors) still
+// decode.
 #pragma once
 
 #include <cstdint>
@@ -33,7 +35,7 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 6;
+inline constexpr std::uint16_t kPgaFormatVersion = 7;
 // The stream name of format 2 to 4 block rows (their sections are told apart by
 // block_stream_bytes).
 inline constexpr std::string_view kPgaBlockStream = "pga";

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "codec/entropy.h"
+#include "codec/euler_anchor_section.h"
 #include "codec/quantize.h"
 #include "codec/step_allocation.h"
 #include "core/blob.h"
@@ -58,9 +59,10 @@ struct Header {
   std::vector<bool> constant;
   std::vector<std::int64_t> constant_value;  // quantized; 0 for varying channels
   std::vector<int> varying;                  // indices of the varying channels, ascending
+  std::vector<motion::EulerAnchor> euler_anchors;
 };
 
-Bytes serialize_header(const Header& h, int zstd_level) {
+Bytes serialize_header(const Header& h, const motion::Skeleton& skeleton, int zstd_level) {
   ByteWriter body;
   body.varint(h.block_frames);
   body.varint(h.frame_count);
@@ -73,6 +75,7 @@ Bytes serialize_header(const Header& h, int zstd_level) {
   }
   const Bytes compressed = zstd_compress(ByteView(body.buffer()), zstd_level);
   ByteWriter payload;
+  write_euler_anchors(payload, skeleton, h.euler_anchors);
   if (compressed.size() < body.size()) {
     payload.u8(kBodyZstd);
     payload.bytes(ByteView(compressed));
@@ -80,16 +83,25 @@ Bytes serialize_header(const Header& h, int zstd_level) {
     payload.u8(kBodyRaw);
     payload.bytes(ByteView(body.buffer()));
   }
-  return frame_blob(BlobKind::kReferenceHeader, kReferenceFormatVersion,
+  return frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion,
                     ByteView(payload.buffer()));
 }
 
-Result<Header> parse_header(ByteView blob, int expected_channels) {
+Result<Header> parse_header(ByteView blob, const motion::Skeleton& skeleton, int expected_channels,
+                            std::size_t total_frames) {
   const std::string what = "reference header";
   Result<OpenedBlob> opened =
-      open_blob(blob, BlobKind::kReferenceHeader, kReferenceFormatVersion, what);
+      open_blob(blob, BlobKind::kReferenceHeader, kReferenceHeaderVersion, what);
   if (!opened) return opened.error();
-  const ByteView payload = opened->payload;
+  if (opened->format_version != kReferenceHeaderVersion) {
+    return make_error(ErrorCode::kCorrupt, what + ": written by an unreleased mocarc format " +
+                                               std::to_string(opened->format_version) +
+                                               "; re-ingest");
+  }
+  ByteReader anchor_reader(opened->payload, what);
+  auto anchors = read_euler_anchors(anchor_reader, skeleton, total_frames, what);
+  if (!anchors) return anchors.error();
+  const ByteView payload = opened->payload.subspan(anchor_reader.position());
   if (payload.empty()) return corrupt(what, "empty payload");
   Bytes decompressed;
   ByteView body = payload.subspan(1);
@@ -107,6 +119,7 @@ Result<Header> parse_header(ByteView blob, int expected_channels) {
 
   ByteReader r(body, what + " body");
   Header h;
+  h.euler_anchors = std::move(*anchors);
   std::uint64_t block_frames = 0, channels = 0;
   if (!r.varint(block_frames) || !r.varint(h.frame_count) || !r.f64(h.frame_time_s) ||
       !r.varint(channels)) {
@@ -492,6 +505,7 @@ Header make_header(const Trial& trial, const motion::Clip& clip, std::size_t cha
   h.block_frames = block_frames;
   h.frame_count = clip.frame_count;
   h.frame_time_s = clip.frame_time_s;
+  h.euler_anchors = clip.euler_anchors;
   h.step = trial.step;
   h.constant.assign(channels, true);
   h.constant_value.assign(channels, 0);
@@ -519,6 +533,8 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
                                            const EncodeContext& /*context*/) const {
   MOCARC_RETURN_IF_ERROR(target.validate());
   MOCARC_RETURN_IF_ERROR(check_clip(skeleton, clip));
+  MOCARC_RETURN_IF_ERROR(
+      check_euler_anchors(skeleton, clip.frame_count, clip.euler_anchors, "reference encoder"));
   if (options_.block_frames == 0 || options_.block_frames > kMaxBlockFrames) {
     return make_error(ErrorCode::kUsage,
                       "reference encoder: block size " + std::to_string(options_.block_frames) +
@@ -558,7 +574,8 @@ Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
     const Header header = make_header(trial, clip, channels, options_.block_frames);
     EncodedClip out;
     out.codec = std::string(name());
-    out.header = serialize_header(header, options_.zstd_level);
+    out.header = serialize_header(header, skeleton, options_.zstd_level);
+    out.euler_anchor_bytes = euler_anchors_bytes(skeleton, header.euler_anchors);
     out.segments.push_back({0, static_cast<std::uint32_t>(clip.frame_count), -1, ""});
     for (std::size_t first = 0; first < clip.frame_count; first += header.block_frames) {
       const std::size_t frames =
@@ -602,7 +619,7 @@ Result<motion::Clip> ReferenceCodec::decode(const motion::Skeleton& skeleton, By
   }
   const motion::PoseChannels pose(skeleton);
   const std::size_t channels = pose.channel_count();
-  Result<Header> parsed = parse_header(header, static_cast<int>(channels));
+  Result<Header> parsed = parse_header(header, skeleton, static_cast<int>(channels), total_frames);
   if (!parsed) return parsed.error();
   const Header& h = *parsed;
   if (h.frame_count != total_frames) {
@@ -659,7 +676,10 @@ Result<motion::Clip> ReferenceCodec::decode(const motion::Skeleton& skeleton, By
       }
     }
   }
-  return motion::clip_from_rows(skeleton, h.frame_time_s, rows, count);
+  motion::Clip out = motion::clip_from_rows(skeleton, h.frame_time_s, rows, count);
+  out.euler_anchors =
+      motion::anchors_of_range(h.euler_anchors, skeleton.joint_count(), first, count);
+  return out;
 }
 
 }  // namespace mocarc::codec

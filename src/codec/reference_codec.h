@@ -5,10 +5,11 @@
 // measures the decoded error; prediction along time; zigzag varints; zstd. Frames are stored in
 // blocks of a fixed number of frames, each decodable alone (stream "frames").
 //
-// Header blob (BlobKind::kReferenceHeader, format version 1), payload:
-//   u8 coding (0: body follows raw, 1: body is one zstd frame), then the body:
-//   varint block_frames, varint frame_count, f64 frame_time_s, varint channel_count,
-//   per channel: f32 step, u8 kind (0 varying, 1 constant), [svarint quantized value if constant].
+// Header blob (BlobKind::kReferenceHeader, format version 2), payload:
+//   the clip's Euler anchors (codec/euler_anchor_section.h), u8 coding (0: body follows raw, 1:
+//   body is one zstd frame), then the body: varint block_frames, varint frame_count, f64
+//   frame_time_s, varint channel_count, per channel: f32 step, u8 kind (0 varying, 1 constant),
+//   [svarint quantized value if constant].
 // Block blob (BlobKind::kReferenceBlock, format version 1), payload:
 //   varint first_frame, varint frame_count, u8 coding (bit 0: 1 = channel-major, 0 = row-major;
 //   bit 1: predictor, 0 = previous, 1 = linear), then, when any channel varies, one zstd frame of
@@ -22,7 +23,8 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kReferenceFormatVersion = 1;
+inline constexpr std::uint16_t kReferenceHeaderVersion = 2;
+inline constexpr std::uint16_t kReferenceFormatVersion = 1;  // of blocks
 inline constexpr std::uint32_t kReferenceBlockFrames = 256;
 
 struct ReferenceOptions {

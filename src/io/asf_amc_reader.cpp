@@ -9,6 +9,7 @@
 #include "io/amc_reader.h"
 #include "io/asf_reader.h"
 #include "io/file_text.h"
+#include "motion/pose_channels.h"
 
 namespace mocarc::io {
 
@@ -28,6 +29,9 @@ Result<MotionFile> read_asf_amc(std::string_view asf_text, std::string_view asf_
   file.source_channel_count = layout.values_per_frame;
   file.skeleton = std::move(layout.skeleton);
   file.clip = std::move(*clip);
+  // AMC's angles are about the ASF's axes, not the channels' (L = C M C^-1): follow the
+  // rotations themselves.
+  file.clip.euler_anchors = motion::PoseChannels(file.skeleton).continuous_anchors(file.clip);
   file.format = "asf-amc";
   return file;
 }

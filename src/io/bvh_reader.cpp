@@ -548,6 +548,7 @@ Status BvhParser::parse_frames(MotionFile& file) {
   }
 
   std::vector<double> row(channel_count);
+  motion::PoseChannels::AnchorFinder anchors(channels);
   const char* p = p_;
   const char* const end = end_;
   // Past the end of the "Frame Time:" line.
@@ -595,6 +596,7 @@ Status BvhParser::parse_frames(MotionFile& file) {
       clip.rotations.resize((f + 1) * joint_count);
       clip.translations.resize((f + 1) * translated_count);
       channels.to_clip(row.data(), clip, f);
+      anchors.add_row(row.data());
     }
     ++f;
   }
@@ -604,6 +606,7 @@ Status BvhParser::parse_frames(MotionFile& file) {
                            " data lines");
   }
   clip.frame_count = f;
+  clip.euler_anchors = anchors.take();
   return Status::success();
 }
 

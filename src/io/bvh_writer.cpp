@@ -137,10 +137,11 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip, std::siz
   for (const Joint& joint : skeleton.joints) {
     for (motion::ChannelType c : joint.channels) is_rotation.push_back(motion::is_rotation(c));
   }
-  // Two rows, so that each frame's angles stay continuous with the frame before.
-  std::vector<double> row(channel_count), previous(channel_count);
+  std::vector<double> row(channel_count);
+  motion::EulerReferences references(clip.joint_count, clip.euler_anchors);
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    channels.from_clip(clip, f, row.data(), f > 0 ? previous.data() : nullptr);
+    references.advance_to(f);
+    channels.from_clip(clip, f, row.data(), references);
     for (std::size_t c = 0; c < channel_count; ++c) {
       if (c > 0) out += ' ';
       if (is_rotation[c]) {
@@ -150,7 +151,6 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip, std::siz
       }
     }
     out += '\n';
-    row.swap(previous);
     if (out.size() >= flush_bytes) {
       sink(out);
       out.clear();

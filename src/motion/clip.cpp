@@ -19,7 +19,19 @@ Clip Clip::slice(std::size_t first, std::size_t count) const {
                        rotations.begin() + (first + count) * joint_count);
   out.translations.assign(translations.begin() + first * t,
                           translations.begin() + (first + count) * t);
+  out.euler_anchors = anchors_of_range(euler_anchors, joint_count, first, count);
   return out;
+}
+
+void Clip::append(const Clip& other, std::size_t first, std::size_t count) {
+  const std::size_t t = translated_joints.size();
+  rotations.insert(rotations.end(), other.rotations.begin() + first * joint_count,
+                   other.rotations.begin() + (first + count) * joint_count);
+  translations.insert(translations.end(), other.translations.begin() + first * t,
+                      other.translations.begin() + (first + count) * t);
+  append_anchors(euler_anchors, frame_count,
+                 anchors_of_range(other.euler_anchors, joint_count, first, count), joint_count);
+  frame_count += count;
 }
 
 }  // namespace mocarc::motion

@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "motion/euler_anchor.h"
+
 namespace mocarc::motion {
 
 struct Clip {
@@ -20,6 +22,8 @@ struct Clip {
   // Frame-major: translations[f * translated_joints.size() + k], the full local translation of
   // joint translated_joints[k] (axes without a position channel keep the rest offset).
   std::vector<Eigen::Vector3d> translations;
+  // How its rotations are written as Euler channels: ascending by frame, then joint.
+  std::vector<EulerAnchor> euler_anchors;
 
   const Eigen::Quaterniond* frame_rotations(std::size_t f) const {
     return rotations.data() + f * joint_count;
@@ -38,6 +42,8 @@ struct Clip {
   void resize(std::size_t frames);
   // Frames [first, first + count) as a new clip.
   Clip slice(std::size_t first, std::size_t count) const;
+  // Appends frames [first, first + count) of `other`, a clip of the same skeleton.
+  void append(const Clip& other, std::size_t first, std::size_t count);
 };
 
 }  // namespace mocarc::motion

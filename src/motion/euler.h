@@ -12,8 +12,8 @@ namespace mocarc::motion {
 Eigen::Quaterniond euler_to_quaternion(const RotationOrder& order, const double* angles_rad);
 
 // Angles whose composition is `q` (for subsets, the nearest such rotation). When `hint` is
-// given, the result is the equivalent angle set closest to it (other branch, 2 pi turns), so that
-// a sequence of frames stays continuous.
+// given, the result is the equivalent angle set closest to it (other branch, 2 pi turns): a
+// joint's reference angles (euler_anchor.h), or the frame before's.
 void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q,
                          double* angles_rad, const double* hint_rad = nullptr);
 

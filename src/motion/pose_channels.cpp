@@ -1,5 +1,6 @@
 #include "motion/pose_channels.h"
 
+#include <cmath>
 #include <numbers>
 
 #include "motion/euler.h"
@@ -52,18 +53,16 @@ void PoseChannels::to_clip(const double* values, Clip& clip, std::size_t f) cons
 }
 
 void PoseChannels::from_clip(const Clip& clip, std::size_t f, double* values,
-                             const double* previous) const {
+                             const EulerReferences& references) const {
   const Eigen::Quaterniond* rotations = clip.frame_rotations(f);
   const Eigen::Vector3d* translations = clip.frame_translations(f);
   for (std::size_t j = 0; j < layout_.size(); ++j) {
     const JointLayout& l = layout_[j];
     if (l.order.count > 0) {
+      const std::array<std::int32_t, 3>& reference = references.degrees(static_cast<int>(j));
       double angles[3], hint[3];
-      if (previous) {
-        for (int s = 0; s < l.order.count; ++s)
-          hint[s] = previous[l.rotation_channel[s]] * kDegToRad;
-      }
-      quaternion_to_euler(l.order, rotations[j], angles, previous ? hint : nullptr);
+      for (int s = 0; s < l.order.count; ++s) hint[s] = reference[s] * kDegToRad;
+      quaternion_to_euler(l.order, rotations[j], angles, hint);
       for (int s = 0; s < l.order.count; ++s) values[l.rotation_channel[s]] = angles[s] * kRadToDeg;
     }
     if (l.translated_slot >= 0) {
@@ -77,11 +76,90 @@ void PoseChannels::from_clip(const Clip& clip, std::size_t f, double* values,
 
 std::vector<double> PoseChannels::all_rows(const Clip& clip) const {
   std::vector<double> rows(clip.frame_count * channel_count_);
+  EulerReferences references(clip.joint_count, clip.euler_anchors);
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    double* row = rows.data() + f * channel_count_;
-    from_clip(clip, f, row, f > 0 ? row - channel_count_ : nullptr);
+    references.advance_to(f);
+    from_clip(clip, f, rows.data() + f * channel_count_, references);
   }
   return rows;
+}
+
+std::vector<EulerAnchor> PoseChannels::continuous_anchors(const Clip& clip) const {
+  AnchorFinder finder(*this);
+  std::vector<double> row(channel_count_);
+  for (std::size_t f = 0; f < clip.frame_count; ++f) {
+    const Eigen::Quaterniond* rotations = clip.frame_rotations(f);
+    for (std::size_t j = 0; j < layout_.size(); ++j) {
+      const JointLayout& l = layout_[j];
+      if (l.order.count == 0) continue;
+      double angles[3], hint[3];
+      for (int s = 0; s < l.order.count; ++s) hint[s] = row[l.rotation_channel[s]] * kDegToRad;
+      quaternion_to_euler(l.order, rotations[j], angles, hint);
+      for (int s = 0; s < l.order.count; ++s) row[l.rotation_channel[s]] = angles[s] * kRadToDeg;
+    }
+    finder.add_row(row.data());
+  }
+  return finder.take();
+}
+
+PoseChannels::AnchorFinder::AnchorFinder(const PoseChannels& channels)
+    : channels_(channels),
+      followed_(static_cast<std::size_t>(channels.channel_count_)),
+      degrees_(channels.layout_.size()) {}
+
+namespace {
+
+// Whether the angle set `angles` (degrees) is, with room to spare, the one nearest `reference`
+// among the sets of its rotation: each angle well inside half a turn of its reference, and for
+// three axes the other branch (a + 180, 180 - b, c + 180) well behind (docs/codec.md,
+// "Euler anchors").
+bool nearest_with_margin(const double* angles, const std::array<std::int32_t, 3>& reference,
+                         int count) {
+  double cost = 0.0;
+  for (int s = 0; s < count; ++s) {
+    const double distance = std::abs(angles[s] - reference[s]);
+    if (distance > 180.0 - kAnchorTurnMarginDegrees) return false;
+    cost += distance;
+  }
+  if (count < 3) return true;
+  const double other[3] = {angles[0] + 180.0, 180.0 - angles[1], angles[2] + 180.0};
+  double other_cost = 0.0;
+  for (int s = 0; s < 3; ++s) {
+    const double wrapped = other[s] + 360.0 * std::round((reference[s] - other[s]) / 360.0);
+    other_cost += std::abs(wrapped - reference[s]);
+  }
+  return other_cost - cost >= kAnchorBranchMarginDegrees;
+}
+
+}  // namespace
+
+void PoseChannels::AnchorFinder::add_row(const double* values) {
+  for (std::size_t j = 0; j < channels_.layout_.size(); ++j) {
+    const JointLayout& l = channels_.layout_[j];
+    if (l.order.count == 0) continue;
+    double angles[3];
+    bool followable = true;
+    for (int s = 0; s < l.order.count; ++s) {
+      const int c = l.rotation_channel[s];
+      double v = values[c];
+      // A source that wraps its angles (179 to -179) is followed across the wrap: the rows stay
+      // continuous, and the wrap costs no anchor.
+      if (frame_ > 0) v += 360.0 * std::round((followed_[c] - v) / 360.0);
+      if (!(std::abs(v) <= kMaxAnchorDegrees)) {  // NaN too
+        followable = false;
+        break;
+      }
+      followed_[c] = angles[s] = v;
+    }
+    std::array<std::int32_t, 3>& reference = degrees_[j];
+    if (!followable || nearest_with_margin(angles, reference, l.order.count)) continue;
+    for (int s = 0; s < l.order.count; ++s) {
+      reference[s] = kAnchorStepDegrees *
+                     static_cast<std::int32_t>(std::lround(angles[s] / kAnchorStepDegrees));
+    }
+    anchors_.push_back({frame_, static_cast<std::uint32_t>(j), reference});
+  }
+  ++frame_;
 }
 
 Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
@@ -92,9 +170,12 @@ Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::ve
   clip.translated_joints = skeleton.translated_joints();
   clip.resize(frames);
   const PoseChannels channels(skeleton);
+  PoseChannels::AnchorFinder anchors(channels);
   for (std::size_t f = 0; f < frames; ++f) {
     channels.to_clip(rows.data() + f * channels.channel_count(), clip, f);
+    anchors.add_row(rows.data() + f * channels.channel_count());
   }
+  clip.euler_anchors = anchors.take();
   return clip;
 }
 

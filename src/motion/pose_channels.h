@@ -2,9 +2,12 @@
 // units, rotations in degrees) and the clip's rotations and translations.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <vector>
 
 #include "motion/clip.h"
+#include "motion/euler_anchor.h"
 #include "motion/skeleton.h"
 
 namespace mocarc::motion {
@@ -16,12 +19,33 @@ class PoseChannels {
   int channel_count() const { return channel_count_; }
   // Reads one row of `channel_count()` values into frame `f` of `clip`.
   void to_clip(const double* values, Clip& clip, std::size_t f) const;
-  // Writes frame `f` of `clip` as one row. With `previous` (the row of the frame before), angles
-  // are chosen continuous with it, as the source usually is.
-  void from_clip(const Clip& clip, std::size_t f, double* values, const double* previous) const;
+  // Writes frame `f` of `clip` as one row: each joint's angles are the set nearest its
+  // reference angles in `references` (advanced to `f`).
+  void from_clip(const Clip& clip, std::size_t f, double* values,
+                 const EulerReferences& references) const;
 
-  // All frames as rows, each continuous with the one before.
+  // All frames as rows, with the clip's Euler anchors.
   std::vector<double> all_rows(const Clip& clip) const;
+
+  // The anchors that keep each rotation channel continuous from frame to frame, as a source
+  // without angles of its own (or one whose angles are not kept) would be written.
+  std::vector<EulerAnchor> continuous_anchors(const Clip& clip) const;
+
+  // Notes the anchors of a source's rows, given one at a time in frame order
+  // (euler_anchor.h).
+  class AnchorFinder {
+   public:
+    explicit AnchorFinder(const PoseChannels& channels);
+    void add_row(const double* values);
+    std::vector<EulerAnchor> take() { return std::move(anchors_); }
+
+   private:
+    const PoseChannels& channels_;
+    std::vector<double> followed_;  // the source's rows with its wraps taken out
+    std::vector<std::array<std::int32_t, 3>> degrees_;
+    std::vector<EulerAnchor> anchors_;
+    std::uint32_t frame_ = 0;
+  };
 
  private:
   struct JointLayout {
@@ -36,7 +60,7 @@ class PoseChannels {
   int channel_count_ = 0;
 };
 
-// A clip built from `frames` rows of channel values.
+// A clip built from `frames` rows of channel values, with their Euler anchors.
 Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
                     std::size_t frames);
 

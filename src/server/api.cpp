@@ -576,19 +576,13 @@ Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip
   out.frame_time_s = model.frame_time_s;
   out.joint_count = model.joint_count;
   out.translated_joints = model.translated_joints;
-  out.frame_count = static_cast<std::size_t>(count);
-  const std::size_t joints = static_cast<std::size_t>(model.joint_count);
-  const std::size_t translated = model.translated_joints.size();
-  out.rotations.reserve(out.frame_count * joints);
-  out.translations.reserve(out.frame_count * translated);
+  out.rotations.reserve(static_cast<std::size_t>(count) * model.joint_count);
+  out.translations.reserve(static_cast<std::size_t>(count) * model.translated_joints.size());
   for (const auto& [t, frames] : parts) {
     const auto lo = static_cast<std::size_t>(std::max(first, t.first_frame) - t.first_frame);
     const auto hi =
         static_cast<std::size_t>(std::min(end, t.first_frame + t.frame_count) - t.first_frame);
-    out.rotations.insert(out.rotations.end(), frames->rotations.begin() + lo * joints,
-                         frames->rotations.begin() + hi * joints);
-    out.translations.insert(out.translations.end(), frames->translations.begin() + lo * translated,
-                            frames->translations.begin() + hi * translated);
+    out.append(*frames, lo, hi - lo);
   }
   return out;
 }

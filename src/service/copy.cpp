@@ -18,6 +18,7 @@ Result<store::NewClip> clip_to_copy(
   clip.record = payload->record;
   clip.skeleton = std::move(payload->skeleton);
   clip.header = std::move(payload->header);
+  clip.euler_anchor_bytes = payload->euler_anchor_bytes;
   std::map<std::int64_t, int> model_index;
   for (store::StoredModel& m : payload->models) {
     model_index[m.id] = static_cast<int>(clip.models.size());

@@ -211,6 +211,7 @@ Prepared prepare_text(const SourceItem& item, const std::string& text, const std
   clip.search_features = search_features_for(motion->skeleton, decoded);  // from our own frames
   clip.skeleton = std::move(motion->skeleton);
   clip.header = std::move(encoded->header);
+  clip.euler_anchor_bytes = static_cast<std::int64_t>(encoded->euler_anchor_bytes);
   for (codec::EncodedBlock& b : encoded->blocks) {
     clip.blocks.push_back(
         {std::move(b.stream), b.first_frame, b.frame_count, std::move(b.payload)});

@@ -371,6 +371,7 @@ Result<ClipPayload> Archive::load_clip(std::int64_t clip_id, std::int64_t first,
   auto framing = check_framing(*header, c_->name() + ": " + stored->where + ": header");
   if (!framing) return framing.error();
   payload.header = std::move(*header);
+  payload.euler_anchor_bytes = stored->index.euler_anchor_bytes;
   {
     auto q = c_->prepare(
         "SELECT id, content_hash, topology_hash, components, payload FROM models"

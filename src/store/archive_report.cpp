@@ -179,8 +179,14 @@ void rank_clips(const std::vector<ClipRecord>& records, std::int64_t top, Storag
 void add_index(const ClipIndex& index, std::int64_t index_bytes,
                std::map<std::string, StreamUsage>& streams, std::int64_t& header_bytes,
                std::int64_t& all_index_bytes) {
-  header_bytes += index.header_size + index_bytes;
+  header_bytes += index.header_size - index.euler_anchor_bytes + index_bytes;
   all_index_bytes += index_bytes;
+  if (index.euler_anchor_bytes > 0) {
+    StreamUsage& s = streams["euler_anchors"];  // a section of the header
+    s.stream = "euler_anchors";
+    s.blocks += 1;
+    s.bytes += index.euler_anchor_bytes;
+  }
   for (const IndexedBlock& b : index.blocks) {
     StreamUsage& s = streams[b.stream];
     s.stream = b.stream;

@@ -98,6 +98,7 @@ Bytes encode_clip_index(ClipIndex& index) {
   Bytes out;
   out.push_back(kClipIndexVersion);
   put_varint(out, static_cast<std::uint64_t>(index.header_size));
+  put_varint(out, static_cast<std::uint64_t>(index.euler_anchor_bytes));
   put_varint(out, streams.size());
   for (const std::string& s : streams) put_text(out, s);
   put_varint(out, index.segments.size());
@@ -159,6 +160,12 @@ Result<ClipIndex> decode_clip_index(ByteView bytes, std::int64_t body_size,
   auto header = in.number("header size");
   if (!header) return header.error();
   index.header_size = *header;
+  auto anchor_bytes = in.number("Euler anchor bytes");
+  if (!anchor_bytes) return anchor_bytes.error();
+  if (*anchor_bytes > index.header_size)
+    return r.fail(std::to_string(*anchor_bytes) + " bytes of Euler anchors in a header of " +
+                  std::to_string(index.header_size));
+  index.euler_anchor_bytes = *anchor_bytes;
   auto stream_count = in.bounded("stream count");
   if (!stream_count) return stream_count.error();
   std::vector<std::string> streams;

@@ -4,7 +4,8 @@
 // the bytes of the blocks it needs (docs/format.md, "Clip rows"). Written once for both
 // backends; pure.
 //
-// Layout (format 1): u8 version, then unsigned LEB128 varints: header size; stream count and
+// Layout (format 2): u8 version, then unsigned LEB128 varints: header size; of it, the bytes of
+// the codec's Euler anchors (reported as a stream of their own); stream count and
 // each stream's name (size, bytes); segment count and for each: frame count, model reference
 // (0: none, else 1 + an index into the model list), variant (size, bytes); model count and each
 // model id; block count and for each: stream index, first frame (as a difference from the
@@ -23,7 +24,7 @@
 
 namespace mocarc::store {
 
-inline constexpr std::uint8_t kClipIndexVersion = 1;
+inline constexpr std::uint8_t kClipIndexVersion = 2;
 
 struct IndexedSegment {
   std::int64_t first_frame = 0;  // implied by the segments before it
@@ -42,6 +43,7 @@ struct IndexedBlock {
 
 struct ClipIndex {
   std::int64_t header_size = 0;
+  std::int64_t euler_anchor_bytes = 0;   // of the header
   std::vector<IndexedSegment> segments;  // consecutive from frame 0 (or none)
   std::vector<IndexedBlock> blocks;      // by stream, then first frame
   std::int64_t body_size() const;

@@ -155,6 +155,13 @@ Result<Body> build_body(const NewClip& clip, const std::vector<std::int64_t>& mo
   });
   ClipIndex index;
   index.header_size = static_cast<std::int64_t>(clip.header.size());
+  if (clip.euler_anchor_bytes < 0 || clip.euler_anchor_bytes > index.header_size) {
+    return make_error(ErrorCode::kInvalidInput, label + ": " +
+                                                    std::to_string(clip.euler_anchor_bytes) +
+                                                    " bytes of Euler anchors in a header of " +
+                                                    std::to_string(index.header_size));
+  }
+  index.euler_anchor_bytes = clip.euler_anchor_bytes;
   Body out;
   out.body = clip.header;
   for (const NewBlock* b : order) {

@@ -75,6 +75,7 @@ struct NewClip {
   ClipRecord record;  // id, skeleton_id, stored_bytes and ingested_at are filled by the store
   motion::Skeleton skeleton;
   Bytes header;
+  std::int64_t euler_anchor_bytes = 0;  // of the header (codec::EncodedClip)
   std::vector<NewBlock> blocks;
   std::vector<NewModel> models;
   // Consecutive, covering the clip; each block is recorded in the segment holding its first
@@ -142,8 +143,9 @@ struct ClipPayload {
   ClipRecord record;
   motion::Skeleton skeleton;
   Bytes header;
-  std::vector<StoredModel> models;  // every model the clip's segments use
-  std::vector<StoredBlock> blocks;  // overlapping the range; by stream, then first_frame
+  std::int64_t euler_anchor_bytes = 0;  // of the header (codec::EncodedClip)
+  std::vector<StoredModel> models;      // every model the clip's segments use
+  std::vector<StoredBlock> blocks;      // overlapping the range; by stream, then first_frame
 };
 
 struct StreamUsage {

@@ -39,6 +39,31 @@ Status check_known(Connection& c, const std::set<int>& applied,
   return Status::success();
 }
 
+// An archive with migrations but no archive_format table was written before the format froze.
+Status check_released(Connection& c, const std::set<int>& applied) {
+  if (applied.empty()) return Status::success();
+  auto released = c.table_exists("archive_format");
+  if (!released) return released.error();
+  if (!*released) {
+    return make_error(ErrorCode::kCorrupt,
+                      c.name() +
+                          ": written by an unreleased mocarc format (layout 2, before the "
+                          "archive format was frozen); re-ingest its sources into a new archive");
+  }
+  auto q = c.prepare("SELECT MAX(version) FROM archive_format", "reading the archive format");
+  if (!q) return q.error();
+  MOCARC_RETURN_IF_ERROR(q->step_row());
+  const std::int64_t version = q->column_int64(0);
+  if (version != kArchiveFormat) {
+    return make_error(ErrorCode::kCorrupt,
+                      c.name() + ": archive format " + std::to_string(version) +
+                          ", this build of " + "mocarc reads format " +
+                          std::to_string(kArchiveFormat) +
+                          (version > kArchiveFormat ? "; use a newer mocarc" : ""));
+  }
+  return Status::success();
+}
+
 }  // namespace
 
 Result<int> migrate(Connection& c) {
@@ -46,6 +71,7 @@ Result<int> migrate(Connection& c) {
   // The common case, an archive that is up to date, reads without taking the write lock.
   auto applied = applied_migrations(c, "reading the applied schema migrations");
   if (!applied) return applied.error();
+  MOCARC_RETURN_IF_ERROR(check_released(c, *applied));
   MOCARC_RETURN_IF_ERROR(check_known(c, *applied, known));
   int newest = applied->empty() ? 0 : *applied->rbegin();
   if (applied->size() == known.size()) return newest;

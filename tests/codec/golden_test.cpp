@@ -91,6 +91,11 @@ std::string frames_text(const motion::Clip& c) {
     std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", t.x(), t.y(), t.z());
     out += line;
   }
+  for (const motion::EulerAnchor& a : c.euler_anchors) {  // format 7 on
+    std::snprintf(line, sizeof line, "anchor %u %u %d %d %d\n", a.frame, a.joint, a.degrees[0],
+                  a.degrees[1], a.degrees[2]);
+    out += line;
+  }
   return out;
 }
 
@@ -155,14 +160,16 @@ TEST(GoldenPga, FormatFourHeadersAreSmallerThanFormatThreesForTheSameClip) {
 
 INSTANTIATE_TEST_SUITE_P(
     Codecs, Golden,
-    ::testing::Values(GoldenCase{"reference", 1, true}, GoldenCase{"pga", 1, false},
+    ::testing::Values(GoldenCase{"reference", 2, true}, GoldenCase{"pga", 1, false},
                       GoldenCase{"pga", 2, false}, GoldenCase{"pga", 3, false},  // pose models v1
                       GoldenCase{"pga", 3, false, "_models_v2"}, GoldenCase{"pga", 4, false},
                       GoldenCase{"pga", 5, false},
                       // Written by the build of 992f1d5.
                       GoldenCase{"pga", 5, false, "_modelled", "02_01.bvh", 0.177, true},
-                      GoldenCase{"pga", 6, true},
-                      GoldenCase{"pga", 6, true, "_modelled", "02_01.bvh", 0.177, true}),
+                      GoldenCase{"pga", 6, false},
+                      GoldenCase{"pga", 6, false, "_modelled", "02_01.bvh", 0.177, true},
+                      GoldenCase{"pga", 7, true},
+                      GoldenCase{"pga", 7, true, "_modelled", "02_01.bvh", 0.177, true}),
     [](const auto& info) {
       return std::string(info.param.codec) + "_v" + std::to_string(info.param.version) +
              info.param.suffix;

@@ -534,10 +534,10 @@ TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithi
   }
 }
 
-// The payload of a clip's header blob, which must be of the current format (6; its header is
-// format 4's).
+// The payload of a clip's header blob, which must be of the current format (7; its header is
+// format 4's with the Euler anchors at the end).
 Bytes header_payload(const EncodedClip& e) {
-  static_assert(kPgaFormatVersion == 6);
+  static_assert(kPgaFormatVersion == 7);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
   EXPECT_TRUE(opened.ok());
   if (!opened) return {};
@@ -545,15 +545,19 @@ Bytes header_payload(const EncodedClip& e) {
   return Bytes(opened->payload.begin(), opened->payload.end());
 }
 
-// Formats 3 to 6 store each residual axis step as an eighth-octave exponent over a base step;
-// the header's last bytes are the last segment's exponents.
+// Formats 3 on store each residual axis step as an eighth-octave exponent over a base step;
+// the header's last bytes are the last segment's exponents, then (format 7) the Euler anchors,
+// here none: one byte 0.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
-  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  m.clip.euler_anchors.clear();
   auto e = codec.encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.177});
   ASSERT_TRUE(e.ok()) << e.error().message;
-  const Bytes payload = header_payload(*e);
+  Bytes payload = header_payload(*e);
   ASSERT_FALSE(payload.empty());
+  ASSERT_EQ(payload.back(), 0);
+  payload.pop_back();
   // The exponents, read back from the end: a varint ends on a byte below 0x80.
   std::size_t governed = 0;
   for (int j = 1; j < m.skeleton.joint_count(); ++j) {
@@ -582,6 +586,7 @@ TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   Bytes bad(payload.begin(), payload.begin() + static_cast<std::ptrdiff_t>(last));
   bad.push_back(0x81);
   bad.push_back(0x02);
+  bad.push_back(0);  // no anchors
   const Bytes header = frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, ByteView(bad));
   const std::size_t frames = m.clip.frame_count;
   auto r = codec.decode(m.skeleton, header, model_refs(*e), refs_of(*e), frames, 0, frames);
@@ -635,7 +640,7 @@ TEST(PgaCodec, CurrentBlocksCodeLongSectionsContextModelled) {
   for (const EncodedBlock& block : e->blocks) {
     auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
     ASSERT_TRUE(opened.ok());
-    EXPECT_EQ(opened->format_version, 6);
+    EXPECT_EQ(opened->format_version, 7);
     test::count_section_modes(block.payload, modes);
   }
   EXPECT_GT(modes[2], 0);

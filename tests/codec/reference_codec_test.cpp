@@ -480,7 +480,9 @@ TEST(ReferenceCodec, ConstantChannelsAreStoredOnceInTheHeader) {
   const motion::Skeleton s = small_skeleton();
   const ReferenceCodec codec;
   const std::size_t frames = 600;
-  const motion::Clip moving = synthetic_clip(s, frames);
+  // Without Euler anchors, which the moving clip's turns would add to its header.
+  motion::Clip moving = synthetic_clip(s, frames);
+  moving.euler_anchors.clear();
   std::vector<int> still;
   for (int c = 3; c < s.channel_count(); c += 2) still.push_back(c);
   const motion::Clip half_still = synthetic_clip(s, frames, still);
@@ -492,7 +494,8 @@ TEST(ReferenceCodec, ConstantChannelsAreStoredOnceInTheHeader) {
   // Everything still: the blocks hold no residuals at all.
   std::vector<int> all(s.channel_count());
   for (int c = 0; c < s.channel_count(); ++c) all[c] = c;
-  const motion::Clip still_clip = synthetic_clip(s, frames, all);
+  motion::Clip still_clip = synthetic_clip(s, frames, all);
+  still_clip.euler_anchors.clear();
   Result<EncodedClip> e = codec.encode(s, still_clip, tolerance(0.01));
   ASSERT_TRUE(e.ok()) << e.error().message;
   ASSERT_EQ(e->blocks.size(), 3u);
@@ -629,11 +632,12 @@ TEST(ReferenceCodec, HostilePayloadsBehindValidFraming) {
     for (std::uint8_t mask : {0x01, 0x40, 0xff}) {
       Bytes bad = header_payload;
       bad[i] ^= mask;
-      check(ByteView(frame_blob(BlobKind::kReferenceHeader, 1, bad)), refs);
+      check(ByteView(frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion, bad)), refs);
     }
   }
   for (std::size_t n = 0; n < header_payload.size(); ++n) {
-    check(ByteView(frame_blob(BlobKind::kReferenceHeader, 1, ByteView(header_payload.data(), n))),
+    check(ByteView(frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion,
+                              ByteView(header_payload.data(), n))),
           refs);
   }
   for (std::size_t b = 0; b < refs.size(); ++b) {
@@ -654,7 +658,7 @@ TEST(ReferenceCodec, HostilePayloadsBehindValidFraming) {
   for (int n = 0; n < 200; ++n) {
     Bytes garbage(n % 64);
     for (std::uint8_t& byte : garbage) byte = static_cast<std::uint8_t>(rng());
-    check(ByteView(frame_blob(BlobKind::kReferenceHeader, 1, garbage)), refs);
+    check(ByteView(frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion, garbage)), refs);
     std::vector<BlockRef> blocks = refs;
     const Bytes blob = frame_blob(BlobKind::kReferenceBlock, 1, garbage);
     blocks[1].payload = ByteView(blob);
@@ -670,12 +674,14 @@ TEST(ReferenceCodec, HostileHeaderCountsAreCapped) {
   const ReferenceCodec codec;
   // A raw body claiming a huge block size and a channel count far beyond the skeleton's.
   ByteWriter body;
+  body.varint(0);  // no Euler anchors
   body.u8(0);
   body.varint(256);
   body.varint(10);
   body.f64(1.0 / 120);
   body.varint(std::uint64_t{1} << 60);
-  const Bytes header = frame_blob(BlobKind::kReferenceHeader, 1, ByteView(body.buffer()));
+  const Bytes header =
+      frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion, ByteView(body.buffer()));
   Result<motion::Clip> r = codec.decode(s, ByteView(header), {}, 10, 0, 10);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
@@ -684,12 +690,14 @@ TEST(ReferenceCodec, HostileHeaderCountsAreCapped) {
             "skeleton has " +
                 std::to_string(s.channel_count()));
   ByteWriter zero_block;
+  zero_block.varint(0);
   zero_block.u8(0);
   zero_block.varint(0);
   zero_block.varint(10);
   zero_block.f64(1.0 / 120);
   zero_block.varint(s.channel_count());
-  const Bytes zero = frame_blob(BlobKind::kReferenceHeader, 1, ByteView(zero_block.buffer()));
+  const Bytes zero = frame_blob(BlobKind::kReferenceHeader, kReferenceHeaderVersion,
+                                ByteView(zero_block.buffer()));
   r = codec.decode(s, ByteView(zero), {}, 10, 0, 10);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("block size 0 frames"), std::string::npos) << r.error().message;

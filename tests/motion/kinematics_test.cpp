@@ -55,8 +55,10 @@ TEST(PoseChannels, RowsRoundTripThroughTheClip) {
   }
   const Clip clip = clip_from_rows(s, 1.0 / 120, rows, 50);
   const std::vector<double> back = channels.all_rows(clip);
-  // The first frame decomposes without a hint; later ones follow the source continuously, so the
-  // angles (which grow past 180) come back as written.
+  // The rows' Euler anchors keep every angle on the source's branch and turn, so the angles
+  // (which grow past 180) come back as written.
+  EXPECT_FALSE(clip.euler_anchors.empty());
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(back[i], rows[i], 1e-9) << i;
   const Clip again = clip_from_rows(s, 1.0 / 120, back, 50);
   const ForwardKinematics fk(s);
   const auto a = fk.all_positions(clip), b = fk.all_positions(again);

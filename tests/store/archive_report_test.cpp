@@ -172,6 +172,36 @@ TEST_F(ArchiveReport, PartsAddUpToTheFileSizeAfterACheckpoint) {
   EXPECT_TRUE(by_name["sqlite_autoindex_clips_1"].index);
 }
 
+// The codec's Euler anchors are a section of its header that the report counts as a stream of
+// their own; a count past the header is refused.
+TEST_F(ArchiveReport, EulerAnchorsAreAStreamCarvedOutOfTheHeader) {
+  NewClip a = clip_of("cmu", "walk", chain_skeleton(4), 40);
+  a.euler_anchor_bytes = 7;
+  const std::int64_t id = insert_or_die(*archive_, a);
+  ReportOptions options;
+  options.clip_id = id;
+  const StorageReport r = report_or_die(*archive_, options);
+  std::map<std::string, StreamUsage> streams;
+  for (const StreamUsage& s : r.streams) streams[s.stream] = s;
+  ASSERT_TRUE(streams.count("euler_anchors"));
+  EXPECT_EQ(streams["euler_anchors"].bytes, 7);
+  EXPECT_EQ(r.header_bytes, static_cast<std::int64_t>(a.header.size()) - 7 + r.index_bytes);
+  EXPECT_EQ(payload_parts(r), r.stored_bytes);
+  ASSERT_TRUE(r.clip.has_value());
+  EXPECT_EQ(r.clip->header_bytes, r.header_bytes);
+  auto loaded = archive_->load_clip(id, 0, 0);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  EXPECT_EQ(loaded->euler_anchor_bytes, 7);
+
+  NewClip b = clip_of("cmu", "run", chain_skeleton(4), 20);
+  b.euler_anchor_bytes = static_cast<std::int64_t>(b.header.size()) + 1;
+  auto refused = archive_->insert_clip(b, false);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("bytes of Euler anchors in a header of"),
+            std::string::npos)
+      << refused.error().message;
+}
+
 TEST_F(ArchiveReport, PartsStillAddUpWithFreePagesAndAPendingWal) {
   fill();
   // Removing a large clip frees pages; the WAL holds the change until a checkpoint.

@@ -1,4 +1,5 @@
 #include "store/archive.h"
+#include "store/schema.h"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -193,6 +194,40 @@ TEST(ArchiveOpen, NewFileGetsApplicationIdMigrationsAndWal) {
         1)
         << table;
   }
+}
+
+// Layout 2 before the format froze had no archive_format table: refused with what to do, and
+// so is an archive of another format.
+TEST(ArchiveOpen, AnArchiveWithoutAReleasedFormatIsRefusedWithWhatToDo) {
+  test::TempDir dir;
+  const std::string path = dir / "layout2.db";
+  ASSERT_TRUE(Archive::open(path).ok());
+  {
+    RawDb raw(path);
+    EXPECT_EQ(raw.integer("SELECT version FROM archive_format"), kArchiveFormat);
+    raw.exec("DROP TABLE archive_format");
+  }
+  auto archive = Archive::open(path);
+  ASSERT_FALSE(archive.ok());
+  EXPECT_EQ(archive.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(archive.error().message.find("written by an unreleased mocarc format"),
+            std::string::npos)
+      << archive.error().message;
+  EXPECT_NE(archive.error().message.find("re-ingest"), std::string::npos)
+      << archive.error().message;
+  {
+    RawDb raw(path);
+    EXPECT_EQ(raw.integer("SELECT COUNT(*) FROM sqlite_master WHERE name = 'archive_format'"), 0);
+    raw.exec(
+        "CREATE TABLE archive_format (version INTEGER PRIMARY KEY);"
+        " INSERT INTO archive_format VALUES (2)");
+  }
+  archive = Archive::open(path);
+  ASSERT_FALSE(archive.ok());
+  EXPECT_NE(archive.error().message.find("archive format 2, this build of mocarc reads format 1;"
+                                         " use a newer mocarc"),
+            std::string::npos)
+      << archive.error().message;
 }
 
 // Layout 1 (one row per block, hex hashes) was never released: its archives are refused with
