@@ -121,8 +121,8 @@ void append_hierarchy(std::string& out, const Skeleton& skeleton) {
 // Writes the file in pieces of about `flush_bytes` to `sink`, so that a long clip needs no
 // second copy of the text.
 template <typename Sink>
-void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip, std::size_t flush_bytes,
-                    Sink&& sink) {
+void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip,
+                    std::span<const double> rows, std::size_t flush_bytes, Sink&& sink) {
   std::string out;
   append_hierarchy(out, skeleton);
   out += "MOTION\nFrames: ";
@@ -137,11 +137,17 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip, std::siz
   for (const Joint& joint : skeleton.joints) {
     for (motion::ChannelType c : joint.channels) is_rotation.push_back(motion::is_rotation(c));
   }
-  std::vector<double> row(channel_count);
+  // Without rows given, each frame's row is worked out as it is written: a long clip needs no
+  // array of them all.
+  std::vector<double> own_row(rows.empty() ? channel_count : 0);
   motion::EulerReferences references(clip.joint_count, clip.euler_anchors);
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    references.advance_to(f);
-    channels.from_clip(clip, f, row.data(), references);
+    const double* row = rows.data() + f * channel_count;
+    if (rows.empty()) {
+      references.advance_to(f);
+      channels.from_clip(clip, f, own_row.data(), references);
+      row = own_row.data();
+    }
     for (std::size_t c = 0; c < channel_count; ++c) {
       if (c > 0) out += ' ';
       if (is_rotation[c]) {
@@ -162,14 +168,19 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip, std::siz
 }  // namespace
 
 void write_bvh(std::ostream& out, const Skeleton& skeleton, const motion::Clip& clip) {
-  write_bvh_text(skeleton, clip, std::size_t{1} << 20, [&out](const std::string& text) {
+  write_bvh(out, skeleton, clip, {});
+}
+
+void write_bvh(std::ostream& out, const Skeleton& skeleton, const motion::Clip& clip,
+               std::span<const double> rows) {
+  write_bvh_text(skeleton, clip, rows, std::size_t{1} << 20, [&out](const std::string& text) {
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
   });
 }
 
 std::string write_bvh(const Skeleton& skeleton, const motion::Clip& clip) {
   std::string result;
-  write_bvh_text(skeleton, clip, std::size_t{1} << 20,
+  write_bvh_text(skeleton, clip, {}, std::size_t{1} << 20,
                  [&result](const std::string& text) { result += text; });
   return result;
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <ostream>
+#include <span>
 #include <string>
 
 #include "motion/clip.h"
@@ -11,6 +12,9 @@
 namespace mocarc::io {
 
 void write_bvh(std::ostream& out, const motion::Skeleton& skeleton, const motion::Clip& clip);
+// The same from the clip's channel rows (motion::PoseChannels::all_rows), worked out already.
+void write_bvh(std::ostream& out, const motion::Skeleton& skeleton, const motion::Clip& clip,
+               std::span<const double> rows);
 std::string write_bvh(const motion::Skeleton& skeleton, const motion::Clip& clip);
 
 }  // namespace mocarc::io

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "core/hash.h"
+#include "motion/pose_channels.h"
 #include "server/clip_writer.h"
 #include "server/etag.h"
 #include "service/clip_codec.h"
@@ -535,9 +536,11 @@ ApiResponse Api::web(const std::string& path, const ApiRequest& request) const {
 }
 
 Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip,
-                                 std::int64_t first, std::int64_t count) {
+                                 std::int64_t first, std::int64_t count,
+                                 std::vector<double>& rows) {
   const std::int64_t id = clip.head.record.id;
   const std::vector<Tile>& tiles = clip.tiles;
+  rows.clear();
   if (count == 0 || tiles.empty() || tiles_.stats().capacity_bytes == 0) {
     auto blocks = archive.load_blocks(id, first, count);
     if (!blocks) return blocks.error();
@@ -548,10 +551,11 @@ Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip
   auto tile = std::upper_bound(tiles.begin(), tiles.end(), first,
                                [](std::int64_t f, const Tile& t) { return f < t.first_frame; });
   --tile;
-  std::vector<std::pair<Tile, std::shared_ptr<const motion::Clip>>> parts;
+  const motion::PoseChannels channels(clip.head.skeleton);
+  std::vector<std::pair<Tile, std::shared_ptr<const DecodedTile>>> parts;
   for (; tile != tiles.end() && tile->first_frame < end; ++tile) {
     const TileKey key{id, tile->first_frame};
-    std::shared_ptr<const motion::Clip> frames = tiles_.find(key);
+    std::shared_ptr<const DecodedTile> frames = tiles_.find(key);
     if (!frames) {
       auto blocks = archive.load_blocks(id, tile->first_frame, tile->frame_count);
       if (!blocks) return blocks.error();
@@ -565,24 +569,31 @@ Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip
                               std::to_string(tile->frame_count) + " decoded to " +
                               std::to_string(decoded->frame_count) + " frames");
       }
-      frames = std::make_shared<const motion::Clip>(std::move(*decoded));
-      tiles_.insert(key, frames, decoded_bytes(*frames));
+      auto fresh = std::make_shared<DecodedTile>();
+      fresh->rows = channels.all_rows(*decoded);
+      fresh->clip = std::move(*decoded);
+      tiles_.insert(key, fresh, decoded_bytes(*fresh));
+      frames = std::move(fresh);
     }
     parts.emplace_back(*tile, std::move(frames));
   }
   // The range, cut from its tiles.
-  const motion::Clip& model = *parts.front().second;
+  const motion::Clip& model = parts.front().second->clip;
+  const auto n = static_cast<std::size_t>(channels.channel_count());
   motion::Clip out;
   out.frame_time_s = model.frame_time_s;
   out.joint_count = model.joint_count;
   out.translated_joints = model.translated_joints;
   out.rotations.reserve(static_cast<std::size_t>(count) * model.joint_count);
   out.translations.reserve(static_cast<std::size_t>(count) * model.translated_joints.size());
+  rows.reserve(static_cast<std::size_t>(count) * n);
   for (const auto& [t, frames] : parts) {
     const auto lo = static_cast<std::size_t>(std::max(first, t.first_frame) - t.first_frame);
     const auto hi =
         static_cast<std::size_t>(std::min(end, t.first_frame + t.frame_count) - t.first_frame);
-    out.append(*frames, lo, hi - lo);
+    out.append(frames->clip, lo, hi - lo);
+    rows.insert(rows.end(), frames->rows.begin() + static_cast<std::ptrdiff_t>(lo * n),
+                frames->rows.begin() + static_cast<std::ptrdiff_t>(hi * n));
   }
   return out;
 }
@@ -613,6 +624,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     std::string etag;
     double decode_seconds = 0.0;
     std::optional<motion::Clip> decoded;
+    std::vector<double> decoded_rows;
     {
       auto archive = archives_.acquire();
       if (!archive) return from_error(archive.error());
@@ -646,7 +658,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
         return not_modified;
       }
       const auto decode_start = Clock::now();
-      auto frames = decode(**archive, *cached, range.first, range.count);
+      auto frames = decode(**archive, *cached, range.first, range.count, decoded_rows);
       if (!frames) return from_error(frames.error());
       decode_seconds = seconds_since(decode_start);
       decoded = std::move(*frames);
@@ -665,14 +677,15 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     }
     const std::int64_t value_count = range.count * cached->head.record.channels;
     auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
+    auto rows = std::make_shared<const std::vector<double>>(std::move(decoded_rows));
     ServerMetrics& metrics = metrics_;
     const service::ExportFormat export_format = *format;
     const std::int64_t first = range.first;
-    auto render = [cached, clip, export_format, first, positions](std::ostream& out) {
+    auto render = [cached, clip, rows, export_format, first, positions](std::ostream& out) {
       if (export_format == service::ExportFormat::kNpy && positions) {
         service::write_npy_positions(out, cached->head.skeleton, *clip);
       } else {
-        service::write_export(out, export_format, cached->head.skeleton, *clip, first);
+        service::write_export(out, export_format, cached->head.skeleton, *clip, first, *rows);
       }
     };
     if (value_count > stream_above_values_) {

@@ -62,10 +62,13 @@ std::shared_ptr<const CachedClip> make_cached_clip(store::ClipPayload head,
   return clip;
 }
 
-std::size_t decoded_bytes(const motion::Clip& clip) {
-  return sizeof(motion::Clip) + clip.rotations.capacity() * sizeof(Eigen::Quaterniond) +
+std::size_t decoded_bytes(const DecodedTile& tile) {
+  const motion::Clip& clip = tile.clip;
+  return sizeof(DecodedTile) + clip.rotations.capacity() * sizeof(Eigen::Quaterniond) +
          clip.translations.capacity() * sizeof(Eigen::Vector3d) +
-         clip.translated_joints.capacity() * sizeof(int);
+         clip.translated_joints.capacity() * sizeof(int) +
+         clip.euler_anchors.capacity() * sizeof(motion::EulerAnchor) +
+         tile.rows.capacity() * sizeof(double);
 }
 
 }  // namespace mocarc::server

@@ -56,9 +56,16 @@ struct TileKeyHash {
   }
 };
 
-using TileCache = LruCache<TileKey, motion::Clip, TileKeyHash>;
+// A decoded tile and its channel rows: a frame's rows depend on its rotation and the clip's Euler
+// anchors alone (motion/euler_anchor.h), so they are worked out once per tile, not per request.
+struct DecodedTile {
+  motion::Clip clip;
+  std::vector<double> rows;  // motion::PoseChannels::all_rows(clip)
+};
+
+using TileCache = LruCache<TileKey, DecodedTile, TileKeyHash>;
 
 // The bytes a decoded clip holds.
-std::size_t decoded_bytes(const motion::Clip& clip);
+std::size_t decoded_bytes(const DecodedTile& tile);
 
 }  // namespace mocarc::server

@@ -141,8 +141,16 @@ class TextOut {
 };
 
 // Channel values with 6 decimals (fixed6), as BVH and JSON write them.
+// The rows given, or the clip's own (held in `own`).
+std::span<const double> rows_of(const motion::PoseChannels& channels, const motion::Clip& clip,
+                                std::span<const double> rows, std::vector<double>& own) {
+  if (!rows.empty()) return rows;
+  own = channels.all_rows(clip);
+  return own;
+}
+
 void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
-               std::int64_t first_frame) {
+               std::int64_t first_frame, std::span<const double> given_rows) {
   TextOut out(stream);
   out.put("frame");
   for (const motion::Joint& j : skeleton.joints) {
@@ -155,7 +163,8 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
   }
   out.put('\n');
   const motion::PoseChannels channels(skeleton);
-  const std::vector<double> rows = channels.all_rows(clip);
+  std::vector<double> own_rows;
+  const std::span<const double> rows = rows_of(channels, clip, given_rows, own_rows);
   const int n = channels.channel_count();
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
     out.integer(first_frame + static_cast<std::int64_t>(f));
@@ -172,10 +181,11 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
 // in alphabetical order. Per-frame values have 6 decimals (json_fixed6); the skeleton's
 // offsets and the frame time are exact.
 void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
-                std::int64_t first_frame) {
+                std::int64_t first_frame, std::span<const double> given_rows) {
   TextOut out(stream);
   const motion::PoseChannels channels(skeleton);
-  const std::vector<double> rows = channels.all_rows(clip);
+  std::vector<double> own_rows;
+  const std::span<const double> rows = rows_of(channels, clip, given_rows, own_rows);
   const motion::ForwardKinematics fk(skeleton);
   std::vector<Eigen::Vector3d> points(fk.point_count());
   const int n = channels.channel_count();
@@ -241,19 +251,20 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
 }  // namespace
 
 void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
-                  const motion::Clip& clip, std::int64_t first_frame) {
+                  const motion::Clip& clip, std::int64_t first_frame,
+                  std::span<const double> rows) {
   switch (format) {
     case ExportFormat::kBvh:
-      io::write_bvh(out, skeleton, clip);
+      io::write_bvh(out, skeleton, clip, rows);
       break;
     case ExportFormat::kCsv:
-      write_csv(out, skeleton, clip, first_frame);
+      write_csv(out, skeleton, clip, first_frame, rows);
       break;
     case ExportFormat::kJson:
-      write_json(out, skeleton, clip, first_frame);
+      write_json(out, skeleton, clip, first_frame, rows);
       break;
     case ExportFormat::kNpy:
-      write_npy_channels(out, skeleton, clip);
+      write_npy_channels(out, skeleton, clip, rows);
       break;
   }
 }

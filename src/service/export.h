@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <ostream>
+#include <span>
 #include <string_view>
 
 #include "core/error.h"
@@ -18,8 +19,11 @@ enum class ExportFormat { kBvh, kCsv, kJson, kNpy };  // kNpy: service/npy_expor
 
 Result<ExportFormat> parse_export_format(std::string_view name);
 
-// `first_frame` is the index in the clip of the range's first frame.
+// `first_frame` is the index in the clip of the range's first frame. `rows`: the clip's channel
+// rows (motion::PoseChannels::all_rows) where the caller has them already (the server keeps them
+// with its decoded tiles); empty, they are worked out here.
 void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
-                  const motion::Clip& clip, std::int64_t first_frame);
+                  const motion::Clip& clip, std::int64_t first_frame,
+                  std::span<const double> rows = {});
 
 }  // namespace mocarc::service

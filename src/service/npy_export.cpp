@@ -76,11 +76,15 @@ std::size_t npy_positions_bytes(const motion::Skeleton& skeleton, std::size_t fr
 }
 
 void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
-                        const motion::Clip& clip) {
+                        const motion::Clip& clip, std::span<const double> rows) {
   const motion::PoseChannels channels(skeleton);
   const auto n = static_cast<std::size_t>(channels.channel_count());
   out << npy_header(shape_2d(clip.frame_count, n));
-  const std::vector<double> rows = channels.all_rows(clip);
+  std::vector<double> own_rows;
+  if (rows.empty()) {
+    own_rows = channels.all_rows(clip);
+    rows = own_rows;
+  }
   FloatOut floats(out);
   for (double v : rows) floats.put(v);
 }

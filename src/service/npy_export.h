@@ -18,8 +18,9 @@
 
 namespace mocarc::service {
 
+// `rows` as write_export takes them (service/export.h).
 void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
-                        const motion::Clip& clip);
+                        const motion::Clip& clip, std::span<const double> rows = {});
 void write_npy_positions(std::ostream& out, const motion::Skeleton& skeleton,
                          const motion::Clip& clip);
 

@@ -94,14 +94,16 @@ TEST(ClipCache, EvictedEntriesStayValidForTheirHolders) {
 }
 
 TEST(TileCache, KeysByClipAndFirstFrameAndCountsDecodedBytes) {
-  motion::Clip frames;
-  frames.joint_count = 3;
-  frames.translated_joints = {0};
-  frames.resize(100);
+  DecodedTile frames;
+  frames.clip.joint_count = 3;
+  frames.clip.translated_joints = {0};
+  frames.clip.resize(100);
+  frames.rows.assign(100 * 12, 0.0);
   const std::size_t bytes = decoded_bytes(frames);
-  EXPECT_GE(bytes, 100u * (3 * sizeof(Eigen::Quaterniond) + sizeof(Eigen::Vector3d)));
+  EXPECT_GE(bytes, 100u * (3 * sizeof(Eigen::Quaterniond) + sizeof(Eigen::Vector3d) +
+                           12 * sizeof(double)));
   TileCache tiles(2 * bytes + bytes / 2);
-  auto shared = std::make_shared<const motion::Clip>(frames);
+  auto shared = std::make_shared<const DecodedTile>(frames);
   tiles.insert({1, 0}, shared, bytes);
   tiles.insert({1, 100}, shared, bytes);
   EXPECT_NE(tiles.find({1, 0}), nullptr);
