@@ -33,21 +33,6 @@ constexpr std::uint64_t kMaxSegments = 1u << 20;
 constexpr std::uint64_t kMaxHeaderModels = 1u << 16;
 // Rounds of step raising under a tolerance (each raises a step by an octave at most).
 constexpr int kMaxRefinementPasses = 32;
-// Version 1: one segment, the model inside the header, one blob per stream and block.
-// Version 2: segments, models in blobs of their own, one blob per block holding every stream.
-// Version 3: residual steps per joint axis, on a grid of eighth octaves (blocks as in 2).
-// Version 4: a segment stores only the steps its streams use and lists only the translation
-// slots that are not the skeleton's offset (blocks as in 2).
-constexpr std::uint16_t kFormatV1 = 1;
-constexpr std::uint16_t kFormatV2 = 2;
-constexpr std::uint16_t kFormatV3 = 3;
-constexpr std::uint16_t kFormatV4 = 4;
-// Version 5: sections may be context-modelled. Version 6: the modelled sections in the code of
-// ModelledCode::kFormat6 (codec/modelled_symbols.h).
-constexpr std::uint16_t kFormatV5 = 5;
-// Version 7: the header ends with the clip's Euler anchors (codec/euler_anchor_section.h; blocks
-// as in 6).
-constexpr std::uint16_t kFormatV7 = 7;
 // Residual step exponents (eighth octaves above the segment's base step).
 constexpr std::uint64_t kMaxResidualExponent = 255;
 
@@ -64,6 +49,19 @@ constexpr int kStreamKinds = 5;
 
 Error corrupt(const std::string& message) {
   return make_error(ErrorCode::kCorrupt, "pga: " + message);
+}
+
+// Opens a header or block blob, which must be of kPgaFormatVersion (open_blob takes any version
+// up to it).
+Result<OpenedBlob> open_current(ByteView blob, BlobKind kind, const std::string& what) {
+  auto opened = open_blob(blob, kind, kPgaFormatVersion, what);
+  if (!opened) return opened.error();
+  if (opened->format_version != kPgaFormatVersion) {
+    return make_error(ErrorCode::kCorrupt, what + ": written by an unreleased mocarc format " +
+                                               std::to_string(opened->format_version) +
+                                               "; re-ingest");
+  }
+  return opened;
 }
 
 // What the skeleton fixes: derived alike by encoder and decoder.
@@ -105,8 +103,8 @@ SkeletonLayout layout_of(const motion::Skeleton& s) {
   return l;
 }
 
-// How a constant translation slot is stored (format 2).
-enum SlotKind : std::uint8_t { kSlotMoving = 0, kSlotConstant = 1, kSlotOffset = 2 };
+// How a listed translation slot is stored.
+enum SlotKind : std::uint8_t { kSlotMoving = 0, kSlotConstant = 1 };
 
 // Everything one segment's decoding needs: frames [first_frame, first_frame + frame_count) of
 // the clip, with the first k components of one model.
@@ -116,7 +114,7 @@ struct Params {
   std::uint32_t block_frames = 256;
   double frame_time_s = 0.0;
   PgaVariant variant = PgaVariant::kCoefficients;
-  int model_index = -1;          // into the header's model list (format 2)
+  int model_index = -1;          // into the header's model list (-1: none)
   QuantisedPoseModel quantised;  // k components, as stored
   math::PgaModel model;          // dequantised, k columns
   double root_position_step = 1.0;
@@ -128,8 +126,7 @@ struct Params {
   std::vector<std::uint8_t> slot_is_offset;    // per constant slot: the skeleton's offset
   std::vector<Eigen::Vector3d> slot_constant;  // per other slot (used when constant)
   bool residuals = false;
-  // Per governed joint and axis (3 per joint). Format 3 stores them as
-  // residual_base * 2^(exponent / 8); formats 1 and 2 as one step per joint.
+  // Per governed joint and axis (3 per joint), stored as residual_base * 2^(exponent / 8).
   std::vector<double> residual_steps;
   double residual_base = 0.0;
   std::vector<int> residual_exponents;
@@ -138,8 +135,7 @@ struct Params {
   int k() const { return model.component_count(); }
 };
 
-// Steps and constants are stored as f32 in formats 2 and 3; the encoder works with the stored
-// values.
+// Steps and constants are stored as f32; the encoder works with the stored values.
 double stored(double v) { return static_cast<double>(static_cast<float>(v)); }
 
 // 2^(e/8), the same on every machine: a table of eighth octaves and an exact power of two.
@@ -157,7 +153,7 @@ double eighth_octaves(int e) {
 
 double residual_step(double base, int exponent) { return stored(base * eighth_octaves(exponent)); }
 
-// Residual steps from their format 3 form.
+// Residual steps from their stored form: a base step and eighth-octave exponents.
 void set_residual_grid(Params& p, double base, std::vector<int> exponents) {
   p.residual_base = stored(base);
   p.residual_exponents = std::move(exponents);
@@ -384,15 +380,14 @@ bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
 
 // --- header -------------------------------------------------------------------------------------
 
-// The whole clip: its segments in frame order, and (format 2) the models they name.
+// The whole clip: its segments in frame order, the models they name, and its Euler anchors.
 struct Header {
-  std::uint16_t version = kPgaFormatVersion;
   std::uint32_t frame_count = 0;
   double frame_time_s = 0.0;
   std::vector<std::string> model_hashes;
   std::vector<Params> segments;
-  std::vector<int> components;  // per segment, format 2: how many of its model's it uses
-  std::vector<motion::EulerAnchor> euler_anchors;  // format 7
+  std::vector<int> components;  // per segment: how many of its model's it uses
+  std::vector<motion::EulerAnchor> euler_anchors;
 };
 
 void write_hash(const std::string& hex, ByteWriter& w) {
@@ -417,13 +412,13 @@ void write_segment(const Params& p, ByteWriter& w) {
   w.u8(static_cast<std::uint8_t>(p.variant));
   w.varint(p.k());
   w.u8(static_cast<std::uint8_t>(p.dropped_levels));
-  // Format 4: only the steps of streams the segment has (the translation step after the slots).
+  // Only the steps of streams the segment has (the translation step after the slots).
   w.f32(static_cast<float>(p.root_position_step));
   w.f32(static_cast<float>(p.root_rotation_step));
   if (p.k() > 0 && p.variant == PgaVariant::kCoefficients)
     w.f32(static_cast<float>(p.coefficient_step));
   if (p.k() > 0 && p.variant == PgaVariant::kIk) w.f32(static_cast<float>(p.target_step));
-  // Format 4: the slots that are not the skeleton's offset (most are not animated), by index.
+  // The slots that are not the skeleton's offset (most are not animated), by index.
   w.varint(p.slot_moving.size());
   std::vector<std::size_t> listed;
   for (std::size_t o = 0; o < p.slot_moving.size(); ++o) {
@@ -467,9 +462,8 @@ Bytes write_header(const Header& h, const motion::Skeleton& skeleton) {
   return frame_blob(BlobKind::kPgaHeader, kPgaFormatVersion, w.buffer());
 }
 
-Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& l,
-                    const motion::Skeleton& skeleton, std::size_t model_count, Params& p,
-                    std::uint64_t& k) {
+Status read_segment(ByteReader& r, const SkeletonLayout& l, const motion::Skeleton& skeleton,
+                    std::size_t model_count, Params& p, std::uint64_t& k) {
   const std::string where = "segment at frame " + std::to_string(p.first_frame);
   std::uint64_t frames = 0, model = 0, block = 0, slots = 0;
   std::uint8_t variant = 0, dropped = 0, residuals = 0;
@@ -502,17 +496,13 @@ Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& 
     out = v;
     return Status::success();
   };
-  // Up to format 3 every step is stored; format 4 stores those its streams use (the others are
-  // never read: 1 stands in).
-  const bool all_steps = version <= kFormatV3;
+  // Only the steps of the segment's streams are stored (the others are never read: 1 stands in).
   p.coefficient_step = p.target_step = p.translation_step = 1.0;
   MOCARC_RETURN_IF_ERROR(step(p.root_position_step));
   MOCARC_RETURN_IF_ERROR(step(p.root_rotation_step));
-  if (all_steps || (k > 0 && p.variant == PgaVariant::kCoefficients))
+  if (k > 0 && p.variant == PgaVariant::kCoefficients)
     MOCARC_RETURN_IF_ERROR(step(p.coefficient_step));
-  if (all_steps || (k > 0 && p.variant == PgaVariant::kIk))
-    MOCARC_RETURN_IF_ERROR(step(p.target_step));
-  if (all_steps) MOCARC_RETURN_IF_ERROR(step(p.translation_step));
+  if (k > 0 && p.variant == PgaVariant::kIk) MOCARC_RETURN_IF_ERROR(step(p.target_step));
   if (!r.varint(slots)) return r.error();
   if (slots != l.other_slots.size())
     return corrupt(where + ": translation slots do not match the skeleton");
@@ -531,7 +521,7 @@ Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& 
     p.slot_is_offset[o] = 0;
     return Status::success();
   };
-  auto read_kind = [&](std::size_t o, bool offset_allowed) -> Status {
+  auto read_kind = [&](std::size_t o) -> Status {
     std::uint8_t kind = 0;
     if (!r.u8(kind)) return r.error();
     if (kind == kSlotMoving) {
@@ -540,41 +530,29 @@ Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& 
       return Status::success();
     }
     if (kind == kSlotConstant) return read_constant(o);
-    if (kind == kSlotOffset && offset_allowed) return Status::success();
     return corrupt(where + ": bad slot kind " + std::to_string(kind));
   };
-  if (all_steps) {
-    for (std::size_t o = 0; o < slots; ++o) MOCARC_RETURN_IF_ERROR(read_kind(o, true));
-  } else {
-    std::uint64_t listed = 0;
-    if (!r.varint(listed)) return r.error();
-    if (listed > slots) return corrupt(where + ": " + std::to_string(listed) + " slots listed");
-    std::size_t next = 0;
-    for (std::uint64_t i = 0; i < listed; ++i) {
-      std::uint64_t skip = 0;
-      if (!r.varint(skip)) return r.error();
-      if (skip >= slots - next) return corrupt(where + ": slot index out of range");
-      next += static_cast<std::size_t>(skip);
-      MOCARC_RETURN_IF_ERROR(read_kind(next, false));
-      ++next;
-    }
-    if (moving_count(p) > 0) {
-      // The translation step follows the slots it quantises.
-      MOCARC_RETURN_IF_ERROR(step(p.translation_step));
-    }
+  std::uint64_t listed = 0;
+  if (!r.varint(listed)) return r.error();
+  if (listed > slots) return corrupt(where + ": " + std::to_string(listed) + " slots listed");
+  std::size_t next = 0;
+  for (std::uint64_t i = 0; i < listed; ++i) {
+    std::uint64_t skip = 0;
+    if (!r.varint(skip)) return r.error();
+    if (skip >= slots - next) return corrupt(where + ": slot index out of range");
+    next += static_cast<std::size_t>(skip);
+    MOCARC_RETURN_IF_ERROR(read_kind(next));
+    ++next;
+  }
+  if (moving_count(p) > 0) {
+    // The translation step follows the slots it quantises.
+    MOCARC_RETURN_IF_ERROR(step(p.translation_step));
   }
 
   if (!r.u8(residuals) || residuals > 1)
     return residuals > 1 ? corrupt(where + ": bad residual flag") : r.error();
   p.residuals = residuals == 1;
-  if (p.residuals && version == kFormatV2) {
-    for (std::size_t g = 0; g < l.governed.size(); ++g) {
-      float v = 0;
-      if (!r.f32(v)) return r.error();
-      if (!positive_finite(v)) return corrupt(where + ": bad residual step");
-      p.residual_steps.insert(p.residual_steps.end(), 3, v);
-    }
-  } else if (p.residuals) {
+  if (p.residuals) {
     float base = 0;
     if (!r.f32(base)) return r.error();
     if (!positive_finite(base)) return corrupt(where + ": bad residual base step");
@@ -594,95 +572,10 @@ Status read_segment(std::uint16_t version, ByteReader& r, const SkeletonLayout& 
   return Status::success();
 }
 
-// Format 1: one segment with its model inline, steps in f64.
-Result<Header> read_header_v1(ByteReader& r, const SkeletonLayout& l) {
+// The header's payload; the models are attached by attach_models.
+Result<Header> read_header_payload(ByteReader& r, const SkeletonLayout& l,
+                                   const motion::Skeleton& skeleton) {
   Header h;
-  h.version = kFormatV1;
-  Params p;
-  std::uint64_t frames = 0, block = 0, governed = 0, k = 0, slots = 0;
-  std::uint8_t variant = 0, residuals = 0;
-  if (!r.varint(frames) || !r.f64(p.frame_time_s) || !r.varint(block) || !r.u8(variant) ||
-      !r.varint(governed) || !r.varint(k)) {
-    return r.error();
-  }
-  if (frames > std::numeric_limits<std::uint32_t>::max())
-    return corrupt("frame count " + std::to_string(frames) + " out of range");
-  if (block == 0 || block > kMaxBlockFrames)
-    return corrupt("block size " + std::to_string(block) + " out of range");
-  if (variant > 1) return corrupt("unknown variant " + std::to_string(variant));
-  if (governed != l.governed.size())
-    return corrupt("header governs " + std::to_string(governed) + " joints, the skeleton has " +
-                   std::to_string(l.governed.size()));
-  if (k > kMaxComponents || k > 3 * governed)
-    return corrupt("impossible component count " + std::to_string(k));
-  h.frame_count = static_cast<std::uint32_t>(frames);
-  h.frame_time_s = p.frame_time_s;
-  p.frame_count = h.frame_count;
-  p.block_frames = static_cast<std::uint32_t>(block);
-  p.variant = static_cast<PgaVariant>(variant);
-  QuantisedPoseModel q;
-  q.mean_rotvec.resize(3 * governed);
-  for (float& v : q.mean_rotvec) {
-    if (!r.f32(v)) return r.error();
-    if (!std::isfinite(v)) return corrupt("non-finite model mean");
-  }
-  if (Status st = read_symbols(r, 3 * governed * k, q.direction_symbols, "pga header directions");
-      !st)
-    return st.error();
-  q.variances.resize(k);
-  for (float& v : q.variances) {
-    if (!r.f32(v)) return r.error();
-    if (!(v >= 0.0f) || !std::isfinite(v)) return corrupt("bad model variance");
-  }
-  if (!r.f64(p.root_position_step) || !r.f64(p.root_rotation_step) || !r.f64(p.coefficient_step) ||
-      !r.f64(p.target_step) || !r.f64(p.translation_step) || !r.varint(slots)) {
-    return r.error();
-  }
-  for (double s : {p.root_position_step, p.root_rotation_step, p.coefficient_step, p.target_step,
-                   p.translation_step}) {
-    if (!positive_finite(s)) return corrupt("bad quantisation step");
-  }
-  if (slots != l.other_slots.size()) return corrupt("translation slots do not match the skeleton");
-  p.slot_moving.resize(slots);
-  p.slot_is_offset.assign(slots, 0);
-  p.slot_constant.assign(slots, Eigen::Vector3d::Zero());
-  for (std::size_t o = 0; o < slots; ++o) {
-    if (!r.u8(p.slot_moving[o]) || p.slot_moving[o] > 1)
-      return p.slot_moving[o] > 1 ? corrupt("bad slot flag") : r.error();
-    if (!p.slot_moving[o]) {
-      for (int a = 0; a < 3; ++a) {
-        if (!r.f64(p.slot_constant[o][a])) return r.error();
-      }
-      if (!p.slot_constant[o].allFinite()) return corrupt("non-finite constant translation");
-    }
-  }
-  if (!r.u8(residuals) || residuals > 1)
-    return residuals > 1 ? corrupt("bad residual flag") : r.error();
-  p.residuals = residuals == 1;
-  if (p.residuals) {
-    for (std::size_t g = 0; g < governed; ++g) {
-      double v = 0;
-      if (!r.f64(v)) return r.error();
-      if (!positive_finite(v)) return corrupt("bad residual step");
-      p.residual_steps.insert(p.residual_steps.end(), 3, v);
-    }
-  }
-  std::uint8_t dropped = 0;
-  if (!r.u8(dropped)) return r.error();
-  if (dropped > kMaxPyramidLevels)
-    return corrupt("dropped levels " + std::to_string(dropped) + " out of range");
-  p.dropped_levels = dropped;
-  if (!r.at_end()) return corrupt("trailing bytes in the header");
-  set_model(p, std::move(q), l.governed);
-  h.segments.push_back(std::move(p));
-  return h;
-}
-
-// Formats 2 and 3; the models are attached by attach_models.
-Result<Header> read_header_v2(std::uint16_t version, ByteReader& r, const SkeletonLayout& l,
-                              const motion::Skeleton& skeleton) {
-  Header h;
-  h.version = version;
   std::uint64_t frames = 0, models = 0, segments = 0;
   if (!r.varint(frames) || !r.f64(h.frame_time_s) || !r.varint(models)) return r.error();
   if (frames > std::numeric_limits<std::uint32_t>::max())
@@ -704,7 +597,7 @@ Result<Header> read_header_v2(std::uint16_t version, ByteReader& r, const Skelet
     p.first_frame = static_cast<std::uint32_t>(next);
     p.frame_time_s = h.frame_time_s;
     std::uint64_t k = 0;
-    MOCARC_RETURN_IF_ERROR(read_segment(version, r, l, skeleton, models, p, k));
+    MOCARC_RETURN_IF_ERROR(read_segment(r, l, skeleton, models, p, k));
     next += p.frame_count;
     if (next > frames)
       return corrupt("segments run past the clip's " + std::to_string(frames) + " frames");
@@ -714,11 +607,9 @@ Result<Header> read_header_v2(std::uint16_t version, ByteReader& r, const Skelet
   if (next != frames)
     return corrupt("segments cover " + std::to_string(next) + " of " + std::to_string(frames) +
                    " frames");
-  if (version >= kFormatV7) {
-    auto anchors = read_euler_anchors(r, skeleton, frames, "pga header");
-    if (!anchors) return anchors.error();
-    h.euler_anchors = std::move(*anchors);
-  }
+  auto anchors = read_euler_anchors(r, skeleton, frames, "pga header");
+  if (!anchors) return anchors.error();
+  h.euler_anchors = std::move(*anchors);
   if (!r.at_end()) return corrupt("trailing bytes in the header");
   return h;
 }
@@ -761,19 +652,17 @@ Status attach_models(Header& h, std::span<const ModelRef> models, const Skeleton
 Result<Header> read_header(ByteView blob, std::span<const ModelRef> models,
                            const motion::Skeleton& skeleton, const SkeletonLayout& l,
                            std::size_t total_frames) {
-  auto opened = open_blob(blob, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
+  auto opened = open_current(blob, BlobKind::kPgaHeader, "pga header");
   if (!opened) return opened.error();
   ByteReader r(opened->payload, "pga header");
-  Result<Header> h = opened->format_version == kFormatV1
-                         ? read_header_v1(r, l)
-                         : read_header_v2(opened->format_version, r, l, skeleton);
+  Result<Header> h = read_header_payload(r, l, skeleton);
   if (!h) return h;
   if (h->frame_count != total_frames)
     return corrupt("header holds " + std::to_string(h->frame_count) + " frames, the clip " +
                    std::to_string(total_frames));
   if (!std::isfinite(h->frame_time_s) || h->frame_time_s <= 0.0)
     return corrupt("bad frame time in the header");
-  if (h->version != kFormatV1) MOCARC_RETURN_IF_ERROR(attach_models(*h, models, l));
+  MOCARC_RETURN_IF_ERROR(attach_models(*h, models, l));
   return h;
 }
 
@@ -843,7 +732,7 @@ void append_plan(std::size_t offset, std::size_t n, int dimension, int dropped,
             parent_level > 0 && m / 2 < count[parent_level] ? at(parent_level, c, m / 2) : -1;
         sc.kind = kind;
         // The residuals' components (joint axes) differ most in how often they move, so their
-        // activity is a context (format 6).
+        // activity is a context.
         if (component_major) sc.component = static_cast<std::int32_t>(c);
         plan.push_back(sc);
       }
@@ -879,9 +768,9 @@ const SymbolPlan& plan_of(const StreamLayout& s, std::size_t n, int dropped) {
   return c.plan;
 }
 
-// Format 2: one blob per block, every stream a section of its own (so that reports can say
-// which stream holds which bytes). Format 6 may code a section context-modelled; the encoder
-// tries that only with `modelled` (its final encodings), since it costs more time than zstd.
+// One blob per block, every stream a section of its own (so that reports can say which stream
+// holds which bytes). A section may be context-modelled; the encoder tries that only with
+// `modelled` (its final encodings), since it costs more time than zstd.
 Bytes write_block(std::uint32_t first, std::uint32_t count,
                   const std::vector<StreamLayout>& streams,
                   const std::vector<std::vector<std::int32_t>>& symbols, int zstd_level,
@@ -897,49 +786,21 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
 }
 
 // The symbols of every stream of the block at frame `bf` (n frames).
-Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, std::size_t bf,
-                     std::size_t n, const std::vector<StreamLayout>& streams, int dropped,
+Status block_symbols(std::span<const BlockRef> blocks, std::size_t bf, std::size_t n,
+                     const std::vector<StreamLayout>& streams, int dropped,
                      std::vector<std::vector<std::int32_t>>& symbols) {
   symbols.assign(kStreamKinds, {});
-  auto find = [&](std::string_view stream, const std::string& where) -> Result<const BlockRef*> {
-    const BlockRef* found = nullptr;
-    for (const BlockRef& b : blocks) {
-      if (b.first_frame == bf && b.stream == stream) {
-        if (found) return corrupt(where + ": stored twice");
-        found = &b;
-      }
-    }
-    if (!found) return corrupt(where + ": missing");
-    return found;
-  };
-  if (version == kFormatV1) {
-    for (const StreamLayout& stream : streams) {
-      const std::string where =
-          std::string("pga block ") + kStreamNames[stream.id] + " at frame " + std::to_string(bf);
-      auto found = find(kStreamNames[stream.id], where);
-      if (!found) return found.error();
-      auto opened = open_blob((*found)->payload, BlobKind::kPgaBlock, kFormatV1, where);
-      if (!opened) return opened.error();
-      ByteReader r(opened->payload, where);
-      std::uint8_t id = 0;
-      std::uint64_t block_start = 0, block_count = 0;
-      if (!r.u8(id) || !r.varint(block_start) || !r.varint(block_count)) return r.error();
-      if (id != stream.id || block_start != bf || block_count != n)
-        return corrupt(where + ": its header does not match its place");
-      MOCARC_RETURN_IF_ERROR(
-          read_symbols(r, stream_symbol_count(stream, n, dropped), symbols[stream.id], where));
-      if (!r.at_end()) return corrupt(where + ": trailing bytes");
-    }
-    return Status::success();
-  }
   const std::string where = "pga block at frame " + std::to_string(bf);
-  auto found = find(kPgaBlockStream, where);
-  if (!found) return found.error();
-  auto opened = open_blob((*found)->payload, BlobKind::kPgaBlock, kPgaFormatVersion, where);
+  const BlockRef* found = nullptr;
+  for (const BlockRef& b : blocks) {
+    if (b.first_frame == bf && b.stream == kPgaBlockStream) {
+      if (found) return corrupt(where + ": stored twice");
+      found = &b;
+    }
+  }
+  if (!found) return corrupt(where + ": missing");
+  auto opened = open_current(found->payload, BlobKind::kPgaBlock, where);
   if (!opened) return opened.error();
-  if (opened->format_version != version)
-    return corrupt(where + ": format " + std::to_string(opened->format_version) +
-                   " in a clip of format " + std::to_string(version));
   ByteReader r(opened->payload, where);
   std::uint64_t block_start = 0, block_count = 0;
   std::uint8_t mask = 0;
@@ -949,17 +810,10 @@ Status block_symbols(std::uint16_t version, std::span<const BlockRef> blocks, st
   if (mask != stream_mask(streams))
     return corrupt(where + ": holds other streams than its segment");
   for (const StreamLayout& stream : streams) {
-    const std::string section = where + " " + kStreamNames[stream.id];
-    if (version <= kFormatV4) {
-      MOCARC_RETURN_IF_ERROR(read_symbols_compact(r, stream_symbol_count(stream, n, dropped),
-                                                  symbols[stream.id], section));
-    } else {
-      MOCARC_RETURN_IF_ERROR(read_section(
-          r, stream_symbol_count(stream, n, dropped),
-          [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); },
-          version == kFormatV5 ? ModelledCode::kFormat5 : ModelledCode::kFormat6,
-          symbols[stream.id], section));
-    }
+    MOCARC_RETURN_IF_ERROR(read_section(
+        r, stream_symbol_count(stream, n, dropped),
+        [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); }, ModelledCode::kFormat6,
+        symbols[stream.id], where + " " + kStreamNames[stream.id]));
   }
   if (!r.at_end()) return corrupt(where + ": trailing bytes");
   return Status::success();
@@ -2071,8 +1925,8 @@ void copy_frames(const motion::Clip& from, std::size_t from_first, std::size_t n
 // Decodes frames [a, b) of segment p (frame numbers relative to the segment) into `out` at
 // `out_first`.
 Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l, const Params& p,
-                      std::uint16_t version, std::span<const BlockRef> blocks, std::size_t a,
-                      std::size_t b, motion::Clip& out, std::size_t out_first) {
+                      std::span<const BlockRef> blocks, std::size_t a, std::size_t b,
+                      motion::Clip& out, std::size_t out_first) {
   const std::vector<StreamLayout> streams = streams_of(p, l);
   const Assembler assembler(skeleton, l, p);
   const std::size_t block_first = a / p.block_frames * p.block_frames;
@@ -2080,8 +1934,7 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
       p.frame_count, (b + p.block_frames - 1) / p.block_frames * p.block_frames);
   // Every block of the range must be there before frames are allocated for it, so a corrupt
   // frame count cannot demand a huge allocation.
-  const std::size_t needed = (block_end - block_first + p.block_frames - 1) / p.block_frames *
-                             (version == kFormatV1 ? streams.size() : 1);
+  const std::size_t needed = (block_end - block_first + p.block_frames - 1) / p.block_frames;
   if (needed > blocks.size()) {
     return corrupt("the range needs " + std::to_string(needed) + " blocks, " +
                    std::to_string(blocks.size()) + " are stored");
@@ -2102,8 +1955,7 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
   for (std::size_t bf = block_first; bf < block_end; bf += p.block_frames) {
     const std::size_t n = std::min<std::size_t>(p.block_frames, p.frame_count - bf);
     const std::size_t at = p.first_frame + bf;
-    MOCARC_RETURN_IF_ERROR(
-        block_symbols(version, blocks, at, n, streams, p.dropped_levels, symbols));
+    MOCARC_RETURN_IF_ERROR(block_symbols(blocks, at, n, streams, p.dropped_levels, symbols));
     BlockSignals s;
     for (const StreamLayout& stream : streams) {
       const std::vector<std::int32_t>& sym = symbols[stream.id];
@@ -2300,7 +2152,7 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
     const std::size_t a = std::max<std::size_t>(first, p.first_frame);
     const std::size_t b = std::min<std::size_t>(first + count, p.first_frame + p.frame_count);
     if (a >= b) continue;
-    MOCARC_RETURN_IF_ERROR(decode_segment(skeleton, l, p, h->version, blocks, a - p.first_frame,
+    MOCARC_RETURN_IF_ERROR(decode_segment(skeleton, l, p, blocks, a - p.first_frame,
                                           b - p.first_frame, out, a - first));
   }
   out.euler_anchors =
@@ -2309,47 +2161,32 @@ Result<motion::Clip> PgaCodec::decode(const motion::Skeleton& skeleton, ByteView
 }
 
 Result<PgaStats> PgaCodec::inspect(ByteView header) {
-  auto opened = open_blob(header, BlobKind::kPgaHeader, kPgaFormatVersion, "pga header");
+  auto opened = open_current(header, BlobKind::kPgaHeader, "pga header");
   if (!opened) return opened.error();
   ByteReader r(opened->payload, "pga header");
-  std::uint64_t frames = 0, block = 0, governed = 0, k = 0, models = 0, segments = 0,
-                seg_frames = 0, model = 0;
+  std::uint64_t frames = 0, block = 0, k = 0, models = 0, segments = 0, seg_frames = 0, model = 0;
   double frame_time = 0;
   std::uint8_t variant = 0;
-  if (opened->format_version == kFormatV1) {
-    if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(block) || !r.u8(variant) ||
-        !r.varint(governed) || !r.varint(k)) {
-      return r.error();
-    }
-  } else {
-    ByteView hash;
-    if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(models)) return r.error();
-    for (std::uint64_t m = 0; m < models; ++m) {
-      if (!r.bytes(16, hash)) return r.error();
-    }
-    if (!r.varint(segments)) return r.error();
-    if (segments == 0) return PgaStats{};
-    if (!r.varint(seg_frames) || !r.varint(model) || !r.varint(block) || !r.u8(variant) ||
-        !r.varint(k)) {
-      return r.error();
-    }
+  ByteView hash;
+  if (!r.varint(frames) || !r.f64(frame_time) || !r.varint(models)) return r.error();
+  for (std::uint64_t m = 0; m < models; ++m) {
+    if (!r.bytes(16, hash)) return r.error();
+  }
+  if (!r.varint(segments)) return r.error();
+  if (segments == 0) return PgaStats{};
+  if (!r.varint(seg_frames) || !r.varint(model) || !r.varint(block) || !r.u8(variant) ||
+      !r.varint(k)) {
+    return r.error();
   }
   if (variant > 1) return corrupt("unknown variant");
   return PgaStats{static_cast<PgaVariant>(variant), static_cast<int>(k)};
 }
 
 Result<std::vector<StreamBytes>> PgaCodec::block_stream_bytes(ByteView block) {
-  auto opened = open_blob(block, BlobKind::kPgaBlock, kPgaFormatVersion, "pga block");
+  auto opened = open_current(block, BlobKind::kPgaBlock, "pga block");
   if (!opened) return opened.error();
   ByteReader r(opened->payload, "pga block");
   std::vector<StreamBytes> out;
-  if (opened->format_version == kFormatV1) {
-    std::uint8_t id = 0;
-    if (!r.u8(id)) return r.error();
-    if (id >= kStreamKinds) return corrupt("unknown stream " + std::to_string(id));
-    out.push_back({kStreamNames[id], block.size()});
-    return out;
-  }
   std::uint64_t first = 0, count = 0;
   std::uint8_t mask = 0;
   if (!r.varint(first) || !r.varint(count) || !r.u8(mask)) return r.error();
@@ -2357,7 +2194,7 @@ Result<std::vector<StreamBytes>> PgaCodec::block_stream_bytes(ByteView block) {
   for (int id = 0; id < kStreamKinds; ++id) {
     if (!(mask & (1u << id))) continue;
     const std::size_t start = r.position();
-    MOCARC_RETURN_IF_ERROR(skip_section(r, opened->format_version <= kFormatV4 ? 1 : 2));
+    MOCARC_RETURN_IF_ERROR(skip_section(r));
     out.push_back({kStreamNames[id], r.position() - start});
   }
   if (!r.at_end()) return corrupt("trailing bytes in a block");

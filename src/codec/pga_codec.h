@@ -5,10 +5,11 @@
 // A clip is cut into segments (codec/segmentation.h); each segment is coded with a pose model
 // (mu, v_1..v_k, variances; codec/pose_model.h) that is its own or one already stored for a
 // skeleton of the same topology, whichever costs fewer bytes at the target.
-// Header (formats 4 to 6): the models named by content hash, and per segment its frame count,
-// model, variant, k, the steps of its streams (residual steps per joint axis) and the translation
-// slots that are not the skeleton's offsets. Per block of about eight seconds (at most 1024 frames)
-// of a segment, independently decodable, one blob holding a section per stream:
+// Header: the models named by content hash; per segment its frame count, model, variant, k, the
+// steps of its streams (residual steps per joint axis) and the translation slots that are not the
+// skeleton's offsets; then the clip's Euler anchors (codec/euler_anchor_section.h).
+// Per block of about eight seconds (at most 1024 frames) of a segment, independently decodable,
+// one blob holding a section per stream:
 //   "root"         root position (R^3 pyramid) and orientation (SO(3) pyramid)
 //   "coefficients" variant kCoefficients: the k PGA coordinates t (R^k pyramid)
 //   "end_joints"   variant kIk: global positions of the extremities (R^3m pyramid); the decoder
@@ -16,14 +17,10 @@
 //   "translations" animated translations of non-root joints (R^3m pyramid), when they vary
 //   "residuals"    tangent corrections log(base^-1 q) per governed joint (R^3n pyramid), under a
 //                  tolerance and where a distortion target is met more cheaply with them
-// Each section is raw varints, zstd, or (from format 5) context-modelled symbols
-// (codec/modelled_symbols.h), whichever is smallest.
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 7 (6 with
-// the clip's Euler anchors at the end of the header).
-// Formats 1 (one segment, the model inside the header, one blob per stream), 2 (one residual
-// step per joint), 3 (every step and every slot's kind stored), 4 (sections raw or zstd only)
-// 5 (modelled sections whose probabilities adapt at a fixed rate) and 6 (no Euler anchors) still
-// decode.
+// Each section is raw varints, zstd, or context-modelled symbols (codec/symbol_coding.h,
+// codec/modelled_symbols.h), whichever is smallest.
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 7. Formats
+// 1 to 6 were never released: their blobs are refused as corrupt (re-ingest the clip).
 #pragma once
 
 #include <cstdint>
@@ -36,8 +33,8 @@
 namespace mocarc::codec {
 
 inline constexpr std::uint16_t kPgaFormatVersion = 7;
-// The stream name of format 2 to 4 block rows (their sections are told apart by
-// block_stream_bytes).
+// The stream name of every block row (one blob holds all the block's streams;
+// block_stream_bytes tells them apart).
 inline constexpr std::string_view kPgaBlockStream = "pga";
 
 enum class PgaVariant : std::uint8_t {

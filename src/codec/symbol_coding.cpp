@@ -73,26 +73,6 @@ void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWr
   out.bytes(packed);
 }
 
-void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out) {
-  const Bytes raw = zigzag_varints(symbols);
-  if (auto body = zstd_body_if_smaller(raw, zstd_level)) {
-    out.varint((body->size() << 1) | 1);
-    out.bytes(*body);
-    return;
-  }
-  out.varint(raw.size() << 1);
-  out.bytes(raw);
-}
-
-Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
-                            std::string_view what) {
-  std::uint64_t head = 0;
-  ByteView body;
-  if (!in.varint(head) || !in.bytes(head >> 1, body)) return in.error();
-  if ((head & 1) == 0) return parse_varints(body, count, symbols, what);
-  return parse_zstd_body(body, count, symbols, what);
-}
-
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ModelledCode code, ByteWriter& out) {
   const Bytes varints = zigzag_varints(symbols);
@@ -148,10 +128,10 @@ Status read_section(ByteReader& in, std::size_t count,
   }
 }
 
-Status skip_section(ByteReader& in, int mode_bits) {
+Status skip_section(ByteReader& in) {
   std::uint64_t head = 0;
   ByteView body;
-  if (!in.varint(head) || !in.bytes(head >> mode_bits, body)) return in.error();
+  if (!in.varint(head) || !in.bytes(head >> 2, body)) return in.error();
   return Status::success();
 }
 

@@ -21,18 +21,11 @@ void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWr
 Status read_symbols(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
                     std::string_view what);
 
-// The block format's section coding: one varint holds the byte length and a mode bit, then the
-// zigzag varints either as they are (short sections, where a zstd frame's own header would cost
-// more than it saves) or as a zstd frame without its 4-byte magic number.
-void write_symbols_compact(std::span<const std::int32_t> symbols, int zstd_level, ByteWriter& out);
-Status read_symbols_compact(ByteReader& in, std::size_t count, std::vector<std::int32_t>& symbols,
-                            std::string_view what);
-
-// Block formats 5 and 6's section coding: one varint holds the byte length and a two-bit mode,
-// then the zigzag varints as they are (mode 0), as a zstd frame without its magic number (1),
-// or the symbols context-modelled by `plan` in the format's `code` (2, codec/modelled_symbols.h);
-// the writer keeps the smallest. Without a plan the writer does not try mode 2; with one, it
-// tries zstd at `zstd_level` only where zstd at a fast level comes within 25% of the best.
+// The PGA block's section coding: one varint holds the byte length and a two-bit mode, then the
+// zigzag varints as they are (mode 0), as a zstd frame without its magic number (1), or the
+// symbols context-modelled by `plan` in `code` (2, codec/modelled_symbols.h); the writer keeps the
+// smallest. Without a plan the writer does not try mode 2; with one, it tries zstd at
+// `zstd_level` only where zstd at a fast level comes within 25% of the best.
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
                    ModelledCode code, ByteWriter& out);
 // Reads exactly `count` symbols; `plan` (of `count` symbols) is asked for only by a modelled
@@ -40,8 +33,7 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
 Status read_section(ByteReader& in, std::size_t count,
                     const std::function<const SymbolPlan&()>& plan, ModelledCode code,
                     std::vector<std::int32_t>& symbols, std::string_view what);
-// Skips the section at `in`'s position: its head holds `mode_bits` mode bits (1 up to format 4,
-// 2 from format 5) below the byte length.
-Status skip_section(ByteReader& in, int mode_bits);
+// Skips the section at `in`'s position.
+Status skip_section(ByteReader& in);
 
 }  // namespace mocarc::codec

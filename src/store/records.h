@@ -290,8 +290,8 @@ struct SqliteUsage {
   std::int64_t other_pages = 0;  // page_count - freelist - b-tree pages (lock-byte, pointer maps)
 };
 
-// A named part of a block blob, for blobs that hold several streams (the PGA codec's format 2
-// blocks: root, coefficients, residuals ... in one blob).
+// A named part of a block blob, for blobs that hold several streams (the PGA codec's blocks:
+// root, coefficients, residuals ... in one blob).
 struct StreamSection {
   std::string stream;
   std::int64_t bytes = 0;

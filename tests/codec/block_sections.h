@@ -1,4 +1,4 @@
-// For the codec tests: how the sections of PGA blocks (formats 5 and 6) are coded.
+// For the codec tests: how the sections of PGA blocks are coded.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -12,13 +12,13 @@
 
 namespace mocarc::test {
 
-// Adds to modes[m] the number of sections of `block` (a framed block blob of format 5 or 6)
-// coded in mode m (0 raw, 1 zstd, 2 modelled, 3 corrupt); a test failure if it does not parse.
+// Adds to modes[m] the number of sections of `block` (a framed block blob) coded in mode m (0 raw,
+// 1 zstd, 2 modelled, 3 corrupt); a test failure if it does not parse.
 inline void count_section_modes(ByteView block, std::array<int, 4>& modes) {
   using namespace mocarc::codec;
   auto opened = open_blob(block, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
   ASSERT_TRUE(opened.ok());
-  ASSERT_GE(opened->format_version, 5);
+  ASSERT_EQ(opened->format_version, kPgaFormatVersion);
   ByteReader r(opened->payload, "test");
   std::uint64_t first = 0, count = 0;
   std::uint8_t mask = 0;

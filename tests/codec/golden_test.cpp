@@ -1,7 +1,8 @@
-// Golden blobs: bytes written by every format version of each codec must decode to the same
-// frames forever. Write the files of a new format version (never rewrite an old one) with
+// Golden blobs: bytes written by the current format version of each codec must decode to the
+// same frames forever. Write the files of a new case with
 //   MOCARC_WRITE_GOLDEN=1 build/codec_tests --gtest_filter='*Golden*'
-// which writes only the versions marked current below.
+// which writes the cases marked current below; the files already there must come out the same
+// (git diff tests/data/golden): a change means the encoder no longer writes the pinned bytes.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -9,6 +10,8 @@
 
 #include "codec/block_sections.h"
 #include "codec/codec.h"
+#include "codec/pga_codec.h"
+#include "core/blob.h"
 #include "core/bytes.h"
 #include "io/bvh_reader.h"
 #include "support/test_support.h"
@@ -32,7 +35,7 @@ Bytes pack(const EncodedClip& e) {
     w.varint(b.payload.size());
     w.bytes(b.payload);
   }
-  // Models (format 2 of the PGA codec on); version 1 files end before this.
+  // Models (the PGA codec's; none for the reference codec).
   w.varint(e.models.size());
   for (const auto& m : e.models) {
     w.string(m.content_hash);
@@ -67,14 +70,12 @@ Unpacked unpack(const std::string& text) {
     b.payload.assign(view.begin(), view.end());
     u.blocks.push_back(std::move(b));
   }
-  if (!r.at_end()) {
-    EXPECT_TRUE(r.varint(count));
-    for (std::uint64_t i = 0; i < count; ++i) {
-      EncodedModel m;
-      EXPECT_TRUE(r.string(m.content_hash, 64) && r.varint(n) && r.bytes(n, view));
-      m.payload.assign(view.begin(), view.end());
-      u.models.push_back(std::move(m));
-    }
+  EXPECT_TRUE(r.varint(count));
+  for (std::uint64_t i = 0; i < count; ++i) {
+    EncodedModel m;
+    EXPECT_TRUE(r.string(m.content_hash, 64) && r.varint(n) && r.bytes(n, view));
+    m.payload.assign(view.begin(), view.end());
+    u.models.push_back(std::move(m));
   }
   EXPECT_TRUE(r.at_end());
   return u;
@@ -91,7 +92,7 @@ std::string frames_text(const motion::Clip& c) {
     std::snprintf(line, sizeof line, "%.17g %.17g %.17g\n", t.x(), t.y(), t.z());
     out += line;
   }
-  for (const motion::EulerAnchor& a : c.euler_anchors) {  // format 7 on
+  for (const motion::EulerAnchor& a : c.euler_anchors) {
     std::snprintf(line, sizeof line, "anchor %u %u %d %d %d\n", a.frame, a.joint, a.degrees[0],
                   a.degrees[1], a.degrees[2]);
     out += line;
@@ -103,24 +104,32 @@ struct GoldenCase {
   const char* codec;
   int version;
   bool current;             // written by this build (MOCARC_WRITE_GOLDEN)
-  const char* suffix = "";  // told apart by what else changed (the pose model format)
+  const char* suffix = "";  // told apart by their clip and tolerance
   const char* clip = "dataset-1_dash_normal_001.bvh";
   double tolerance = 0.5;
-  // Holds context-modelled sections (formats 5 on): the short default clip's stay raw or zstd.
-  bool modelled = false;
+  bool modelled = false;  // holds context-modelled sections
 };
+
+constexpr GoldenCase kGoldenCases[] = {
+    {"reference", 2, true},
+    {"pga", 7, true},
+    {"pga", 7, true, "_modelled", "02_01.bvh", 0.177, true},
+};
+
+std::string case_name(const GoldenCase& c) {
+  return std::string(c.codec) + "_v" + std::to_string(c.version) + c.suffix;
+}
 
 class Golden : public ::testing::TestWithParam<GoldenCase> {};
 
 TEST_P(Golden, DecodesToTheRecordedFrames) {
   const std::string codec_name = GetParam().codec;
-  const std::string version = "_v" + std::to_string(GetParam().version) + GetParam().suffix;
   const bool write = GetParam().current && std::getenv("MOCARC_WRITE_GOLDEN");
   const auto codec = make_codec(codec_name);
   auto source = io::read_bvh_file(test::data_file(GetParam().clip).string());
   ASSERT_TRUE(source.ok());
-  const fs::path blob_file = golden(codec_name + version + ".bin");
-  const fs::path frames_file = golden(codec_name + version + "_frames.txt");
+  const fs::path blob_file = golden(case_name(GetParam()) + ".bin");
+  const fs::path frames_file = golden(case_name(GetParam()) + "_frames.txt");
   if (write) {
     auto e = codec->encode(source->skeleton, source->clip,
                            {ErrorTargetKind::kTolerance, GetParam().tolerance});
@@ -147,33 +156,61 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
   EXPECT_EQ(frames_text(*decoded), test::read_text(frames_file));
 }
 
-// Format 4 lists only the translation slots that are not the skeleton's offset, and stores only
-// the steps of the streams a segment has: the Bandai clip's 21 translation slots, one animated,
-// took a byte each in format 3.
-TEST(GoldenPga, FormatFourHeadersAreSmallerThanFormatThreesForTheSameClip) {
-  const fs::path v3 = golden("pga_v3_models_v2.bin"), v4 = golden("pga_v4.bin");
-  ASSERT_TRUE(fs::exists(v3) && fs::exists(v4));
-  const Unpacked old_clip = unpack(test::read_text(v3)), new_clip = unpack(test::read_text(v4));
-  EXPECT_LE(new_clip.header.size() + 17, old_clip.header.size())
-      << new_clip.header.size() << " against " << old_clip.header.size();
+// `blob` framed again, with the same kind and payload, as format `version`.
+Bytes restamped(ByteView blob, BlobKind kind, std::uint16_t version) {
+  auto opened = open_blob(blob, kind, kPgaFormatVersion, "golden");
+  EXPECT_TRUE(opened.ok());
+  if (!opened) return {};
+  return frame_blob(kind, version, opened->payload);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Codecs, Golden,
-    ::testing::Values(GoldenCase{"reference", 2, true}, GoldenCase{"pga", 1, false},
-                      GoldenCase{"pga", 2, false}, GoldenCase{"pga", 3, false},  // pose models v1
-                      GoldenCase{"pga", 3, false, "_models_v2"}, GoldenCase{"pga", 4, false},
-                      GoldenCase{"pga", 5, false},
-                      // Written by the build of 992f1d5.
-                      GoldenCase{"pga", 5, false, "_modelled", "02_01.bvh", 0.177, true},
-                      GoldenCase{"pga", 6, false},
-                      GoldenCase{"pga", 6, false, "_modelled", "02_01.bvh", 0.177, true},
-                      GoldenCase{"pga", 7, true},
-                      GoldenCase{"pga", 7, true, "_modelled", "02_01.bvh", 0.177, true}),
-    [](const auto& info) {
-      return std::string(info.param.codec) + "_v" + std::to_string(info.param.version) +
-             info.param.suffix;
-    });
+void expect_unreleased(const Error& e, const std::string& what) {
+  EXPECT_EQ(e.code, ErrorCode::kCorrupt) << e.message;
+  EXPECT_NE(e.message.find(what + ": written by an unreleased mocarc format 6; re-ingest"),
+            std::string::npos)
+      << e.message;
+}
+
+// Only the current format is read: a header or block stamped with an older version (never
+// released) is refused by the decoder and by the inspectors, not parsed.
+TEST(GoldenPga, HeadersAndBlocksOfAnOlderFormatAreRefused) {
+  const auto codec = make_codec("pga");
+  auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
+  ASSERT_TRUE(source.ok());
+  const Unpacked u = unpack(test::read_text(golden("pga_v7.bin")));
+  ASSERT_FALSE(u.blocks.empty());
+  std::vector<BlockRef> refs;
+  for (const auto& b : u.blocks)
+    refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
+  std::vector<ModelRef> models;
+  for (const auto& m : u.models) models.push_back({m.content_hash, m.payload});
+  const std::size_t frames = source->clip.frame_count;
+  auto decode = [&](ByteView header, const std::vector<BlockRef>& blocks) {
+    return codec->decode(source->skeleton, header, models, blocks, frames, 0, frames);
+  };
+  ASSERT_TRUE(decode(u.header, refs).ok());
+
+  const Bytes old_header = restamped(u.header, BlobKind::kPgaHeader, 6);
+  auto r = decode(old_header, refs);
+  ASSERT_FALSE(r.ok());
+  expect_unreleased(r.error(), "pga header");
+  auto stats = PgaCodec::inspect(old_header);
+  ASSERT_FALSE(stats.ok());
+  expect_unreleased(stats.error(), "pga header");
+
+  const Bytes old_block = restamped(u.blocks[0].payload, BlobKind::kPgaBlock, 6);
+  std::vector<BlockRef> old_refs = refs;
+  old_refs[0].payload = old_block;
+  r = decode(u.header, old_refs);
+  ASSERT_FALSE(r.ok());
+  expect_unreleased(r.error(), "pga block at frame 0");
+  auto streams = PgaCodec::block_stream_bytes(old_block);
+  ASSERT_FALSE(streams.ok());
+  expect_unreleased(streams.error(), "pga block");
+}
+
+INSTANTIATE_TEST_SUITE_P(Codecs, Golden, ::testing::ValuesIn(kGoldenCases),
+                         [](const auto& info) { return case_name(info.param); });
 
 }  // namespace
 }  // namespace mocarc::codec

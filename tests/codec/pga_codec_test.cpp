@@ -534,8 +534,7 @@ TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithi
   }
 }
 
-// The payload of a clip's header blob, which must be of the current format (7; its header is
-// format 4's with the Euler anchors at the end).
+// The payload of a clip's header blob, which must be of the current format.
 Bytes header_payload(const EncodedClip& e) {
   static_assert(kPgaFormatVersion == 7);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
@@ -545,9 +544,8 @@ Bytes header_payload(const EncodedClip& e) {
   return Bytes(opened->payload.begin(), opened->payload.end());
 }
 
-// Formats 3 on store each residual axis step as an eighth-octave exponent over a base step;
-// the header's last bytes are the last segment's exponents, then (format 7) the Euler anchors,
-// here none: one byte 0.
+// Each residual axis step is stored as an eighth-octave exponent over a base step; the header's
+// last bytes are the last segment's exponents, then the Euler anchors, here none: one byte 0.
 TEST(PgaCodec, ResidualStepExponentsArePerAxisAndCheckedOnRead) {
   const PgaCodec codec;
   io::MotionFile m = test::load_data_bvh("02_01.bvh");
@@ -629,8 +627,8 @@ TEST(PgaCodec, HeaderParserSurvivesMutatedHeadersUnderAGoodChecksum) {
   EXPECT_GT(refused, 300);  // most mutations break the layout
 }
 
-// Formats 5 and 6: where the modelled code is smallest, a section holds it (mode 2 in the low
-// two bits of its head). At 1 cm the residual sections of a CMU clip are long and mostly zero.
+// Where the modelled code is smallest, a section holds it (mode 2 in the low two bits of its
+// head). At 1 cm the residual sections of a CMU clip are long and mostly zero.
 TEST(PgaCodec, CurrentBlocksCodeLongSectionsContextModelled) {
   const PgaCodec codec;
   const io::MotionFile m = test::load_data_bvh("02_01.bvh");
