@@ -61,59 +61,10 @@ bool put_unary(RangeEncoder& rc, std::array<Model, N>& models, std::uint32_t mag
   return false;
 }
 
-// Each code codes one symbol at a time in its contexts: put(rc, c, symbols) codes
-// symbols[c.index]; get(rc, c, symbols, magnitude, negative) reads a nonzero symbol's sign and
-// |s| - 1 after zero() said it is not 0, and returns false when the magnitude leaves 32 bits.
-
-// Block format 5: a zero flag, a sign, and |s| - 1 in unary up to 14, every bit in the models of
-// the symbol's neighbour context; larger magnitudes escape to an Exp-Golomb code of raw bits
-// (its width less one in 5 bits, then the bits below the top).
-class Format5Code {
- public:
-  explicit Format5Code(const SymbolPlan&) : models_(kNeighbourContexts) {}
-
-  void put(RangeEncoder& rc, const SymbolContext& c, std::span<const std::int32_t> symbols) {
-    Models& m = models_[neighbour_context(c, symbols, size_class)];
-    const std::int32_t s = symbols[c.index];
-    rc.bit(m.zero, s != 0);
-    if (s == 0) return;
-    rc.bit(m.sign, s < 0);
-    const std::uint32_t magnitude = magnitude_of(s);
-    if (put_unary(rc, m.magnitude, magnitude)) return;
-    const std::uint64_t excess = static_cast<std::uint64_t>(magnitude - kUnary) + 1;
-    const int width = std::bit_width(excess);
-    rc.direct_bits(static_cast<std::uint32_t>(width - 1), 5);
-    put_raw(rc, excess & ((std::uint64_t{1} << (width - 1)) - 1), width - 1);
-  }
-  bool zero(RangeDecoder& rc, const SymbolContext& c, std::span<const std::int32_t> symbols) {
-    current_ = &models_[neighbour_context(c, symbols, size_class)];
-    return rc.bit(current_->zero) == 0;
-  }
-  bool get(RangeDecoder& rc, const SymbolContext&, std::span<const std::int32_t>,
-           std::uint64_t& magnitude, bool& negative) {
-    Models& m = *current_;
-    negative = rc.bit(m.sign) != 0;
-    magnitude = 0;
-    while (magnitude < kUnary && rc.bit(m.magnitude[magnitude]) != 0) ++magnitude;
-    if (magnitude < kUnary) return true;
-    const int width = static_cast<int>(rc.direct_bits(5)) + 1;
-    const std::uint64_t low = get_raw(rc, width - 1);
-    magnitude += ((std::uint64_t{1} << (width - 1)) | low) - 1;
-    return true;
-  }
-  void count(const SymbolContext&, std::int32_t) {}
-
- private:
-  static constexpr std::uint32_t kUnary = 14;
-  struct Models {
-    BitModel zero, sign;
-    std::array<BitModel, kUnary> magnitude;
-  };
-  std::vector<Models> models_;
-  Models* current_ = nullptr;
-};
-
-// Block format 6: probabilities that count first (CountingBitModel), and
+// The code, one symbol at a time in its contexts: put(rc, c, symbols) codes symbols[c.index];
+// get(rc, c, symbols, magnitude, negative) reads a nonzero symbol's sign and |s| - 1 after zero()
+// said it is not 0, and returns false when the magnitude leaves 32 bits. Probabilities count
+// first (CountingBitModel), and
 // - the zero flag in the neighbour context and the activity of the symbol's component: the
 //   share of nonzero symbols among those of the component coded so far (none yet, below 5%,
 //   20%, 50%, or more), so a channel that rarely moves keeps its zeros cheap;
@@ -121,9 +72,9 @@ class Format5Code {
 // - |s| - 1 in unary up to kUnary, then the rest in an Exp-Golomb code whose prefix (its width
 //   less one, in unary) is modelled bit by bit and whose suffix bits are raw, in the models of
 //   the neighbour context.
-class Format6Code {
+class SymbolCoder {
  public:
-  explicit Format6Code(const SymbolPlan& plan)
+  explicit SymbolCoder(const SymbolPlan& plan)
       : zero_(kNeighbourContexts * kActivityClasses),
         sign_(kNeighbourContexts),
         magnitude_(kNeighbourContexts) {
@@ -211,10 +162,11 @@ bool plan_fits(const SymbolPlan& plan, std::size_t count) {
   return true;
 }
 
-template <class Code>
-Bytes encode_with(std::span<const std::int32_t> symbols, const SymbolPlan& plan) {
+}  // namespace
+
+Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan) {
   RangeEncoder rc;
-  Code code(plan);
+  SymbolCoder code(plan);
   for (const SymbolContext& c : plan) {
     code.put(rc, c, symbols);
     code.count(c, symbols[c.index]);
@@ -222,16 +174,15 @@ Bytes encode_with(std::span<const std::int32_t> symbols, const SymbolPlan& plan)
   return rc.finish();
 }
 
-template <class Code>
-Status decode_with(ByteView data, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
-                   std::string_view what) {
+Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::int32_t>& symbols,
+                       std::string_view what) {
   symbols.assign(plan.size(), 0);
   if (!plan_fits(plan, plan.size())) {
     return make_error(ErrorCode::kCorrupt,
                       std::string(what) + ": symbol plan does not fit its section");
   }
   RangeDecoder rc(data);
-  Code code(plan);
+  SymbolCoder code(plan);
   for (const SymbolContext& c : plan) {
     if (code.zero(rc, c, symbols)) {
       code.count(c, 0);
@@ -251,20 +202,6 @@ Status decode_with(ByteView data, const SymbolPlan& plan, std::vector<std::int32
     code.count(c, symbols[c.index]);
   }
   return Status::success();
-}
-
-}  // namespace
-
-Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan,
-                      ModelledCode code) {
-  return code == ModelledCode::kFormat6 ? encode_with<Format6Code>(symbols, plan)
-                                        : encode_with<Format5Code>(symbols, plan);
-}
-
-Status decode_modelled(ByteView data, const SymbolPlan& plan, ModelledCode code,
-                       std::vector<std::int32_t>& symbols, std::string_view what) {
-  return code == ModelledCode::kFormat6 ? decode_with<Format6Code>(data, plan, symbols, what)
-                                        : decode_with<Format5Code>(data, plan, symbols, what);
 }
 
 }  // namespace mocarc::codec

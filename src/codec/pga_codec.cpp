@@ -780,8 +780,7 @@ Bytes write_block(std::uint32_t first, std::uint32_t count,
   w.varint(count);
   w.u8(stream_mask(streams));
   for (const StreamLayout& s : streams)
-    write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr,
-                  ModelledCode::kFormat6, w);
+    write_section(symbols[s.id], zstd_level, modelled ? &plan_of(s, count, dropped) : nullptr, w);
   return frame_blob(BlobKind::kPgaBlock, kPgaFormatVersion, w.buffer());
 }
 
@@ -812,8 +811,8 @@ Status block_symbols(std::span<const BlockRef> blocks, std::size_t bf, std::size
   for (const StreamLayout& stream : streams) {
     MOCARC_RETURN_IF_ERROR(read_section(
         r, stream_symbol_count(stream, n, dropped),
-        [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); }, ModelledCode::kFormat6,
-        symbols[stream.id], where + " " + kStreamNames[stream.id]));
+        [&]() -> const SymbolPlan& { return plan_of(stream, n, dropped); }, symbols[stream.id],
+        where + " " + kStreamNames[stream.id]));
   }
   if (!r.at_end()) return corrupt(where + ": trailing bytes");
   return Status::success();

@@ -1,8 +1,8 @@
 // An adaptive binary range coder: each bit is coded with a probability that follows the bits
 // seen so far in its context, so a skewed stream costs close to its entropy (a zero that is 95%
 // likely costs 0.07 bits, where a Huffman code spends at least one). The arithmetic is the
-// classic carry-propagating range coder with 32-bit range; the probability models (below) hold
-// 12 or 15 bits.
+// classic carry-propagating range coder with 32-bit range; the probability model (below) holds
+// 15 bits.
 #pragma once
 
 #include <array>
@@ -14,33 +14,12 @@ namespace mocarc::codec {
 
 inline constexpr std::uint32_t kRangeTop = 1u << 24;  // the range is renormalised below this
 
-// Models of the probability that the next bit of a context is 0, adapted after every bit. The
-// range coder takes either; a stored format names the one its sections were coded with.
-
-// Block format 5: 12-bit probabilities that move 1/16 of the way to each bit seen.
-class BitModel {
- public:
-  static constexpr int kBits = 12;
-  static constexpr std::uint32_t kOne = 1u << kBits;
-
-  std::uint32_t p0() const { return p0_; }
-  void update(int bit) {
-    if (bit == 0) {
-      p0_ += (kOne - p0_) >> kRate;
-    } else {
-      p0_ -= p0_ >> kRate;
-    }
-  }
-
- private:
-  static constexpr int kRate = 4;
-  std::uint16_t p0_ = kOne / 2;
-};
-
-// Block format 6: 15-bit probabilities that move 1/(n + 2) of the way at the n-th bit (n from
-// 0), until the step reaches 1/32. Until then p0 is the Krichevsky-Trofimov estimate
-// (zeros + 1/2) / (bits + 1); after, it forgets exponentially. The few bits of a short section
-// no longer pay for a slow start (docs/codec.md, "Entropy coding of the symbols").
+// The probability that the next bit of a context is 0, adapted after every bit: 15 bits that
+// move 1/(n + 2) of the way at the n-th bit (n from 0), until the step reaches 1/32. Until then
+// p0 is the Krichevsky-Trofimov estimate (zeros + 1/2) / (bits + 1); after, it forgets
+// exponentially. The few bits of a short section do not pay for a slow start (docs/codec.md,
+// "Entropy coding of the symbols"). The range coder takes any model with kBits, p0() and
+// update().
 class CountingBitModel {
  public:
   static constexpr int kBits = 15;

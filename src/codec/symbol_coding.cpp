@@ -74,7 +74,7 @@ void write_symbols(std::span<const std::int32_t> symbols, int zstd_level, ByteWr
 }
 
 void write_section(std::span<const std::int32_t> symbols, int zstd_level, const SymbolPlan* plan,
-                   ModelledCode code, ByteWriter& out) {
+                   ByteWriter& out) {
   const Bytes varints = zigzag_varints(symbols);
   // The smallest coding other than the varints themselves, when there is one.
   std::optional<Bytes> coded;
@@ -89,7 +89,7 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
   // corpus at 1 cm): it is tried only where a fast zstd comes within kZstdHope of the best.
   bool try_zstd = true;
   if (plan != nullptr && plan->size() == symbols.size() && !symbols.empty()) {
-    offer(encode_modelled(symbols, *plan, code), kModelled);
+    offer(encode_modelled(symbols, *plan), kModelled);
     if (zstd_level > kFastZstdLevel) {
       const auto fast = zstd_body_if_smaller(varints, kFastZstdLevel);
       try_zstd = fast && static_cast<double>(fast->size()) < kZstdHope * best_size();
@@ -104,7 +104,7 @@ void write_section(std::span<const std::int32_t> symbols, int zstd_level, const 
 }
 
 Status read_section(ByteReader& in, std::size_t count,
-                    const std::function<const SymbolPlan&()>& plan, ModelledCode code,
+                    const std::function<const SymbolPlan&()>& plan,
                     std::vector<std::int32_t>& symbols, std::string_view what) {
   std::uint64_t head = 0;
   ByteView body;
@@ -120,7 +120,7 @@ Status read_section(ByteReader& in, std::size_t count,
         return make_error(ErrorCode::kCorrupt,
                           std::string(what) + ": symbol plan does not fit its section");
       }
-      return decode_modelled(body, p, code, symbols, what);
+      return decode_modelled(body, p, symbols, what);
     }
     default:
       return make_error(ErrorCode::kCorrupt,

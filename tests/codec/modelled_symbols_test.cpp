@@ -14,7 +14,7 @@ namespace {
 
 // A two-level plan over n symbols: the first half "coarse" (kind 0), the second half details
 // (kind 1) whose parent is the coarse symbol at half their position. With `components`, symbol
-// i is of component i % components (a format 6 context).
+// i is of component i % components (a context of the zero flag).
 SymbolPlan two_level_plan(std::size_t n, int components = 0) {
   SymbolPlan plan;
   const std::size_t half = n / 2;
@@ -50,37 +50,20 @@ Bytes zstd_of_varints(const std::vector<std::int32_t>& s) {
   return zstd_compress(w.buffer(), 19);
 }
 
-// Each test runs with the modelled code of block format 5 and with that of format 6.
-constexpr ModelledCode kCodes[] = {ModelledCode::kFormat5, ModelledCode::kFormat6};
-
 TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
   const std::size_t n = 20000;
   const std::vector<std::int32_t> symbols = detail_like(n, 1);
   const SymbolPlan plan = two_level_plan(n);
-  for (const ModelledCode a : kCodes) {
-    const Bytes coded = encode_modelled(symbols, plan, a);
-    std::vector<std::int32_t> back;
-    ASSERT_TRUE(decode_modelled(coded, plan, a, back, "test").ok());
-    EXPECT_EQ(back, symbols);
-    EXPECT_LT(coded.size(), zstd_of_varints(symbols).size());
-  }
-}
-
-// The two formats are two codes: a section decoded as the other gives other symbols.
-TEST(ModelledSymbols, EachFormatHasItsOwnCode) {
-  const std::vector<std::int32_t> symbols = detail_like(2000, 5);
-  const SymbolPlan plan = two_level_plan(symbols.size());
-  const Bytes fixed = encode_modelled(symbols, plan, ModelledCode::kFormat5);
-  const Bytes counting = encode_modelled(symbols, plan, ModelledCode::kFormat6);
-  EXPECT_NE(fixed, counting);
+  const Bytes coded = encode_modelled(symbols, plan);
   std::vector<std::int32_t> back;
-  const Status st = decode_modelled(fixed, plan, ModelledCode::kFormat6, back, "test");
-  EXPECT_TRUE(!st || back != symbols);
+  ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
+  EXPECT_EQ(back, symbols);
+  EXPECT_LT(coded.size(), zstd_of_varints(symbols).size());
 }
 
-// Format 6 counts each component's share of nonzero symbols: where one component rarely moves
+// The code counts each component's share of nonzero symbols: where one component rarely moves
 // and another often does, telling them apart codes smaller, and both plans round trip.
-TEST(ModelledSymbols, FormatSixLearnsEachComponentsActivity) {
+TEST(ModelledSymbols, LearnsEachComponentsActivity) {
   std::mt19937 rng(3);
   std::vector<std::int32_t> symbols(12000, 0);
   for (std::size_t i = 0; i < symbols.size(); ++i) {
@@ -92,21 +75,18 @@ TEST(ModelledSymbols, FormatSixLearnsEachComponentsActivity) {
   std::size_t sizes[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
     const SymbolPlan& plan = i == 0 ? mixed : apart;
-    const Bytes coded = encode_modelled(symbols, plan, ModelledCode::kFormat6);
+    const Bytes coded = encode_modelled(symbols, plan);
     std::vector<std::int32_t> back;
-    ASSERT_TRUE(decode_modelled(coded, plan, ModelledCode::kFormat6, back, "test").ok());
+    ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
     EXPECT_EQ(back, symbols);
     sizes[i] = coded.size();
   }
   EXPECT_LT(static_cast<double>(sizes[1]), 0.95 * static_cast<double>(sizes[0]));
-  // Format 5 has no such context: the components change nothing.
-  EXPECT_EQ(encode_modelled(symbols, mixed, ModelledCode::kFormat5),
-            encode_modelled(symbols, apart, ModelledCode::kFormat5));
 }
 
-// Format 6 models a sign by the signs of the previous symbol and the parent: where signs come
-// in runs they cost less than independent ones; format 5 pays about a bit for either.
-TEST(ModelledSymbols, FormatSixModelsSignsByTheirNeighbours) {
+// The code models a sign by the signs of the previous symbol and the parent: where signs come
+// in runs they cost less than independent ones.
+TEST(ModelledSymbols, ModelsSignsByTheirNeighbours) {
   std::mt19937 rng(8);
   std::vector<std::int32_t> runs(12000, 0), independent;
   int sign = 1;
@@ -117,15 +97,12 @@ TEST(ModelledSymbols, FormatSixModelsSignsByTheirNeighbours) {
   independent = runs;
   for (auto& v : independent) v = rng() % 2 ? v : -v;
   const SymbolPlan plan = two_level_plan(runs.size());
-  const auto size = [&](const std::vector<std::int32_t>& s, ModelledCode code) {
-    return static_cast<double>(encode_modelled(s, plan, code).size());
+  const auto size = [&](const std::vector<std::int32_t>& s) {
+    return static_cast<double>(encode_modelled(s, plan).size());
   };
-  EXPECT_LT(size(runs, ModelledCode::kFormat6), 0.9 * size(independent, ModelledCode::kFormat6));
-  EXPECT_GT(size(runs, ModelledCode::kFormat5), 0.97 * size(independent, ModelledCode::kFormat5));
+  EXPECT_LT(size(runs), 0.9 * size(independent));
   std::vector<std::int32_t> back;
-  ASSERT_TRUE(decode_modelled(encode_modelled(runs, plan, ModelledCode::kFormat6), plan,
-                              ModelledCode::kFormat6, back, "test")
-                  .ok());
+  ASSERT_TRUE(decode_modelled(encode_modelled(runs, plan), plan, back, "test").ok());
   EXPECT_EQ(back, runs);
 }
 
@@ -145,11 +122,9 @@ TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
                                              std::numeric_limits<std::int32_t>::min() + 1,
                                              0};
   const SymbolPlan plan = two_level_plan(symbols.size());
-  for (const ModelledCode a : kCodes) {
-    std::vector<std::int32_t> back;
-    ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan, a), plan, a, back, "test").ok());
-    EXPECT_EQ(back, symbols);
-  }
+  std::vector<std::int32_t> back;
+  ASSERT_TRUE(decode_modelled(encode_modelled(symbols, plan), plan, back, "test").ok());
+  EXPECT_EQ(back, symbols);
 }
 
 TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
@@ -160,7 +135,7 @@ TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
     Bytes data(rng() % 64);
     for (auto& b : data) b = static_cast<std::uint8_t>(round % 4 < 2 ? 0xFF : rng());
     std::vector<std::int32_t> out;
-    const Status st = decode_modelled(data, plan, kCodes[round % 2], out, "block 7 residuals");
+    const Status st = decode_modelled(data, plan, out, "block 7 residuals");
     if (!st) {
       ++errors;
       EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
@@ -177,18 +152,18 @@ TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
   SymbolPlan plan = two_level_plan(10);
   plan[3].parent = 10;
   std::vector<std::int32_t> out;
-  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, ModelledCode::kFormat6, out, "section");
+  const Status st = decode_modelled(Bytes{1, 2, 3}, plan, out, "section");
   ASSERT_FALSE(st);
   EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
   plan = two_level_plan(10);
   plan[5].component = 10;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, ModelledCode::kFormat6, out, "section"));
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
   plan = two_level_plan(10);
   plan[0].kind = kSymbolKinds;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, ModelledCode::kFormat5, out, "section"));
+  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
 }
 
-// Block format 5 and 6 sections: the writer keeps the smallest of raw varints, zstd and the
+// Block sections: the writer keeps the smallest of raw varints, zstd and the
 // modelled code, and the reader takes each back.
 TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   struct Case {
@@ -204,7 +179,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   for (const Case& c : cases) {
     const SymbolPlan plan = two_level_plan(c.symbols.size());
     ByteWriter w;
-    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, ModelledCode::kFormat6, w);
+    write_section(c.symbols, 19, c.with_plan ? &plan : nullptr, w);
     ByteReader peek(w.buffer(), "test");
     std::uint64_t head = 0;
     ASSERT_TRUE(peek.varint(head));
@@ -212,8 +187,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
     ByteReader r(w.buffer(), "test");
     std::vector<std::int32_t> back;
     const Status st = read_section(
-        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, ModelledCode::kFormat6,
-        back, "test");
+        r, c.symbols.size(), [&]() -> const SymbolPlan& { return plan; }, back, "test");
     ASSERT_TRUE(st.ok()) << st.error().message;
     EXPECT_EQ(back, c.symbols);
     EXPECT_TRUE(r.at_end());
@@ -226,8 +200,7 @@ TEST(SymbolSections, EachModeIsChosenWhereSmallestAndReadsBack) {
   std::vector<std::int32_t> back;
   const SymbolPlan one = two_level_plan(1);
   const Status st = read_section(
-      r, 1, [&]() -> const SymbolPlan& { return one; }, ModelledCode::kFormat6, back,
-      "block 0 root");
+      r, 1, [&]() -> const SymbolPlan& { return one; }, back, "block 0 root");
   ASSERT_FALSE(st);
   EXPECT_NE(st.error().message.find("unknown section mode 3"), std::string::npos);
 }
