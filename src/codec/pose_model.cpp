@@ -82,10 +82,14 @@ Result<QuantisedPoseModel> read_pose_model(ByteView blob, std::string_view what)
   auto opened = open_blob(blob, BlobKind::kPoseModel, kPoseModelFormatVersion, what);
   if (!opened) return opened.error();
   const std::string where(what);
-  ByteReader r(opened->payload, where);
   auto corrupt = [&](const std::string& message) {
     return make_error(ErrorCode::kCorrupt, where + ": " + message);
   };
+  // open_blob takes any version up to the current one.
+  if (opened->format_version != kPoseModelFormatVersion)
+    return corrupt("written by an unreleased mocarc format " +
+                   std::to_string(opened->format_version) + "; re-ingest");
+  ByteReader r(opened->payload, where);
   std::uint64_t joints = 0, k = 0;
   if (!r.varint(joints) || !r.varint(k)) return r.error();
   if (joints > kMaxModelJoints) return corrupt(std::to_string(joints) + " joints, too many");
@@ -93,21 +97,14 @@ Result<QuantisedPoseModel> read_pose_model(ByteView blob, std::string_view what)
     return corrupt("impossible component count " + std::to_string(k));
   QuantisedPoseModel q;
   q.mean_rotvec.resize(3 * joints);
-  if (opened->format_version == 1) {
-    for (float& v : q.mean_rotvec) {
-      if (!r.f32(v)) return r.error();
-      if (!std::isfinite(v)) return corrupt("non-finite mean");
-    }
-  } else {
-    std::vector<std::int32_t> mean_symbols;
-    if (Status st = read_symbols(r, 3 * joints, mean_symbols, where + " mean"); !st)
-      return st.error();
-    for (std::size_t i = 0; i < mean_symbols.size(); ++i) {
-      // A rotation vector longer than pi is never written; one far past it is corrupt.
-      if (std::abs(static_cast<double>(mean_symbols[i]) * kMeanStep) > 4.0)
-        return corrupt("mean rotation out of range");
-      q.mean_rotvec[i] = static_cast<float>(mean_symbols[i] * kMeanStep);
-    }
+  std::vector<std::int32_t> mean_symbols;
+  if (Status st = read_symbols(r, 3 * joints, mean_symbols, where + " mean"); !st)
+    return st.error();
+  for (std::size_t i = 0; i < mean_symbols.size(); ++i) {
+    // A rotation vector longer than pi is never written; one far past it is corrupt.
+    if (std::abs(static_cast<double>(mean_symbols[i]) * kMeanStep) > 4.0)
+      return corrupt("mean rotation out of range");
+    q.mean_rotvec[i] = static_cast<float>(mean_symbols[i] * kMeanStep);
   }
   if (Status st = read_symbols(r, 3 * joints * k, q.direction_symbols, where + " directions"); !st)
     return st.error();

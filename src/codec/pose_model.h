@@ -1,7 +1,10 @@
 // A stored PGA pose model: the intrinsic mean and principal geodesics of a set of poses,
-// quantised as the archive keeps it, in a blob of its own (BlobKind::kPoseModel) that segments of
-// many clips refer to by content hash. Models are offered for reuse to skeletons of the same
-// topology (joint names, parents and channel layout; offsets may differ).
+// quantised as the archive keeps it, in a blob of its own (BlobKind::kPoseModel, format version
+// 2) that segments of many clips refer to by content hash. Payload: joint count, component count,
+// the mean's rotation vectors in kMeanStep and the directions in kDirectionStep (each a
+// zstd-coded symbol array, codec/symbol_coding.h), then the variances as f32. Models are offered
+// for reuse to skeletons of the same topology (joint names, parents and channel layout; offsets
+// may differ).
 #pragma once
 
 #include <cstdint>
@@ -16,7 +19,6 @@
 
 namespace mocarc::codec {
 
-// Version 2 quantises the mean (version 1, still read, kept it as 32-bit floats).
 inline constexpr std::uint16_t kPoseModelFormatVersion = 2;
 // Quantisation of the unit principal directions.
 inline constexpr double kDirectionStep = 1.0 / 4096;

@@ -82,6 +82,21 @@ TEST(PoseModel, CorruptOrTruncatedBlobsAreRejected) {
   EXPECT_NE(r.error().message.find("model"), std::string::npos) << r.error().message;
 }
 
+// Only the current version is read: a blob stamped with an older one is refused, not parsed.
+TEST(PoseModel, ABlobOfAnUnreleasedVersionIsRefused) {
+  const Bytes blob = write_pose_model(model_of("02_01.bvh", 3));
+  auto opened = open_blob(blob, BlobKind::kPoseModel, kPoseModelFormatVersion, "model");
+  ASSERT_TRUE(opened.ok());
+  ASSERT_EQ(opened->format_version, kPoseModelFormatVersion);
+  const Bytes old = frame_blob(BlobKind::kPoseModel, kPoseModelFormatVersion - 1, opened->payload);
+  auto r = read_pose_model(old, "model");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kCorrupt);
+  EXPECT_NE(r.error().message.find("model: written by an unreleased mocarc format 1"),
+            std::string::npos)
+      << r.error().message;
+}
+
 // Hostile payloads under a good checksum (a framing that passes): every parse is a model or a
 // corrupt error naming the model, and a parsed model is one the reader's caps allow.
 TEST(PoseModel, ParserSurvivesMutatedPayloadsUnderAGoodChecksum) {
