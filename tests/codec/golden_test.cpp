@@ -107,13 +107,16 @@ struct GoldenCase {
   const char* suffix = "";  // told apart by their clip and tolerance
   const char* clip = "dataset-1_dash_normal_001.bvh";
   double tolerance = 0.5;
-  bool modelled = false;  // holds context-modelled sections
 };
 
 constexpr GoldenCase kGoldenCases[] = {
     {"reference", 2, true},
     {"pga", 7, true},
-    {"pga", 7, true, "_modelled", "02_01.bvh", 0.177, true},
+    {"pga", 7, true, "_modelled", "02_01.bvh", 0.177},
+    // Tight tolerances, for sections of the other modes (see
+    // CurrentPgaGoldensHoldEverySectionMode).
+    {"pga", 7, true, "_raw_sections", "dataset-1_dash_normal_001.bvh", 0.001},
+    {"pga", 7, true, "_zstd_sections", "fixtures/sinusoidal.bvh", 1e-7},
 };
 
 std::string case_name(const GoldenCase& c) {
@@ -144,16 +147,30 @@ TEST_P(Golden, DecodesToTheRecordedFrames) {
     refs.push_back({b.stream, b.first_frame, b.frame_count, b.payload});
   std::vector<ModelRef> models;
   for (const auto& m : u.models) models.push_back({m.content_hash, m.payload});
-  if (GetParam().modelled) {
-    std::array<int, 4> modes = {0, 0, 0, 0};
-    for (const auto& b : u.blocks) test::count_section_modes(b.payload, modes);
-    EXPECT_GT(modes[2], 0) << "no modelled section";
-  }
   auto decoded = codec->decode(source->skeleton, u.header, models, refs, source->clip.frame_count,
                                0, source->clip.frame_count);
   ASSERT_TRUE(decoded.ok()) << decoded.error().message;
   if (write) test::write_text(frames_file, frames_text(*decoded));
   EXPECT_EQ(frames_text(*decoded), test::read_text(frames_file));
+}
+
+// Together the current PGA goldens pin every mode the block writer chooses among: raw varints
+// (0), zstd (1) and context-modelled symbols (2).
+TEST(GoldenPga, CurrentPgaGoldensHoldEverySectionMode) {
+  // This runs before the cases, which write the files in that mode.
+  if (std::getenv("MOCARC_WRITE_GOLDEN")) GTEST_SKIP() << "checked on the next run";
+  std::array<int, 4> modes = {0, 0, 0, 0};
+  for (const GoldenCase& c : kGoldenCases) {
+    if (std::string(c.codec) != "pga" || !c.current) continue;
+    const fs::path file = golden(case_name(c) + ".bin");
+    ASSERT_TRUE(fs::exists(file)) << file;
+    for (const auto& b : unpack(test::read_text(file)).blocks)
+      test::count_section_modes(b.payload, modes);
+  }
+  EXPECT_GT(modes[0], 0) << "no raw section";
+  EXPECT_GT(modes[1], 0) << "no zstd section";
+  EXPECT_GT(modes[2], 0) << "no modelled section";
+  EXPECT_EQ(modes[3], 0);
 }
 
 // `blob` framed again, with the same kind and payload, as format `version`.
