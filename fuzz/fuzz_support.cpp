@@ -20,16 +20,11 @@ struct GoldenFile {
   const char* clip;
 };
 constexpr GoldenFile kGoldenFiles[] = {
-    {"reference", "reference_v1", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v1", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v2", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v3", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v3_models_v2", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v4", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v5", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v5_modelled", "02_01.bvh"},
-    {"pga", "pga_v6", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v6_modelled", "02_01.bvh"},
+    {"reference", "reference_v2", "dataset-1_dash_normal_001.bvh"},
+    {"pga", "pga_v7", "dataset-1_dash_normal_001.bvh"},
+    {"pga", "pga_v7_modelled", "02_01.bvh"},
+    {"pga", "pga_v7_raw_sections", "dataset-1_dash_normal_001.bvh"},
+    {"pga", "pga_v7_zstd_sections", "fixtures/sinusoidal.bvh"},
 };
 
 [[noreturn]] void die(const std::string& what) {
@@ -41,8 +36,7 @@ ByteView view_of(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
-// The golden file layout of tests/codec/golden_test.cpp (pack): header, blocks, then models
-// (absent from version 1 files).
+// The golden file layout of tests/codec/golden_test.cpp (pack): header, blocks, then models.
 Golden unpack(const std::string& name, const std::string& text, const io::MotionFile* source) {
   Golden g;
   g.name = name;

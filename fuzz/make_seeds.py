@@ -13,8 +13,7 @@ OUT = os.path.join(ROOT, "fuzz", "seeds")
 BLOB_HEADER = 20
 
 # The order of fuzz/fuzz_support.cpp's kGoldenFiles, per codec.
-PGA_GOLDENS = ["pga_v1", "pga_v2", "pga_v3", "pga_v3_models_v2", "pga_v4", "pga_v5",
-               "pga_v5_modelled", "pga_v6", "pga_v6_modelled"]
+PGA_GOLDENS = ["pga_v7", "pga_v7_modelled", "pga_v7_raw_sections", "pga_v7_zstd_sections"]
 
 
 def varint(data, pos):
@@ -123,16 +122,16 @@ Frame Time: 0.0333333
     for i, name in enumerate(with_models):
         for j, model in enumerate(unpack(name)[2]):
             write("pga_model_fuzz", "%s_%d" % (name, j), bytes([i, j]) + model[BLOB_HEADER:])
-    header, blocks, _ = unpack("reference_v1")
+    header, blocks, _ = unpack("reference_v2")
     write("reference_fuzz", "header", bytes([0]) + header[BLOB_HEADER:])
     for j, block in enumerate(blocks):
         write("reference_fuzz", "block_%d" % j, bytes([1 + j]) + block[BLOB_HEADER:])
 
-    header, blocks, models = unpack("pga_v6")
-    write("blob_fuzz", "pga_v6_header", header)
-    write("blob_fuzz", "pga_v6_block", blocks[0])
-    write("blob_fuzz", "pga_v6_model", models[0])
-    write("blob_fuzz", "reference_v1_header", unpack("reference_v1")[0])
+    header, blocks, models = unpack("pga_v7")
+    write("blob_fuzz", "pga_v7_header", header)
+    write("blob_fuzz", "pga_v7_block", blocks[0])
+    write("blob_fuzz", "pga_v7_model", models[0])
+    write("blob_fuzz", "reference_v2_header", unpack("reference_v2")[0])
 
     rng = random.Random(18)
     for n in (16, 64, 256, 1024):

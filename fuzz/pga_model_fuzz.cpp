@@ -1,9 +1,8 @@
 // The pose model decoder (codec/pose_model.h). Input: one byte choosing a golden with models
-// (tests/data/golden/pga_v2 on), one byte choosing its model, then a model payload framed with
+// (tests/data/golden/pga_*), one byte choosing its model, then a model payload framed with
 // that model's format version. The model is read and offered for reuse, and the golden decoded
 // with it: the golden header's hash of the model is rewritten to the new model's, so that the
-// decoder gets past the hash check to the model's contents (a golden whose header does not
-// hold the hash, format 1, never reaches it).
+// decoder gets past the hash check to the model's contents.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>

@@ -1,5 +1,5 @@
 // The reference codec's decoder. Input: one byte choosing what the rest replaces in the golden
-// tests/data/golden/reference_v1 (0: the header, else block byte - 1), then that payload, framed
+// tests/data/golden/reference_v2 (0: the header, else block byte - 1), then that payload, framed
 // with the golden's format version; the whole clip is decoded.
 #include <cstddef>
 #include <cstdint>
