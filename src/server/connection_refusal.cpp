@@ -17,12 +17,12 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-// A TLS refusal's handshake, 503 and lingering read together may take this long (or the header
-// timeout, if shorter): a flood of slow handshakes past the limit holds little.
-constexpr std::chrono::milliseconds kTlsRefusalTimeout{2000};
-// Past this many TLS refusals under way, a connection is closed at once: each costs a socket
-// and an SSL object until it ends.
-constexpr std::size_t kMaxTlsRefusals = 64;
+// A refusal's handshake (TLS), 503 and lingering read together may take this long (or the
+// header timeout, if shorter): a flood of slow clients past the limit holds little.
+constexpr std::chrono::milliseconds kRefusalTimeout{2000};
+// Past this many refusals under way, a connection is closed at once: each costs a socket (and
+// for TLS an SSL object) until it ends.
+constexpr std::size_t kMaxRefusals = 64;
 
 const std::string& busy_answer() {
   static const std::string text = [] {
@@ -36,19 +36,31 @@ const std::string& busy_answer() {
   return text;
 }
 
-struct TlsRefusal {
-  TlsRefusal(std::shared_ptr<SessionShared> shared_in, tcp::socket socket, net::ssl::context& tls)
-      : shared(std::move(shared_in)), stream(std::move(socket), tls) {}
-  ~TlsRefusal() { shared->tls_refusals.fetch_sub(1); }
+// One refused connection, plain (Stream = beast::tcp_stream) or TLS (an ssl_stream over one):
+// the 503, our side closed, then what the client sent (its request) read and dropped until it
+// closes or the deadline passes, so that closing does not reset the connection and lose the 503.
+template <typename Stream>
+struct Refusal {
+  template <typename... StreamArgs>
+  explicit Refusal(std::shared_ptr<SessionShared> shared_in, StreamArgs&&... stream_args)
+      : shared(std::move(shared_in)), stream(std::forward<StreamArgs>(stream_args)...) {}
+  ~Refusal() { shared->refusals.fetch_sub(1); }
 
-  // After the answer: our side is closed, and what the client sent (its request) is read and
-  // dropped until it closes, so that closing does not reset the connection and lose the 503.
-  void linger(const std::shared_ptr<TlsRefusal>& self) {
-    beast::get_lowest_layer(stream).async_read_some(net::buffer(scratch),
-                                                    [self](beast::error_code ec, std::size_t) {
-                                                      if (ec) return self->close();
-                                                      self->linger(self);
-                                                    });
+  static void answer(const std::shared_ptr<Refusal>& self) {
+    net::async_write(
+        self->stream, net::buffer(busy_answer()), [self](beast::error_code ec, std::size_t) {
+          if (ec) return self->close();
+          beast::error_code shut;
+          beast::get_lowest_layer(self->stream).socket().shutdown(tcp::socket::shutdown_send, shut);
+          linger(self);
+        });
+  }
+  static void linger(const std::shared_ptr<Refusal>& self) {
+    beast::get_lowest_layer(self->stream)
+        .async_read_some(net::buffer(self->scratch), [self](beast::error_code ec, std::size_t) {
+          if (ec) return self->close();
+          linger(self);
+        });
   }
   void close() {
     beast::error_code ec;
@@ -57,7 +69,7 @@ struct TlsRefusal {
   }
 
   std::shared_ptr<SessionShared> shared;
-  beast::ssl_stream<beast::tcp_stream> stream;
+  Stream stream;
   char scratch[4096];
 };
 
@@ -65,38 +77,29 @@ struct TlsRefusal {
 
 void refuse_connection(const std::shared_ptr<SessionShared>& shared, tcp::socket socket,
                        net::ssl::context* tls) {
+  if (shared->refusals.fetch_add(1) >= kMaxRefusals) {
+    shared->refusals.fetch_sub(1);
+    beast::error_code ec;
+    socket.close(ec);
+    return;
+  }
+  const auto deadline =
+      std::min<std::chrono::milliseconds>(shared->options.limits.header_timeout, kRefusalTimeout);
   if (tls) {
-    if (shared->tls_refusals.fetch_add(1) >= kMaxTlsRefusals) {
-      shared->tls_refusals.fetch_sub(1);
-      beast::error_code ec;
-      socket.close(ec);
-      return;
-    }
+    using TlsRefusal = Refusal<beast::ssl_stream<beast::tcp_stream>>;
     auto refusal = std::make_shared<TlsRefusal>(shared, std::move(socket), *tls);
     // One deadline for all of it: tcp_stream's expiry holds until it is set again.
-    beast::get_lowest_layer(refusal->stream)
-        .expires_after(std::min<std::chrono::milliseconds>(shared->options.limits.header_timeout,
-                                                           kTlsRefusalTimeout));
+    beast::get_lowest_layer(refusal->stream).expires_after(deadline);
     refusal->stream.async_handshake(net::ssl::stream_base::server, [refusal](beast::error_code ec) {
       if (ec) return refusal->close();
-      net::async_write(refusal->stream, net::buffer(busy_answer()),
-                       [refusal](beast::error_code write_ec, std::size_t) {
-                         if (write_ec) return refusal->close();
-                         beast::error_code shut;
-                         beast::get_lowest_layer(refusal->stream)
-                             .socket()
-                             .shutdown(tcp::socket::shutdown_send, shut);
-                         refusal->linger(refusal);
-                       });
+      TlsRefusal::answer(refusal);
     });
     return;
   }
-  auto held = std::make_shared<tcp::socket>(std::move(socket));
-  net::async_write(*held, net::buffer(busy_answer()), [held](beast::error_code, std::size_t) {
-    beast::error_code ec;
-    held->shutdown(tcp::socket::shutdown_both, ec);
-    held->close(ec);
-  });
+  using PlainRefusal = Refusal<beast::tcp_stream>;
+  auto refusal = std::make_shared<PlainRefusal>(shared, std::move(socket));
+  refusal->stream.expires_after(deadline);
+  PlainRefusal::answer(refusal);
 }
 
 }  // namespace mocarc::server

@@ -57,8 +57,8 @@ struct SessionShared {
   const std::function<void()> on_drained;  // called once draining and the last connection is gone
 
   std::atomic<std::size_t> connections{0};
-  // TLS connections past --max-connections still being refused (their handshake and 503).
-  std::atomic<std::size_t> tls_refusals{0};
+  // Connections past --max-connections still being refused (TLS handshake, 503, lingering read).
+  std::atomic<std::size_t> refusals{0};
   std::atomic<bool> draining{false};
   // Set when the drain's time is up: streams still being written give up.
   std::atomic<bool> abandoned{false};

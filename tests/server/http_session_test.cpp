@@ -282,6 +282,15 @@ TEST_F(HostileClientTest, ConnectionsPastTheLimitGet503AndTheRestAreServed) {
   extra.send_text("GET /health HTTP/1.1\r\nHost: x\r\n\r\n");
   const std::string refused = extra.receive(2s);
   EXPECT_EQ(status_of(refused), 503) << refused;
+  // A refused client that goes on sending its request after the 503 is read from, not reset:
+  // the server drops what it sends until the client is done (or the refusal's deadline), so
+  // that a client writing its body before it reads never loses the answer to a reset.
+  RawSocket uploading(server->port());
+  const std::string body(1 << 20, 'x');
+  ASSERT_TRUE(uploading.send_text("PUT /clips/c/n HTTP/1.1\r\nHost: x\r\nContent-Length: " +
+                                  std::to_string(body.size()) + "\r\n\r\n"));
+  EXPECT_EQ(status_of(uploading.receive_until("}", 2s)), 503);
+  EXPECT_TRUE(uploading.send_text(body));
   // The held ones still get answers; once one closes, a newcomer is let in.
   ASSERT_TRUE(held[0]->send_text("GET /health HTTP/1.1\r\nHost: x\r\n\r\n"));
   EXPECT_EQ(status_of(held[0]->receive_until("}", 2s)), 200);
