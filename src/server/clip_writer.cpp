@@ -3,17 +3,13 @@
 #include <nlohmann/json.hpp>
 
 #include "server/multipart.h"
+#include "server/request_params.h"
 #include "service/clip_json.h"
 #include "service/ingest.h"
 
 namespace mocarc::server {
 
 namespace {
-
-std::string param(const QueryParams& params, const std::string& key) {
-  const auto found = params.find(key);
-  return found == params.end() ? std::string() : found->second;
-}
 
 ApiResponse json_answer(int status, const nlohmann::json& doc) {
   ApiResponse response;
