@@ -986,8 +986,7 @@ Status Encoder::prepare(double shell_distance) {
   base_.frame_time_s = clip.frame_time_s;
   // Blocks of about block_seconds, a power of two frames.
   const double frames_per_block = options_.block_seconds / std::max(clip.frame_time_s, 1e-6);
-  const std::uint32_t max_block =
-      std::clamp<std::uint32_t>(options_.max_block_frames, 16, kMaxBlockFrames);
+  const std::uint32_t max_block = options_.max_block_frames;  // validated: 16..kMaxBlockFrames
   std::uint32_t block = 16;
   while (block < max_block && block * 1.5 < frames_per_block) block *= 2;
   base_.block_frames = block;
@@ -1660,7 +1659,7 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
   };
   const int levels = options_.chosen_detail_levels;
   const int fewer = std::max(levels - 1, 1);
-  const int rounds = std::max(options_.detail_choice_rounds, 1);
+  const int rounds = options_.detail_choice_rounds;  // validated: at least 1
   const Try tries[] = {{levels, rounds, kRootSlack, 1.0},
                        {fewer, rounds, 1.0, 1.0},
                        {levels, rounds, 1.0, 0.97},
@@ -2001,9 +2000,52 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
 
 }  // namespace
 
+Status PgaOptions::validate() const {
+  auto bad = [](const std::string& what) {
+    return make_error(ErrorCode::kUsage, "pga options: " + what);
+  };
+  auto check_components = [&](const std::vector<int>& list, int least, const char* name) -> Status {
+    if (list.empty()) return bad(std::string(name) + " is empty");
+    for (int k : list) {
+      if (k < least || k > kMaxComponents)
+        return bad(std::string(name) + " holds " + std::to_string(k) + ", outside " +
+                   std::to_string(least) + ".." + std::to_string(kMaxComponents));
+    }
+    return Status::success();
+  };
+  MOCARC_RETURN_IF_ERROR(check_components(candidate_components, 1, "candidate_components"));
+  MOCARC_RETURN_IF_ERROR(check_components(tolerance_components, 0, "tolerance_components"));
+  auto in_range = [&](int v, int low, int high, const char* name) -> Status {
+    if (v < low || v > high)
+      return bad(std::string(name) + " " + std::to_string(v) + " is outside " +
+                 std::to_string(low) + ".." + std::to_string(high));
+    return Status::success();
+  };
+  MOCARC_RETURN_IF_ERROR(in_range(max_dropped_levels, 0, kMaxPyramidLevels, "max_dropped_levels"));
+  MOCARC_RETURN_IF_ERROR(in_range(zstd_level, 1, 22, "zstd_level"));
+  MOCARC_RETURN_IF_ERROR(in_range(search_zstd_level, 1, 22, "search_zstd_level"));
+  MOCARC_RETURN_IF_ERROR(
+      in_range(chosen_detail_levels, 0, kMaxPyramidLevels, "chosen_detail_levels"));
+  MOCARC_RETURN_IF_ERROR(in_range(detail_choice_rounds, 1, 64, "detail_choice_rounds"));
+  if (max_block_frames < 16 || max_block_frames > kMaxBlockFrames)
+    return bad("max_block_frames " + std::to_string(max_block_frames) + " is outside 16.." +
+               std::to_string(kMaxBlockFrames));
+  if (!(block_seconds > 0.0) || !std::isfinite(block_seconds))
+    return bad("block_seconds must be a finite number > 0");
+  if (!(new_model_weight >= 0.0 && new_model_weight <= 1.0))
+    return bad("new_model_weight must be within 0..1");
+  const SegmentationOptions& g = segmentation;
+  for (double v : {g.min_seconds, g.max_seconds, g.sample_hz, g.explained, g.sigmas})
+    if (!(v > 0.0) || !std::isfinite(v)) return bad("segmentation settings must be finite and > 0");
+  if (g.min_seconds > g.max_seconds) return bad("segmentation min_seconds is past max_seconds");
+  if (g.explained > 1.0) return bad("segmentation explained is a share, at most 1");
+  return Status::success();
+}
+
 Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const motion::Clip& clip,
                                      const ErrorTarget& target,
                                      const EncodeContext& context) const {
+  MOCARC_RETURN_IF_ERROR(options_.validate());
   MOCARC_RETURN_IF_ERROR(target.validate());
   if (clip.joint_count != skeleton.joint_count() ||
       clip.translated_joints != skeleton.translated_joints() ||

@@ -82,6 +82,9 @@ struct PgaOptions {
   // Cut long clips at behaviour changes (otherwise one segment per clip).
   bool segment = true;
   SegmentationOptions segmentation;
+
+  // kUsage, naming the setting, for one outside what the encoder can do (it never clamps).
+  Status validate() const;
 };
 
 // Where a block's bytes go: its sections by stream kind, and "framing".

@@ -528,18 +528,32 @@ Header make_header(const Trial& trial, const motion::Clip& clip, std::size_t cha
 
 }  // namespace
 
+Status ReferenceOptions::validate() const {
+  if (block_frames == 0 || block_frames > kMaxBlockFrames) {
+    return make_error(ErrorCode::kUsage,
+                      "reference encoder: block size " + std::to_string(block_frames) +
+                          " frames is outside 1.." + std::to_string(kMaxBlockFrames));
+  }
+  if (zstd_level < 1 || zstd_level > 22) {
+    return make_error(ErrorCode::kUsage, "reference encoder: zstd level " +
+                                             std::to_string(zstd_level) + " is outside 1..22");
+  }
+  if (forced_block_coding && *forced_block_coding > 3) {
+    return make_error(ErrorCode::kUsage, "reference encoder: block coding " +
+                                             std::to_string(*forced_block_coding) +
+                                             " is outside 0..3");
+  }
+  return Status::success();
+}
+
 Result<EncodedClip> ReferenceCodec::encode(const motion::Skeleton& skeleton,
                                            const motion::Clip& clip, const ErrorTarget& target,
                                            const EncodeContext& /*context*/) const {
+  MOCARC_RETURN_IF_ERROR(options_.validate());
   MOCARC_RETURN_IF_ERROR(target.validate());
   MOCARC_RETURN_IF_ERROR(check_clip(skeleton, clip));
   MOCARC_RETURN_IF_ERROR(
       check_euler_anchors(skeleton, clip.frame_count, clip.euler_anchors, "reference encoder"));
-  if (options_.block_frames == 0 || options_.block_frames > kMaxBlockFrames) {
-    return make_error(ErrorCode::kUsage,
-                      "reference encoder: block size " + std::to_string(options_.block_frames) +
-                          " frames is outside 1.." + std::to_string(kMaxBlockFrames));
-  }
   const motion::PoseChannels pose(skeleton);
   const std::size_t channels = pose.channel_count();
   const std::vector<double> rows = pose.all_rows(clip);

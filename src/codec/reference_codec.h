@@ -33,6 +33,9 @@ struct ReferenceOptions {
   // Block coding (0..3, see the format above) forced on every block, for measurements; by
   // default each block keeps the smallest.
   std::optional<std::uint8_t> forced_block_coding;
+
+  // kUsage, naming the setting, for one outside what the encoder can do.
+  Status validate() const;
 };
 
 class ReferenceCodec final : public Codec {

@@ -218,6 +218,41 @@ TEST(PgaCodec, CorruptOrTruncatedBytesAreRejected) {
   EXPECT_NE(r.error().message.find("stored twice"), std::string::npos) << r.error().message;
 }
 
+// Settings outside what the encoder can do are refused by name, never clamped.
+TEST(PgaCodec, BadOptionsAreRefusedByName) {
+  const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
+  EXPECT_TRUE(PgaOptions{}.validate().ok());
+  struct Case {
+    const char* name;
+    void (*spoil)(PgaOptions&);
+  };
+  const Case cases[] = {
+      {"candidate_components", [](PgaOptions& o) { o.candidate_components = {}; }},
+      {"candidate_components", [](PgaOptions& o) { o.candidate_components = {0}; }},
+      {"tolerance_components", [](PgaOptions& o) { o.tolerance_components = {25}; }},
+      {"max_dropped_levels", [](PgaOptions& o) { o.max_dropped_levels = -1; }},
+      {"zstd_level", [](PgaOptions& o) { o.zstd_level = 0; }},
+      {"search_zstd_level", [](PgaOptions& o) { o.search_zstd_level = 23; }},
+      {"chosen_detail_levels", [](PgaOptions& o) { o.chosen_detail_levels = 11; }},
+      {"detail_choice_rounds", [](PgaOptions& o) { o.detail_choice_rounds = 0; }},
+      {"max_block_frames", [](PgaOptions& o) { o.max_block_frames = 8; }},
+      {"block_seconds", [](PgaOptions& o) { o.block_seconds = 0.0; }},
+      {"new_model_weight", [](PgaOptions& o) { o.new_model_weight = 1.5; }},
+      {"segmentation", [](PgaOptions& o) { o.segmentation.min_seconds = 200.0; }},
+  };
+  for (const Case& c : cases) {
+    PgaOptions options;
+    c.spoil(options);
+    const Status valid = options.validate();
+    ASSERT_FALSE(valid.ok()) << c.name;
+    EXPECT_EQ(valid.error().code, ErrorCode::kUsage);
+    EXPECT_NE(valid.error().message.find(c.name), std::string::npos) << valid.error().message;
+    auto e = PgaCodec(options).encode(m.skeleton, m.clip, {ErrorTargetKind::kTolerance, 0.5});
+    ASSERT_FALSE(e.ok()) << c.name;
+    EXPECT_EQ(e.error().message, valid.error().message);
+  }
+}
+
 TEST(PgaCodec, EmptyAndSingleFrameClips) {
   const PgaCodec codec;
   const io::MotionFile m = test::load_data_bvh("dataset-1_dash_normal_001.bvh");

@@ -669,6 +669,26 @@ TEST(ReferenceCodec, HostilePayloadsBehindValidFraming) {
               decoded);
 }
 
+TEST(ReferenceCodec, BadOptionsAreRefusedByName) {
+  EXPECT_TRUE(ReferenceOptions{}.validate().ok());
+  ReferenceOptions zero_blocks;
+  zero_blocks.block_frames = 0;
+  ReferenceOptions level;
+  level.zstd_level = 40;
+  ReferenceOptions coding;
+  coding.forced_block_coding = 4;
+  for (const auto& [options, what] :
+       {std::pair{zero_blocks, "block size 0"}, std::pair{level, "zstd level 40"},
+        std::pair{coding, "block coding 4"}}) {
+    const Status valid = options.validate();
+    ASSERT_FALSE(valid.ok()) << what;
+    EXPECT_EQ(valid.error().code, ErrorCode::kUsage);
+    EXPECT_NE(valid.error().message.find(what), std::string::npos) << valid.error().message;
+    const motion::Skeleton s = small_skeleton();
+    EXPECT_FALSE(ReferenceCodec(options).encode(s, synthetic_clip(s, 10), tolerance(0.05)).ok());
+  }
+}
+
 TEST(ReferenceCodec, HostileHeaderCountsAreCapped) {
   const motion::Skeleton s = small_skeleton();
   const ReferenceCodec codec;
