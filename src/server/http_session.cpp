@@ -15,7 +15,7 @@
 #include <streambuf>
 
 #include "server/compression.h"
-#include "server/query_params.h"
+#include "server/request_params.h"
 
 namespace mocarc::server {
 

@@ -1,6 +1,6 @@
-// Reading a request for the routes: a path segment's %XX escapes, a query parameter's value,
-// unknown or repeated parameters refused by name, and the from/to frame range. Each refusal is
-// the route's answer (a 400 or 416), ready to send.
+// Reading a request for the routes: its query as parameters, a path segment's %XX escapes, a
+// parameter's value, unknown or repeated parameters refused by name, and the from/to frame
+// range. Each refusal is the route's answer (a 400 or 416), ready to send.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +13,11 @@
 #include "service/clip_codec.h"
 
 namespace mocarc::server {
+
+// The query of a request target ("/clips?name=cmu%2F*&limit=2") as decoded parameters: split
+// at '&', each at its first '=', with %XX escapes and '+' (a space, as forms send it) decoded.
+// A malformed escape is kept as written, so that the route reports the value it was given.
+QueryParams parse_query(std::string_view target);
 
 // One path segment with its %XX escapes decoded (so %2F is a '/' inside the segment); nothing
 // when an escape is malformed.

@@ -1,5 +1,5 @@
 // The query of a request target (server/query_params.h).
-#include "server/query_params.h"
+#include "server/request_params.h"
 
 #include <gtest/gtest.h>
 
