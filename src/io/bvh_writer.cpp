@@ -142,11 +142,13 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip,
   std::vector<double> own_row(rows.empty() ? channel_count : 0);
   motion::EulerReferences references(clip.joint_count, clip.euler_anchors);
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    const double* row = rows.data() + f * channel_count;
+    // rows.data() is null when no rows are given: no offset from it (undefined behaviour).
+    const double* row = own_row.data();
     if (rows.empty()) {
       references.advance_to(f);
       channels.from_clip(clip, f, own_row.data(), references);
-      row = own_row.data();
+    } else {
+      row = rows.data() + f * channel_count;
     }
     for (std::size_t c = 0; c < channel_count; ++c) {
       if (c > 0) out += ' ';
