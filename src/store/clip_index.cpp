@@ -238,6 +238,11 @@ Result<ClipIndex> decode_clip_index(ByteView bytes, std::int64_t body_size,
     b.size = *size;
     offset += *size;
     stream_end = b.first_frame + b.frame_count;
+    // The next block's gap from this end is stored doubled (its sign bit) and must read back as
+    // a number: an end the encoder could not write again is refused here.
+    if (stream_end > std::numeric_limits<std::int64_t>::max() / 8)
+      return in.fail("block " + std::to_string(i) + " ends past frame " +
+                     std::to_string(std::numeric_limits<std::int64_t>::max() / 8));
     index.blocks.push_back(std::move(b));
   }
   if (in.at() != covered.size() - 1) {
