@@ -236,6 +236,9 @@ Result<ClipIndex> decode_clip_index(ByteView bytes, std::int64_t body_size,
     b.frame_count = *frames;
     b.offset = offset;
     b.size = *size;
+    // Sizes are each below a quarter of the range; their sum must not wrap either.
+    if (*size > std::numeric_limits<std::int64_t>::max() / 4 - offset)
+      return in.fail("block " + std::to_string(i) + " ends past any body's size");
     offset += *size;
     stream_end = b.first_frame + b.frame_count;
     // The next block's gap from this end is stored doubled (its sign bit) and must read back as
