@@ -133,6 +133,13 @@ Frame Time: 0.0333333
     write("blob_fuzz", "pga_v7_model", models[0])
     write("blob_fuzz", "reference_v2_header", unpack("reference_v2")[0])
 
+    for name, target in (("frames", b"/clips/02_01/frames?from=0&to=24&format=json"),
+                         ("escaped", b"/clips/cmu%2F02_01/frames?from=5&to=&values=positions&format=npy"),
+                         ("repeated", b"/clips?name=cmu%2F*&limit=2&limit=3&x"),
+                         ("reversed", b"/search?like=a+b&from=9&to=3#frag")):
+        frames = {"frames": 0x64, "escaped": 0x10, "repeated": 0x01, "reversed": 0xFF}[name]
+        write("request_params_fuzz", name, bytes([frames]) + target)
+
     rng = random.Random(18)
     for n in (16, 64, 256, 1024):
         write("round_trip_fuzz", "random_%d" % n, bytes(rng.randrange(256) for _ in range(n)))
