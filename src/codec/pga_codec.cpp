@@ -1,3 +1,6 @@
+// The PGA codec (pga_codec.h): header, blocks, decoder and the encoder's stages in one file,
+// past the ~700 lines of a room. It is to be split by stage under src/codec/pga/ (issue 18);
+// until then its sections are marked "// --- NAME ---".
 #include "codec/pga_codec.h"
 
 #include <algorithm>

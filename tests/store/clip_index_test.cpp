@@ -9,37 +9,32 @@
 #include <limits>
 #include <vector>
 
+#include "core/bytes.h"
 #include "core/hash.h"
 
 namespace mocarc::store {
 namespace {
 
-void put_varint(Bytes& out, std::uint64_t v) {
-  while (v >= 0x80) {
-    out.push_back(static_cast<std::uint8_t>(v | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<std::uint8_t>(v));
-}
-
 // An index of one stream "a" and no segments, with these blocks as (gap field, frames, size),
 // checksummed as the store writes it.
 Bytes raw_index(const std::vector<std::array<std::uint64_t, 3>>& blocks) {
-  Bytes out = {kClipIndexVersion};
-  put_varint(out, 0);  // header size
-  put_varint(out, 0);  // Euler anchor bytes
-  put_varint(out, 1);
-  put_varint(out, 1);
-  out.push_back('a');
-  put_varint(out, 0);  // segments
-  put_varint(out, 0);  // models
-  put_varint(out, blocks.size());
+  ByteWriter w;
+  w.u8(kClipIndexVersion);
+  w.varint(0);  // header size
+  w.varint(0);  // Euler anchor bytes
+  w.varint(1);
+  w.varint(1);
+  w.u8('a');
+  w.varint(0);  // segments
+  w.varint(0);  // models
+  w.varint(blocks.size());
   for (const auto& [gap, frames, size] : blocks) {
-    put_varint(out, 0);
-    put_varint(out, gap);
-    put_varint(out, frames);
-    put_varint(out, size);
+    w.varint(0);
+    w.varint(gap);
+    w.varint(frames);
+    w.varint(size);
   }
+  Bytes out = w.take();
   const std::uint64_t sum = checksum64(out);
   for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(sum >> (8 * i)));
   return out;
