@@ -142,6 +142,32 @@ std::string header_list(const std::vector<std::string>& names) {
   return out;
 }
 
+// A range's answer before its body: its type and tag, and for npy the names of its columns.
+ApiResponse range_headers(const CachedClip& clip, service::ExportFormat format, bool positions,
+                          const std::string& etag) {
+  ApiResponse ok;
+  ok.content_type = content_type_of(format);
+  ok.headers.emplace_back("ETag", etag);
+  // The server compresses text for a client that asks (server/compression.h).
+  ok.headers.emplace_back("Vary", "Accept-Encoding");
+  if (format == service::ExportFormat::kNpy) {
+    const motion::Skeleton& skeleton = clip.head.skeleton;
+    ok.headers.emplace_back(
+        positions ? "X-Mocarc-Points" : "X-Mocarc-Channels",
+        header_list(positions ? service::point_names(skeleton) : service::channel_names(skeleton)));
+  }
+  return ok;
+}
+
+// HEAD of a range GET would stream: GET's headers, and a stream the server never runs for HEAD,
+// so that nothing is decoded.
+ApiResponse streamed_head(const CachedClip& clip, service::ExportFormat format, bool positions,
+                          const std::string& etag) {
+  ApiResponse head = range_headers(clip, format, positions, etag);
+  head.stream = [](std::ostream&) {};
+  return head;
+}
+
 // Appends what is written to a string, which then becomes the body without another copy (as
 // std::ostringstream::str() would make).
 class StringAppender : public std::streambuf {
@@ -568,6 +594,9 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
         not_modified.headers.emplace_back("Vary", "Accept-Encoding");
         return not_modified;
       }
+      if (request.head && range.count * cached->head.record.channels > stream_above_values_) {
+        return streamed_head(*cached, *format, positions, etag);
+      }
       const auto decode_start = Clock::now();
       auto frames = decode(**archive, *cached, range.first, range.count, decoded_rows);
       if (!frames) return from_error(frames.error());
@@ -575,17 +604,8 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
       decoded = std::move(*frames);
     }  // the connection goes back to the pool before the text is written
 
-    ApiResponse ok;
-    ok.content_type = content_type_of(*format);
-    ok.headers.emplace_back("ETag", etag);
-    // The server compresses text for a client that asks (server/compression.h).
-    ok.headers.emplace_back("Vary", "Accept-Encoding");
+    ApiResponse ok = range_headers(*cached, *format, positions, etag);
     const motion::Skeleton& skeleton = cached->head.skeleton;
-    if (*format == service::ExportFormat::kNpy) {
-      ok.headers.emplace_back(positions ? "X-Mocarc-Points" : "X-Mocarc-Channels",
-                              header_list(positions ? service::point_names(skeleton)
-                                                    : service::channel_names(skeleton)));
-    }
     const std::int64_t value_count = range.count * cached->head.record.channels;
     auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
     auto rows = std::make_shared<const std::vector<double>>(std::move(decoded_rows));

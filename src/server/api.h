@@ -49,6 +49,8 @@ struct ApiRequest {
       "GET";                      // GET and HEAD are answered alike (the server drops HEAD's body)
   std::string_view body;          // PUT's
   std::string_view content_type;  // the body's
+  // HEAD: the server drops the body, so a range that would be streamed is not decoded.
+  bool head = false;
 };
 
 struct ApiResponse {

@@ -6,6 +6,7 @@
 #include <boost/beast/ssl.hpp>
 #include <chrono>
 #include <string>
+#include <type_traits>
 
 #include "server/http_session.h"
 
@@ -39,21 +40,29 @@ const std::string& busy_answer() {
 // One refused connection, plain (Stream = beast::tcp_stream) or TLS (an ssl_stream over one):
 // the 503, our side closed, then what the client sent (its request) read and dropped until it
 // closes or the deadline passes, so that closing does not reset the connection and lose the 503.
+// Over TLS our side is closed with close_notify, and the TLS shutdown reads (and drops) what
+// the client sent until its own close_notify or its close.
 template <typename Stream>
 struct Refusal {
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+
   template <typename... StreamArgs>
   explicit Refusal(std::shared_ptr<SessionShared> shared_in, StreamArgs&&... stream_args)
       : shared(std::move(shared_in)), stream(std::forward<StreamArgs>(stream_args)...) {}
   ~Refusal() { shared->refusals.fetch_sub(1); }
 
   static void answer(const std::shared_ptr<Refusal>& self) {
-    net::async_write(
-        self->stream, net::buffer(busy_answer()), [self](beast::error_code ec, std::size_t) {
-          if (ec) return self->close();
-          beast::error_code shut;
-          beast::get_lowest_layer(self->stream).socket().shutdown(tcp::socket::shutdown_send, shut);
-          linger(self);
-        });
+    net::async_write(self->stream, net::buffer(busy_answer()),
+                     [self](beast::error_code ec, std::size_t) {
+                       if (ec) return self->close();
+                       if constexpr (kTls) {
+                         self->stream.async_shutdown([self](beast::error_code) { self->close(); });
+                       } else {
+                         beast::error_code shut;
+                         self->stream.socket().shutdown(tcp::socket::shutdown_send, shut);
+                         linger(self);
+                       }
+                     });
   }
   static void linger(const std::shared_ptr<Refusal>& self) {
     beast::get_lowest_layer(self->stream)

@@ -32,6 +32,8 @@ using Response = http::response<http::string_body>;
 // Bodies of requests that carry none worth reading (a GET with a body) are read up to this and
 // dropped.
 constexpr std::size_t kIgnoredBodyBytes = 64 * 1024;
+// How long a TLS connection closing after its answer waits for the client's close_notify.
+constexpr std::chrono::milliseconds kCloseNotifyWait{1000};
 // A streamed answer is written in pieces of this size, at most kStreamChunksAhead of them
 // waiting for the client: what a slow reader costs the server in memory.
 constexpr std::size_t kStreamChunkBytes = 64 * 1024;
@@ -221,6 +223,7 @@ struct Work {
   std::string content_type;
   std::string body;
   QueryParams params;
+  bool head = false;
 };
 
 template <class Stream>
@@ -415,7 +418,8 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     auto work = std::make_shared<Work>();
     Request& req = parser_->get();
     work->target = exchange_.target;
-    work->method = req.method() == http::verb::head ? "GET" : exchange_.method;
+    work->method = exchange_.head ? "GET" : exchange_.method;
+    work->head = exchange_.head;
     work->if_none_match = std::string(req[http::field::if_none_match]);
     work->accept_encoding = std::string(req[http::field::accept_encoding]);
     work->content_type = std::string(req[http::field::content_type]);
@@ -427,9 +431,9 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
       work->params = parse_query(work->target);
       ApiResponse answer;
       try {
-        answer =
-            self->shared_->api.handle(ApiRequest{work->target, work->params, work->if_none_match,
-                                                 work->method, work->body, work->content_type});
+        answer = self->shared_->api.handle(ApiRequest{work->target, work->params,
+                                                      work->if_none_match, work->method, work->body,
+                                                      work->content_type, work->head});
       } catch (const std::exception& e) {
         answer = error_response(500, std::string("internal error: ") + e.what());
       }
@@ -595,8 +599,23 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
                           exchange_.body_bytes, static_cast<std::int64_t>(seconds * 1e6),
                           exchange_.id});
     }
-    if (!written || !exchange_.keep_alive) return close();
+    if (!written) return close();
+    if (!exchange_.keep_alive) return close_after_answer();
     wait_for_request();
+  }
+
+  // The end of a connection after a whole answer, when nothing else is under way on it: over
+  // TLS, with close_notify first, so that the client can tell the end from a cut connection.
+  // The client's close_notify is waited for a moment only (it may be gone).
+  void close_after_answer() {
+    if constexpr (kTls) {
+      lowest().expires_after(
+          std::min<std::chrono::milliseconds>(limits_.write_timeout, kCloseNotifyWait));
+      stream_.async_shutdown(
+          [self = this->shared_from_this()](beast::error_code) { self->close(); });
+    } else {
+      close();
+    }
   }
 
   void close() {
@@ -604,7 +623,8 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     pipe_.reset();
     beast::error_code ec;
     if constexpr (kTls) {
-      // No TLS close_notify exchange: it would wait on a client that may be gone.
+      // Without close_notify (close_after_answer sends it): the connection failed, timed out or
+      // is cut short, and an exchange would wait on a client that may be gone.
       lowest().socket().shutdown(tcp::socket::shutdown_both, ec);
       lowest().close();
     } else {

@@ -13,6 +13,9 @@ namespace {
 constexpr std::size_t kMaxFolderFileBytes = std::size_t{16} << 20;
 
 constexpr std::string_view kAssetsPrefix = "assets/";
+// The player's pages get a shell of their own when the bundle has one (player.html, which
+// preloads the player's code); every other page, and a bundle without it, gets index.html.
+constexpr std::string_view kPlayerPrefix = "clips/";
 
 bool ends_with(std::string_view text, std::string_view suffix) {
   return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;
@@ -131,7 +134,7 @@ bool WebAssets::find(const std::string& relative, File& out) const {
 }
 
 WebAnswer WebAssets::answer(std::string_view path, std::string_view if_none_match) const {
-  // "/ui/assets/NAME" is a file; every other /ui/ path is the page's shell.
+  // "/ui/assets/NAME" is a file; every other /ui/ path is one of the page's shells.
   std::string_view rest = path.substr(std::min(path.size(), std::string_view("/ui/").size()));
   const bool asset = rest.substr(0, kAssetsPrefix.size()) == kAssetsPrefix;
   WebAnswer answer;
@@ -142,7 +145,9 @@ WebAnswer WebAssets::answer(std::string_view path, std::string_view if_none_matc
       add_security_headers(answer);
       return answer;
     }
-  } else if (!find("index.html", file)) {
+  } else if (!(rest.substr(0, kPlayerPrefix.size()) == kPlayerPrefix &&
+               find("player.html", file)) &&
+             !find("index.html", file)) {
     file.body = kNoPage;
     file.content_type = "text/html; charset=utf-8";
     file.etag = content_etag(file.body);

@@ -331,6 +331,7 @@ TEST_F(HostileClientTest, TlsConnectionsPastTheLimitGet503AfterTheHandshake) {
   EXPECT_EQ(refused->header("Connection"), "close");
   EXPECT_EQ(refused->header("Retry-After"), "1");
   EXPECT_TRUE(nlohmann::json::accept(refused->body)) << refused->body;
+  EXPECT_TRUE(refused->tls_close_notify);
 
   RawSocket stalled(server->port());
   ASSERT_TRUE(stalled.connected());

@@ -329,6 +329,24 @@ TEST_F(ServerTest, HeadOfARangeSendsTheHeadersGetSends) {
   EXPECT_EQ(answer.find("\r\n\r\n") + 4, answer.size()) << answer;
   ASSERT_TRUE(raw.send_text("GET /health HTTP/1.1\r\nHost: x\r\n\r\n"));
   EXPECT_EQ(servertest::status_of(raw.receive_until("}", std::chrono::seconds(2))), 200);
+
+  // A streamed range's HEAD decodes nothing: the decoded tiles are not even looked up. Its GET
+  // does look them up.
+  auto tile_lookups = [&] {
+    const std::string text = client.get("/metrics")->body;
+    auto value = [&](const std::string& name) {
+      const std::size_t at = text.find("\n" + name + " ");
+      return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
+    };
+    return value("mocarc_tile_cache_hits_total") + value("mocarc_tile_cache_misses_total");
+  };
+  const std::string fresh = "/clips/cmu/02_01/frames?from=200&to=260&format=csv";
+  const double before = tile_lookups();
+  ASSERT_GE(before, 0.0);
+  ASSERT_EQ(client.request("HEAD", fresh)->status, 200);
+  EXPECT_EQ(tile_lookups(), before);
+  ASSERT_EQ(client.get(fresh)->status, 200);
+  EXPECT_GT(tile_lookups(), before);
 }
 
 TEST_F(ServerTest, SearchAnswersWhatTheCommandPrints) {
@@ -573,6 +591,11 @@ TEST_F(ServerTest, ServesHttpsWithACertificateTheTestMade) {
   EXPECT_EQ(
       range->body,
       mocarc({"extract", "--db", *db_, "cmu/02_01", "--frames", "5:60", "--format", "csv"}).out);
+  // An answer after which the server closes ends the TLS session with close_notify.
+  auto last = client.get("/health", {{"Connection", "close"}});
+  ASSERT_TRUE(last) << client.error();
+  EXPECT_EQ(last->header("Connection"), "close");
+  EXPECT_TRUE(last->tls_close_notify);
   // Plain HTTP to the TLS port gets no answer; the server goes on.
   test::HttpClientOptions quick;
   quick.timeout = std::chrono::milliseconds(2000);

@@ -41,6 +41,20 @@ TEST_F(WebFolderTest, EveryPagePathIsTheShell) {
   }
 }
 
+TEST_F(WebFolderTest, ThePlayersPagesGetThePlayersShellWhenThereIsOne) {
+  test::write_text(root() / "player.html", "<!doctype html><title>player shell</title>");
+  const WebAssets web = WebAssets::folder(root().string());
+  for (const char* path : {"/ui/clips/12", "/ui/clips/cmu/07_01"}) {
+    const WebAnswer answer = web.answer(path, "");
+    EXPECT_EQ(answer.status, 200) << path;
+    EXPECT_EQ(answer.body, "<!doctype html><title>player shell</title>") << path;
+    EXPECT_EQ(header(answer, "Content-Security-Policy"), kWebContentSecurityPolicy) << path;
+  }
+  for (const char* path : {"/ui/", "/ui/report", "/ui/clipsX", "/ui/player.html"}) {
+    EXPECT_EQ(web.answer(path, "").body, "<!doctype html><title>shell</title>") << path;
+  }
+}
+
 TEST_F(WebFolderTest, AssetsHaveTheirTypeAndAnETagThatAnswers304) {
   const WebAssets web = WebAssets::folder(root().string());
   const WebAnswer answer = web.answer("/ui/assets/app-ABC123.js", "");
@@ -102,6 +116,12 @@ TEST(EmbeddedWebAssets, HoldTheBuiltPageWithImmutableHashedAssets) {
   ASSERT_EQ(script.status, 200) << asset;
   EXPECT_EQ(header(script, "Cache-Control"), "public, max-age=31536000, immutable");
   EXPECT_EQ(header(shell, "Cache-Control"), "no-cache");
+  // The player's shell preloads the player's chunk (with three.js), which the other does not.
+  const WebAnswer player = web.answer("/ui/clips/1", "");
+  ASSERT_EQ(player.status, 200);
+  EXPECT_NE(player.body.find("rel=\"modulepreload\" href=\"/ui/assets/player-"), std::string::npos)
+      << player.body;
+  EXPECT_EQ(shell.body.find("/ui/assets/player-"), std::string::npos) << shell.body;
   std::size_t total = 0;
   for (const EmbeddedWebFile& f : embedded_web_files()) total += f.size;
   EXPECT_LE(total, std::size_t{2} << 20);

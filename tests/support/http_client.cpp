@@ -16,6 +16,7 @@
 #include <cctype>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace mocarc::test {
 
@@ -240,8 +241,28 @@ struct HttpClient::Impl {
     const std::string coding = head ? "" : out.header("Content-Encoding");
     if (coding == "gzip") out.body = gunzip(out.body);
     if (coding == "br") out.body = unbrotli(out.body);
-    if (!res.keep_alive()) disconnect();
+    if (!res.keep_alive()) {
+      if constexpr (!std::is_same_v<Stream, beast::tcp_stream>) {
+        out.tls_close_notify = read_to_close_notify(stream);
+      }
+      disconnect();
+    }
     return true;
+  }
+
+  // Reads what follows an answer on a connection the server closes: true when it is the TLS
+  // close_notify (asio reports it as eof; a cut connection is stream_truncated).
+  template <class Stream>
+  bool read_to_close_notify(Stream& stream) {
+    beast::error_code ec;
+    bool done = false;
+    char scratch[256];
+    stream.async_read_some(net::buffer(scratch), [&](beast::error_code r, std::size_t) {
+      ec = r;
+      done = true;
+    });
+    if (!run_until(done)) return false;
+    return ec == net::error::eof;
   }
 
   std::string host;
@@ -278,7 +299,8 @@ std::optional<HttpResponse> HttpClient::request(const std::string& method,
     req.body() = body;
     req.prepare_payload();
   }
-  req.keep_alive(true);
+  // Kept alive unless the caller says otherwise (`Connection: close`).
+  if (req[http::field::connection].empty()) req.keep_alive(true);
   const bool head = method == "HEAD";
   // A kept connection the server has closed fails at once: then one fresh try.
   for (int attempt = 0; attempt < 2; ++attempt) {

@@ -19,6 +19,9 @@ struct HttpResponse {
   HttpHeaders headers;
   std::string body;  // decoded when the server coded it
   std::size_t wire_body_bytes = 0;
+  // TLS, an answer after which the server closed: whether it ended the TLS session with
+  // close_notify (a client can then tell the end from a cut connection).
+  bool tls_close_notify = false;
 
   // The first header of that name (case-insensitive), "" when absent.
   std::string header(const std::string& name) const;

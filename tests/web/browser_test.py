@@ -78,8 +78,13 @@ def test_catalogue(driver, server, listed, artifacts):
     body.send_keys(Keys.ARROW_DOWN)
     body.send_keys(Keys.ENTER)
     webtest.wait_for(lambda: '/ui/clips/' in driver.current_url, what='Enter to open a clip')
-    check('Enter opens the selected clip', driver.current_url.endswith('/ui/clips/' + by_frames[1]),
+    # By id: a name may be in several collections.
+    chosen = sorted(listed, key=lambda c: -c['frames'])[1]
+    check('Enter opens the selected clip, by id', driver.current_url.endswith(f"/ui/clips/{chosen['id']}"),
           driver.current_url)
+    webtest.wait_for(lambda: driver.find_elements(By.ID, 'clip-title'), what='the opened player')
+    check('the opened player is that clip', driver.find_element(By.ID, 'clip-title').text == chosen['name'],
+          driver.find_element(By.ID, 'clip-title').text)
 
 
 def canvas_png(driver):
