@@ -64,6 +64,27 @@ def catalogue_cold(server, runs):
             'max_ms': round(max(times), 1), 'rows': rows, 'clips': total}
 
 
+STARTUP_MARKS = ['mocarc:app', 'mocarc:player-module', 'mocarc:record', 'mocarc:view-ready', 'mocarc:first-frames',
+                 'mocarc:playing']
+
+
+def startup(server, clip, runs):
+    """Opens the clip's player `runs` times, each in a cold browser; the page's startup marks
+    (ms after navigation) of each run, and the median of the first frame drawn while playing."""
+    breakdown = []
+    for _ in range(runs):
+        driver = webtest.browser()
+        try:
+            driver.get(server.url + '/ui/clips/' + str(clip['id']))
+            webtest.wait_for(lambda: mark(driver, 'mocarc:playing') is not None, 20, 'playback')
+            breakdown.append({name.split(':')[1]: round(mark(driver, name), 1) for name in STARTUP_MARKS
+                              if mark(driver, name) is not None})
+        finally:
+            webtest.close(driver)
+    starts = [b['playing'] for b in breakdown]
+    return {'runs': breakdown, 'median_ms': round(statistics.median(starts), 1), 'max_ms': round(max(starts), 1)}
+
+
 def playback(server, clip, seconds=10.0):
     driver = webtest.browser()
     try:
@@ -103,7 +124,11 @@ def main():
     parser.add_argument('--work', required=True)
     parser.add_argument('--runs', type=int, default=3)
     parser.add_argument('--json', action='store_true')
+    parser.add_argument('--startup-only', action='store_true',
+                        help="only the 10-minute clip's startup, --runs times, with its marks")
+    parser.add_argument('--web-root', help="serve this built page (web/build.mjs's output) instead")
     args = parser.parse_args()
+    extra = ['--web-root', args.web_root] if args.web_root else []
     os.makedirs(args.work, exist_ok=True)
     long_db = os.path.join(args.work, 'long.db')
     if not os.path.exists(long_db):
@@ -112,7 +137,15 @@ def main():
         webtest.run(args.mocarc, 'ingest', '--db', long_db, '--collection', 'long', '--units', 'cm',
                     '--tolerance', '1cm', bvh)
     results = {}
-    server = webtest.Server(args.mocarc, args.corpus_db)
+    if args.startup_only:
+        server = webtest.Server(args.mocarc, long_db, *extra)
+        try:
+            results['startup_10min'] = startup(server, server.json('/clips')['clips'][0], args.runs)
+        finally:
+            server.stop()
+        print(json.dumps(results, indent=2 if args.json else None))
+        return
+    server = webtest.Server(args.mocarc, args.corpus_db, *extra)
     try:
         results['catalogue_cold'] = catalogue_cold(server, args.runs)
         clips = server.json('/clips?sort=-frames&limit=400')['clips']
@@ -120,9 +153,10 @@ def main():
         results['playback_120fps'] = playback(server, fast[0])
     finally:
         server.stop()
-    server = webtest.Server(args.mocarc, long_db)
+    server = webtest.Server(args.mocarc, long_db, *extra)
     try:
         long_clip = server.json('/clips')['clips'][0]
+        results['startup_10min'] = startup(server, long_clip, args.runs)
         results['playback_10min'] = playback(server, long_clip)
     finally:
         server.stop()

@@ -33,15 +33,24 @@ const outputs = Object.keys(result.metafile.outputs).map((p) => basename(p));
 const js = outputs.find((f) => f.startsWith('app-') && f.endsWith('.js'));
 const css = outputs.find((f) => f.endsWith('.css'));
 if (!js || !css) throw new Error(`esbuild wrote ${outputs.join(', ')}: expected app-*.js and a .css`);
-// The chunks the entry imports, preloaded with it rather than found once it has run.
-const entryOutput = Object.entries(result.metafile.outputs).find(([p]) => basename(p) === js)[1];
-const preloads = entryOutput.imports.filter((i) => i.kind === 'import-statement')
-  .map((i) => `<link rel="modulepreload" href="/ui/assets/${basename(i.path)}">`).join('\n');
+// The chunks a module imports (statically), preloaded with the page rather than found once it
+// has run.
+const outputOf = (name) => Object.entries(result.metafile.outputs).find(([p]) => basename(p) === name)[1];
+const staticImports = (name) => outputOf(name).imports.filter((i) => i.kind === 'import-statement')
+  .map((i) => basename(i.path));
+const preloadLinks = (names) => [...new Set(names)]
+  .map((name) => `<link rel="modulepreload" href="/ui/assets/${name}">`).join('\n');
+const player = outputs.find((f) => f.startsWith('player-') && f.endsWith('.js'));
+if (!player) throw new Error(`esbuild wrote ${outputs.join(', ')}: expected a player-*.js chunk`);
 // The icon too, so that the browser does not ask for /favicon.ico.
 const icon = readFileSync(join(here, 'src', 'favicon.svg'));
 const iconName = `favicon-${createHash('sha256').update(icon).digest('hex').slice(0, 8).toUpperCase()}.svg`;
 writeFileSync(join(out, 'assets', iconName), icon);
-const html = readFileSync(join(here, 'src', 'index.html'), 'utf8')
+const shell = (preloads) => readFileSync(join(here, 'src', 'index.html'), 'utf8')
   .replace('@JS@', js).replace('@CSS@', css).replace('@ICON@', iconName).replace('@PRELOADS@', preloads);
-writeFileSync(join(out, 'index.html'), html);
-console.log(`web: ${out}: index.html, ${outputs.map((f) => `assets/${f}`).join(', ')}, assets/${iconName}`);
+writeFileSync(join(out, 'index.html'), shell(preloadLinks(staticImports(js))));
+// The shell of the player's pages (/ui/clips/...): the player and three.js load beside the entry
+// instead of after it (docs/web.md, "Startup").
+writeFileSync(join(out, 'player.html'),
+  shell(preloadLinks([...staticImports(js), player, ...staticImports(player)])));
+console.log(`web: ${out}: index.html, player.html, ${outputs.map((f) => `assets/${f}`).join(', ')}, assets/${iconName}`);

@@ -3,6 +3,7 @@
 // per clip, and the keyboard: arrows move, Enter opens, `/` focuses the filter. The URL holds
 // the filter, the sort and the page, so that a link shows the same list.
 import { getJson } from './api.js';
+import { mark } from './marks.js';
 import { el, integer, ratio, fixed, seconds, target, clipHref } from './format.js';
 import * as strips from './pose_strip.js';
 
@@ -167,7 +168,7 @@ export function showCatalogue(root) {
     }
     if (clips.length > 0) select(Math.min(state.selected, clips.length - 1));
     // For the benchmark: the first page is listed and answers keys (docs/web.md).
-    if (performance.getEntriesByName('mocarc:catalogue-ready').length === 0) performance.mark('mocarc:catalogue-ready');
+    mark('mocarc:catalogue-ready');
   }
 
   let typing = null;

@@ -63,5 +63,5 @@ export function el(tag, attributes = {}, ...children) {
 }
 
 export function clipHref(clip) {
-  return `/ui/clips/${String(clip.name).split('/').map(encodeURIComponent).join('/')}`;
+  return `/ui/clips/${encodeURIComponent(String(clip.id))}`;
 }

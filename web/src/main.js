@@ -1,10 +1,13 @@
 // The page's entry: one shell (index.html) for every /ui/ path, routed here by the path.
 import './style.css';
-import { onTokenNeeded, ApiError } from './api.js';
+import { onTokenNeeded, ApiError, getJson, clipSegment } from './api.js';
+import { serverHasNpy } from './frame_source.js';
 import { showCatalogue } from './catalogue.js';
 import { showReport } from './report.js';
 import { el } from './format.js';
+import { mark } from './marks.js';
 
+mark('mocarc:app');
 const root = document.getElementById('app');
 
 // Asks for an access token in a dialog; resolves with it, or null when cancelled.
@@ -53,8 +56,13 @@ async function route() {
       const name = path.slice('/ui/clips/'.length).split('/').map(decodeURIComponent).join('/');
       what = `The clip '${name}'`;
       // three.js comes with the player only, so that the catalogue and the report load less.
+      // The clip's record is asked for while that chunk loads (docs/web.md, "Startup").
+      const detail = getJson(`/clips/${clipSegment(name)}`);
+      detail.catch(() => {});  // awaited (and its error shown) by showPlayer
+      serverHasNpy();
       const { showPlayer } = await import('./player.js');
-      await showPlayer(root, name, params);
+      mark('mocarc:player-module');
+      await showPlayer(root, detail, params);
     } else {
       throw new ApiError(404, `no page at ${path} (the pages are /ui/, /ui/clips/{clip} and /ui/report)`, path);
     }

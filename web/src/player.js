@@ -7,6 +7,7 @@ import { FrameSource, serverHasNpy, transport } from './frame_source.js';
 import { FrameStream } from './frame_stream.js';
 import { SkeletonView, metresPerUnit } from './skeleton_view.js';
 import { Timeline } from './timeline.js';
+import { mark } from './marks.js';
 import { el, integer, bytes, ratio, fixed, seconds, target, clipHref } from './format.js';
 
 const SPEEDS = [0.25, 0.5, 1, 1.5, 2, 4];
@@ -42,14 +43,22 @@ function parseAlign(text) {
   return { at: parts[0], from: parts[1] };
 }
 
-export async function showPlayer(root, clipName, params) {
+// detail: a promise of the clip's record (/clips/{clip}), asked for by the caller while this
+// module loaded. The first frames are asked for while the page and its 3D view are built,
+// rather than after (docs/web.md, "Startup").
+export async function showPlayer(root, detail, params) {
   const formats = serverHasNpy();  // asked beside the clip's record, not after it
-  const detail = await getJson(`/clips/${clipSegment(clipName)}`);
-  await formats;
-  document.title = `${detail.name} · mocarc`;
-  const main = new Track(detail);
-  await main.open();
+  const record = await detail;
+  mark('mocarc:record');
+  document.title = `${record.name} · mocarc`;
+  const main = new Track(record);
+  const opening = main.open();
+  opening.catch(() => {});  // awaited below, after the view is ready
   const page = new PlayerPage(root, main, params);
+  mark('mocarc:view-ready');
+  await opening;
+  mark('mocarc:first-frames');
+  await formats;
   await page.start();
   return page;
 }
@@ -75,7 +84,6 @@ class PlayerPage {
 
   build() {
     const d = this.main.detail;
-    this.view = null;
     this.viewport = el('div', { class: 'viewport', id: 'viewport' });
     this.status = el('div', { class: 'viewport-status', 'aria-live': 'polite' });
     this.viewport.append(this.status);
@@ -128,10 +136,10 @@ class PlayerPage {
         el('h1', { id: 'clip-title' }, d.name)),
       el('div', { class: 'player-body' }, stage, this.panel)));
     this.renderPanel();
+    this.view = new SkeletonView(this.viewport);
   }
 
   async start() {
-    this.view = new SkeletonView(this.viewport);
     const first = await this.main.stream.get(0);
     this.scale = metresPerUnit(first, this.main.source.points);
     this.main.figure = this.view.addFigure(this.main.source.parents, { color: 0x2f6fb0, scale: this.scale });
@@ -183,8 +191,14 @@ class PlayerPage {
         }
       }
     }
+    this.posedWhilePlaying = false;
     this.draw();
     const painted = this.view.render();
+    // For the benchmark: the first pose drawn while playing, once the GPU has drawn it.
+    if (painted && this.posedWhilePlaying && !this.playingMarked) {
+      this.playingMarked = true;
+      this.view.whenDrawn().then(() => mark('mocarc:playing'));
+    }
     const jsMs = performance.now() - start;
     if (painted && this.playing) {
       this.stats.painted += 1;
@@ -207,8 +221,7 @@ class PlayerPage {
       this.view.setPose(track.figure, positions);
       track.drawnFrame = frame;
       track.drawnPositions = positions;
-      // For the benchmark: the first frame drawn while playing (docs/web.md).
-      if (this.playing && performance.getEntriesByName('mocarc:playing').length === 0) performance.mark('mocarc:playing');
+      this.posedWhilePlaying = this.playing;
     }
     const f = this.currentFrame();
     if (f !== this.shownFrame) {

@@ -7,6 +7,31 @@ import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
 const UP = new THREE.Vector3(0, 1, 0);
 
+// Whether WebGL is rendered in software (SwiftShader, llvmpipe: a headless browser, a VM, a
+// remote desktop), asked of a throwaway context. Browsers that hide the renderer's name count
+// as hardware.
+function softwareRendered() {
+  const gl = document.createElement('canvas').getContext('webgl2', { failIfMajorPerformanceCaveat: true });
+  if (!gl) return true;
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+  const lose = gl.getExtension('WEBGL_lose_context');
+  if (lose) lose.loseContext();
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+}
+
+// The renderer's options: its canvas has the container's size before its context exists (every
+// resize of a drawing buffer allocates it again), and it is antialiased unless WebGL is
+// rendered in software, where the sample buffers cost more than the rest of the startup and
+// four times the fill of every frame.
+function rendererOptions(container) {
+  // In CSS pixels: the renderer takes them as its size, then scales by the pixel ratio.
+  const canvas = document.createElement('canvas');
+  canvas.width = Math.max(1, container.clientWidth);
+  canvas.height = Math.max(1, container.clientHeight);
+  return { canvas, antialias: !softwareRendered(), powerPreference: 'high-performance' };
+}
+
 class Figure {
   // parents: each point's parent point (-1 for a root); scale: source units to metres.
   constructor(scene, parents, { color, opacity = 1, scale }) {
@@ -19,11 +44,13 @@ class Figure {
     const bones = parents.map((p, i) => [p, i]).filter(([p]) => p >= 0);
     this.bones = bones;
     const transparent = opacity < 1;
-    const material = new THREE.MeshStandardMaterial({
-      color, roughness: 0.55, metalness: 0.05, transparent, opacity, depthWrite: !transparent,
+    // Lambert (diffuse) shading: matte bones need no more, and its shader compiles in a third
+    // less time than the physically based one on software WebGL.
+    const material = new THREE.MeshLambertMaterial({
+      color, transparent, opacity, depthWrite: !transparent,
     });
-    const jointMaterial = new THREE.MeshStandardMaterial({
-      color: new THREE.Color(color).offsetHSL(0, 0, -0.15), roughness: 0.5, transparent, opacity,
+    const jointMaterial = new THREE.MeshLambertMaterial({
+      color: new THREE.Color(color).offsetHSL(0, 0, -0.15), transparent, opacity,
       depthWrite: !transparent,
     });
     // A unit capsule along +y from 0 to 1, scaled per bone.
@@ -94,9 +121,10 @@ class Figure {
 }
 
 export class SkeletonView {
+  // container: in the document and laid out, so that the canvas is made at its size once.
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    this.renderer = new THREE.WebGLRenderer(rendererOptions(container));
     this.renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
     this.renderer.setClearColor(0xeef1f4);
     container.append(this.renderer.domElement);
@@ -128,6 +156,25 @@ export class SkeletonView {
     this.resize = this.resize.bind(this);
     new ResizeObserver(this.resize).observe(container);
     this.resize();
+  }
+
+  // Resolves once the GPU has done every draw asked for so far (a WebGL2 fence, polled each
+  // animation frame): when they are on screen, not only issued.
+  whenDrawn() {
+    const gl = this.renderer.getContext();
+    const fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    return new Promise((resolve) => {
+      const poll = () => {
+        if (gl.getSyncParameter(fence, gl.SYNC_STATUS) === gl.SIGNALED) {
+          gl.deleteSync(fence);
+          resolve();
+        } else {
+          requestAnimationFrame(poll);
+        }
+      };
+      poll();
+    });
   }
 
   // Adds a figure; returns its index. scale: source units to metres.
