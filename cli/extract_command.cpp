@@ -4,6 +4,7 @@
 #include "command.h"
 #include "io/output_file.h"
 #include "service/clip_codec.h"
+#include "service/decoded_frames.h"
 #include "service/export.h"
 
 namespace mocarc::cli {
@@ -39,11 +40,11 @@ int run_extract(const ExtractArgs& args, Io& io) {
   }
   auto payload = (*archive)->load_clip(record->id, range->first, range->count);
   if (!payload) return fail(io, payload.error());
-  auto clip = service::decode_range(*payload, range->first, range->count);
-  if (!clip) return fail(io, clip.error());
+  auto frames = service::decode_frames(*payload, payload->blocks, range->first, range->count);
+  if (!frames) return fail(io, frames.error());
 
   std::ostream& out = file ? file->stream() : io.out;
-  service::write_export(out, *format, payload->skeleton, *clip, range->first);
+  service::write_export(out, *format, payload->skeleton, frames->clip, range->first, frames->rows);
   if (file) {
     if (Status st = file->commit(); !st) return fail(io, st.error());
   } else if (!io.out) {

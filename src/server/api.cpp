@@ -20,6 +20,7 @@
 #include "service/clip_filter.h"
 #include "service/clip_json.h"
 #include "service/clip_sort.h"
+#include "service/decoded_frames.h"
 #include "service/export.h"
 #include "service/npy_export.h"
 #include "service/report_json.h"
@@ -472,67 +473,39 @@ ApiResponse Api::web(const std::string& path, const ApiRequest& request) const {
   return response;
 }
 
-Result<motion::Clip> Api::decode(store::Archive& archive, const CachedClip& clip,
-                                 std::int64_t first, std::int64_t count,
-                                 std::vector<double>& rows) {
+Result<service::DecodedFrames> Api::decode(store::Archive& archive, const CachedClip& clip,
+                                           std::int64_t first, std::int64_t count) {
   const std::int64_t id = clip.head.record.id;
   const std::vector<Tile>& tiles = clip.tiles;
-  rows.clear();
   if (count == 0 || tiles.empty() || tiles_.stats().capacity_bytes == 0) {
     auto blocks = archive.load_blocks(id, first, count);
     if (!blocks) return blocks.error();
-    return service::decode_range(clip.head, *blocks, first, count);
+    return service::decode_frames(clip.head, *blocks, first, count);
   }
   const std::int64_t end = first + count;
   // The tile holding `first`: the last one that starts at or before it.
   auto tile = std::upper_bound(tiles.begin(), tiles.end(), first,
                                [](std::int64_t f, const Tile& t) { return f < t.first_frame; });
   --tile;
-  const motion::PoseChannels channels(clip.head.skeleton);
-  std::vector<std::pair<Tile, std::shared_ptr<const DecodedTile>>> parts;
+  std::vector<std::shared_ptr<const service::DecodedFrames>> held;
+  std::vector<service::FramePiece> pieces;
   for (; tile != tiles.end() && tile->first_frame < end; ++tile) {
     const TileKey key{id, tile->first_frame};
-    std::shared_ptr<const DecodedTile> frames = tiles_.find(key);
+    std::shared_ptr<const service::DecodedFrames> frames = tiles_.find(key);
     if (!frames) {
       auto blocks = archive.load_blocks(id, tile->first_frame, tile->frame_count);
       if (!blocks) return blocks.error();
       auto decoded =
-          service::decode_range(clip.head, *blocks, tile->first_frame, tile->frame_count);
+          service::decode_frames(clip.head, *blocks, tile->first_frame, tile->frame_count);
       if (!decoded) return decoded.error();
-      if (decoded->frame_count != static_cast<std::size_t>(tile->frame_count)) {
-        return make_error(ErrorCode::kCorrupt,
-                          "clip " + std::to_string(id) + ": frames " +
-                              std::to_string(tile->first_frame) + " + " +
-                              std::to_string(tile->frame_count) + " decoded to " +
-                              std::to_string(decoded->frame_count) + " frames");
-      }
-      auto fresh = std::make_shared<DecodedTile>();
-      fresh->rows = channels.all_rows(*decoded);
-      fresh->clip = std::move(*decoded);
+      auto fresh = std::make_shared<const service::DecodedFrames>(std::move(*decoded));
       tiles_.insert(key, fresh, decoded_bytes(*fresh));
       frames = std::move(fresh);
     }
-    parts.emplace_back(*tile, std::move(frames));
+    pieces.push_back({tile->first_frame, frames.get()});
+    held.push_back(std::move(frames));
   }
-  // The range, cut from its tiles.
-  const motion::Clip& model = parts.front().second->clip;
-  const auto n = static_cast<std::size_t>(channels.channel_count());
-  motion::Clip out;
-  out.frame_time_s = model.frame_time_s;
-  out.joint_count = model.joint_count;
-  out.translated_joints = model.translated_joints;
-  out.rotations.reserve(static_cast<std::size_t>(count) * model.joint_count);
-  out.translations.reserve(static_cast<std::size_t>(count) * model.translated_joints.size());
-  rows.reserve(static_cast<std::size_t>(count) * n);
-  for (const auto& [t, frames] : parts) {
-    const auto lo = static_cast<std::size_t>(std::max(first, t.first_frame) - t.first_frame);
-    const auto hi =
-        static_cast<std::size_t>(std::min(end, t.first_frame + t.frame_count) - t.first_frame);
-    out.append(frames->clip, lo, hi - lo);
-    rows.insert(rows.end(), frames->rows.begin() + static_cast<std::ptrdiff_t>(lo * n),
-                frames->rows.begin() + static_cast<std::ptrdiff_t>(hi * n));
-  }
-  return out;
+  return service::cut_range(pieces, first, count);
 }
 
 ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request) {
@@ -560,8 +533,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     service::FrameRange range;
     std::string etag;
     double decode_seconds = 0.0;
-    std::optional<motion::Clip> decoded;
-    std::vector<double> decoded_rows;
+    std::optional<service::DecodedFrames> decoded;
     {
       auto archive = archives_.acquire();
       if (!archive) return from_error(archive.error());
@@ -598,7 +570,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
         return streamed_head(*cached, *format, positions, etag);
       }
       const auto decode_start = Clock::now();
-      auto frames = decode(**archive, *cached, range.first, range.count, decoded_rows);
+      auto frames = decode(**archive, *cached, range.first, range.count);
       if (!frames) return from_error(frames.error());
       decode_seconds = seconds_since(decode_start);
       decoded = std::move(*frames);
@@ -607,24 +579,24 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
     ApiResponse ok = range_headers(*cached, *format, positions, etag);
     const motion::Skeleton& skeleton = cached->head.skeleton;
     const std::int64_t value_count = range.count * cached->head.record.channels;
-    auto clip = std::make_shared<const motion::Clip>(std::move(*decoded));
-    auto rows = std::make_shared<const std::vector<double>>(std::move(decoded_rows));
+    auto range_frames = std::make_shared<const service::DecodedFrames>(std::move(*decoded));
     ServerMetrics& metrics = metrics_;
     const service::ExportFormat export_format = *format;
     const std::int64_t first = range.first;
-    auto render = [cached, clip, rows, export_format, first, positions](std::ostream& out) {
+    const auto frame_count = static_cast<std::int64_t>(range_frames->clip.frame_count);
+    auto render = [cached, range_frames, export_format, first, positions](std::ostream& out) {
       if (export_format == service::ExportFormat::kNpy && positions) {
-        service::write_npy_positions(out, cached->head.skeleton, *clip);
+        service::write_npy_positions(out, cached->head.skeleton, range_frames->clip);
       } else {
-        service::write_export(out, export_format, cached->head.skeleton, *clip, first, *rows);
+        service::write_export(out, export_format, cached->head.skeleton, range_frames->clip, first,
+                              range_frames->rows);
       }
     };
     if (value_count > stream_above_values_) {
-      ok.stream = [render, clip, decode_seconds, &metrics](std::ostream& out) {
+      ok.stream = [render, frame_count, decode_seconds, &metrics](std::ostream& out) {
         const auto render_start = Clock::now();
         render(out);
-        metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
-                              seconds_since(render_start));
+        metrics.record_decode(decode_seconds, frame_count, seconds_since(render_start));
       };
     } else {
       const auto render_start = Clock::now();
@@ -632,8 +604,7 @@ ApiResponse Api::frames(const std::string& id_or_name, const ApiRequest& request
       StringAppender appender(ok.body);
       std::ostream out(&appender);
       render(out);
-      metrics.record_decode(decode_seconds, static_cast<std::int64_t>(clip->frame_count),
-                            seconds_since(render_start));
+      metrics.record_decode(decode_seconds, frame_count, seconds_since(render_start));
     }
     return ok;
   }();

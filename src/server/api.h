@@ -98,10 +98,10 @@ class Api {
   ApiResponse report(const QueryParams& params);
   ApiResponse model(const std::string& id, const QueryParams& params);
   ApiResponse web(const std::string& path, const ApiRequest& request) const;
-  // The range from the clip's cached tiles, decoding (and caching) those that are not; `rows`
-  // gets its channel rows from the tiles' (left empty when the range was decoded without them).
-  Result<motion::Clip> decode(store::Archive& archive, const CachedClip& clip, std::int64_t first,
-                              std::int64_t count, std::vector<double>& rows);
+  // The range from the clip's cached tiles, decoding (and caching) those that are not, with its
+  // channel rows (service/decoded_frames.h).
+  Result<service::DecodedFrames> decode(store::Archive& archive, const CachedClip& clip,
+                                        std::int64_t first, std::int64_t count);
 
   ArchivePool& archives_;
   service::SearchCorpusCache search_corpus_;  // between /search requests

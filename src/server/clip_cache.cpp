@@ -62,9 +62,9 @@ std::shared_ptr<const CachedClip> make_cached_clip(store::ClipPayload head,
   return clip;
 }
 
-std::size_t decoded_bytes(const DecodedTile& tile) {
+std::size_t decoded_bytes(const service::DecodedFrames& tile) {
   const motion::Clip& clip = tile.clip;
-  return sizeof(DecodedTile) + clip.rotations.capacity() * sizeof(Eigen::Quaterniond) +
+  return sizeof(service::DecodedFrames) + clip.rotations.capacity() * sizeof(Eigen::Quaterniond) +
          clip.translations.capacity() * sizeof(Eigen::Vector3d) +
          clip.translated_joints.capacity() * sizeof(int) +
          clip.euler_anchors.capacity() * sizeof(motion::EulerAnchor) +

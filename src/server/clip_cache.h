@@ -14,6 +14,7 @@
 
 #include "motion/clip.h"
 #include "server/lru_cache.h"
+#include "service/decoded_frames.h"
 #include "store/archive.h"
 
 namespace mocarc::server {
@@ -56,16 +57,11 @@ struct TileKeyHash {
   }
 };
 
-// A decoded tile and its channel rows: a frame's rows depend on its rotation and the clip's Euler
-// anchors alone (motion/euler_anchor.h), so they are worked out once per tile, not per request.
-struct DecodedTile {
-  motion::Clip clip;
-  std::vector<double> rows;  // motion::PoseChannels::all_rows(clip)
-};
+// A decoded tile keeps its channel rows (service/decoded_frames.h): they are worked out once per
+// tile, not per request.
+using TileCache = LruCache<TileKey, service::DecodedFrames, TileKeyHash>;
 
-using TileCache = LruCache<TileKey, DecodedTile, TileKeyHash>;
-
-// The bytes a decoded clip holds.
-std::size_t decoded_bytes(const DecodedTile& tile);
+// The bytes a decoded tile holds.
+std::size_t decoded_bytes(const service::DecodedFrames& tile);
 
 }  // namespace mocarc::server

@@ -94,7 +94,7 @@ TEST(ClipCache, EvictedEntriesStayValidForTheirHolders) {
 }
 
 TEST(TileCache, KeysByClipAndFirstFrameAndCountsDecodedBytes) {
-  DecodedTile frames;
+  service::DecodedFrames frames;
   frames.clip.joint_count = 3;
   frames.clip.translated_joints = {0};
   frames.clip.resize(100);
@@ -103,7 +103,7 @@ TEST(TileCache, KeysByClipAndFirstFrameAndCountsDecodedBytes) {
   EXPECT_GE(bytes, 100u * (3 * sizeof(Eigen::Quaterniond) + sizeof(Eigen::Vector3d) +
                            12 * sizeof(double)));
   TileCache tiles(2 * bytes + bytes / 2);
-  auto shared = std::make_shared<const DecodedTile>(frames);
+  auto shared = std::make_shared<const service::DecodedFrames>(frames);
   tiles.insert({1, 0}, shared, bytes);
   tiles.insert({1, 100}, shared, bytes);
   EXPECT_NE(tiles.find({1, 0}), nullptr);
