@@ -1,4 +1,5 @@
 // mocarc serve [--db FILE] [--host 127.0.0.1] [--port 8080] [--threads N] [--workers N]
+//              [--inline-frames N]
 //              [--head-cache-mb M] [--frame-cache-mb M] [limits] [--access-log FILE]
 //              [--tokens FILE | --no-auth] [--open-metrics] [--tls-cert FILE --tls-key FILE]
 //              [--web-root DIR]
@@ -129,6 +130,11 @@ CommandBody setup_serve(CLI::App& app) {
                   "threads answering requests: queries, decoding, export (0: one per core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
+  sub->add_option("--inline-frames", args->options.inline_frames,
+                  "ranges of at most this many frames (with /health, /metrics and the page) are "
+                  "answered on the I/O threads, not handed to a worker (0: every request is)")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 20));
   sub->add_option("--head-cache-mb", args->head_cache_mb,
                   "memory for cached clip headers, skeletons and models, in MiB")
       ->capture_default_str()

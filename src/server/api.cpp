@@ -239,6 +239,22 @@ ApiResponse error_response(int status, const std::string& message) {
   return response;
 }
 
+bool answered_inline(const ApiRequest& request, std::int64_t max_frames) {
+  if (max_frames <= 0 || (request.method != "GET" && request.method != "HEAD")) return false;
+  const std::string_view path = request.target.substr(0, request.target.find('?'));
+  if (path == "/health" || path == "/metrics" || path.substr(0, 4) == "/ui/") return true;
+  constexpr std::string_view kClips = "/clips/";
+  constexpr std::string_view kFrames = "/frames";
+  // "/clips/CLIP/frames", CLIP not empty.
+  if (path.size() <= kClips.size() + kFrames.size() || path.substr(0, kClips.size()) != kClips ||
+      path.substr(path.size() - kFrames.size()) != kFrames) {
+    return false;
+  }
+  const auto from = parse_index(param(request.params, "from"), -1);
+  const auto to = parse_index(param(request.params, "to"), -1);
+  return from && to && *from >= 0 && *to >= *from && *to - *from <= max_frames;
+}
+
 ApiResponse Api::handle(const ApiRequest& request) {
   const std::string_view target = request.target;
   const std::string_view path = target.substr(0, target.find('?'));

@@ -66,6 +66,12 @@ struct ApiResponse {
   Endpoint endpoint = Endpoint::kOther;
 };
 
+// Whether a request is answered in well under a millisecond from what the server holds, so
+// that the I/O thread that read it answers it: GET or HEAD of /health, /metrics, the page's
+// files, and ranges of at most `max_frames` frames that name both ends (a tile not decoded yet
+// is decoded then, once). Decided from the request line alone.
+bool answered_inline(const ApiRequest& request, std::int64_t max_frames);
+
 class Api {
  public:
   // Ranges of more than `stream_above_values` values (frames x channels) are streamed; those

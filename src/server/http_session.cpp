@@ -426,21 +426,31 @@ class Session : public SessionBase, public std::enable_shared_from_this<Session<
     work->body = std::move(req.body());
     const bool writes = req.method() == http::verb::put || req.method() == http::verb::delete_;
     parser_.reset();
+    work->params = parse_query(work->target);
+    if (!writes && answered_inline(request_of(*work), shared_->options.inline_frames)) {
+      return respond(answer(*work), *work);
+    }
     WorkerPool& pool = writes ? shared_->writes : shared_->requests;
     pool.post([self = this->shared_from_this(), work] {
-      work->params = parse_query(work->target);
-      ApiResponse answer;
-      try {
-        answer = self->shared_->api.handle(ApiRequest{work->target, work->params,
-                                                      work->if_none_match, work->method, work->body,
-                                                      work->content_type, work->head});
-      } catch (const std::exception& e) {
-        answer = error_response(500, std::string("internal error: ") + e.what());
-      }
-      net::post(self->stream_.get_executor(), [self, work, answer = std::move(answer)]() mutable {
-        self->respond(std::move(answer), *work);
-      });
+      ApiResponse answered = self->answer(*work);
+      net::post(self->stream_.get_executor(),
+                [self, work, answered = std::move(answered)]() mutable {
+                  self->respond(std::move(answered), *work);
+                });
     });
+  }
+
+  static ApiRequest request_of(const Work& work) {
+    return ApiRequest{work.target, work.params,       work.if_none_match, work.method,
+                      work.body,   work.content_type, work.head};
+  }
+
+  ApiResponse answer(const Work& work) {
+    try {
+      return shared_->api.handle(request_of(work));
+    } catch (const std::exception& e) {
+      return error_response(500, std::string("internal error: ") + e.what());
+    }
   }
 
   Response error_answer(int status, const std::string& message) {

@@ -41,6 +41,10 @@ struct ServerOptions {
   int port = 8080;                 // 0: an ephemeral port, see Server::port()
   int threads = 0;                 // I/O threads; 0: one per core
   int workers = 0;                 // threads answering requests; 0: one per core
+  // Requests answered on the I/O threads rather than handed to a worker: /health, /metrics, the
+  // page's files, and ranges of at most this many frames (0: every request goes to a worker).
+  // Handing them over costs more than answering them (docs/architecture.md, "Serving").
+  std::int64_t inline_frames = 128;
   // Bounds of the caches (server/clip_cache.h): clip heads, and decoded tiles (0: none).
   std::size_t head_cache_bytes = std::size_t{64} << 20;
   std::size_t tile_cache_bytes = std::size_t{256} << 20;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "app.h"
+#include "server/request_params.h"
 #include "support/test_support.h"
 
 namespace mocarc::server {
@@ -60,6 +61,31 @@ class ApiTest : public ::testing::Test {
 
 test::TempDir* ApiTest::dir_ = nullptr;
 std::string* ApiTest::db_ = nullptr;
+
+TEST(AnsweredInline, OnlyWhatIsQuickFromTheRequestLineAlone) {
+  auto inline_at = [](std::string_view method, std::string_view target, std::int64_t max = 128) {
+    const QueryParams params = parse_query(target);
+    return answered_inline(ApiRequest{target, params, "", method}, max);
+  };
+  for (const char* quick :
+       {"/health", "/metrics", "/ui/", "/ui/assets/app-X.js", "/ui/clips/3",
+        "/clips/3/frames?from=0&to=24", "/clips/cmu/07_01/frames?from=10&to=138",
+        "/clips/3/frames?to=24&from=24&format=npy"}) {
+    EXPECT_TRUE(inline_at("GET", quick)) << quick;
+    EXPECT_TRUE(inline_at("HEAD", quick)) << quick;
+  }
+  for (const char* slow :
+       {"/clips", "/clips/3", "/report", "/search?like=3", "/models/1", "/clips/3/frames",
+        "/clips/3/frames?from=0", "/clips/3/frames?to=24", "/clips/3/frames?from=0&to=129",
+        "/clips/3/frames?from=24&to=0", "/clips/3/frames?from=-1&to=20",
+        "/clips/3/frames?from=a&to=20", "/clips/frames?from=0&to=1", "/healthz", "/nothing"}) {
+    EXPECT_FALSE(inline_at("GET", slow)) << slow;
+  }
+  EXPECT_FALSE(inline_at("PUT", "/health"));
+  EXPECT_FALSE(inline_at("DELETE", "/clips/3/frames?from=0&to=1"));
+  EXPECT_FALSE(inline_at("GET", "/health", 0));
+  EXPECT_FALSE(inline_at("GET", "/clips/3/frames?from=0&to=24", 0));
+}
 
 TEST_F(ApiTest, TheRootAndUiRedirectToThePage) {
   for (const char* target : {"/", "/ui", "/?x=1"}) {
