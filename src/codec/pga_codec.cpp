@@ -11,6 +11,7 @@
 #include <string>
 
 #include "codec/euler_anchor_section.h"
+#include "codec/multiplier_search.h"
 #include "codec/pose_model.h"
 #include "codec/segmentation.h"
 #include "codec/step_allocation.h"
@@ -956,9 +957,9 @@ class Encoder {
   }
   double rms_spread() const { return source_.meter->rms_spread(); }
   bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const { return t.met_by(s); }
-  // The largest multiplier (on a doubling/bisection grid) whose trial meets the target.
-  std::optional<std::pair<double, Trial>> search(PgaVariant variant, int k, bool residuals,
-                                                 const ErrorTarget& target) const;
+  // The largest multiplier (codec/multiplier_search.h) whose trial meets the target.
+  std::optional<double> search(PgaVariant variant, int k, bool residuals,
+                               const ErrorTarget& target) const;
 
   Source source_;
   PgaOptions options_;
@@ -1319,46 +1320,14 @@ Trial Encoder::trial(const Params& p, int zstd_level, bool want_blocks, bool kee
   return out;
 }
 
-std::optional<std::pair<double, Trial>> Encoder::search(PgaVariant variant, int k, bool residuals,
-                                                        const ErrorTarget& target) const {
-  auto run = [&](double m) {
-    return trial(params_for(variant, k, residuals, target, m), 0, false);
-  };
-  double lo = 0.0, hi = 0.0;
-  std::optional<Trial> best;
-  Trial t = run(1.0);
-  if (passes(t.stats, target)) {
-    lo = 1.0;
-    best = std::move(t);
-    for (hi = 2.0; hi < 4096.0; hi *= 2.0) {
-      Trial u = run(hi);
-      if (!passes(u.stats, target)) break;
-      lo = hi;
-      best = std::move(u);
-    }
-  } else {
-    hi = 1.0;
-    for (lo = 0.5; lo > 1e-6; lo *= 0.5) {
-      Trial u = run(lo);
-      if (passes(u.stats, target)) {
-        best = std::move(u);
-        break;
-      }
-      hi = lo;
-    }
-    if (!best) return std::nullopt;
-  }
-  for (int i = 0; i < 6 && hi < 4096.0; ++i) {
-    const double mid = std::sqrt(lo * hi);
-    Trial u = run(mid);
-    if (passes(u.stats, target)) {
-      lo = mid;
-      best = std::move(u);
-    } else {
-      hi = mid;
-    }
-  }
-  return std::make_pair(lo, std::move(*best));
+// Multipliers 2^-19 to 2^11 of the bound's steps, then 6 bisections.
+constexpr MultiplierSchedule kRateSearch{11, 19, 6, true};
+
+std::optional<double> Encoder::search(PgaVariant variant, int k, bool residuals,
+                                      const ErrorTarget& target) const {
+  return search_multiplier(kRateSearch, [&](double m) {
+    return passes(trial(params_for(variant, k, residuals, target, m), 0, false).stats, target);
+  });
 }
 
 // The bound's steps under one common multiplier leave slack: on most joints the actual error
@@ -1583,9 +1552,9 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
   std::size_t best_bytes = std::numeric_limits<std::size_t>::max();
   // The smallest encoding of a candidate at the current dropped_ levels; true if it won.
   auto try_candidate = [&](const Candidate& c) {
-    auto found = search(c.variant, c.k, c.residuals, target);
+    const std::optional<double> found = search(c.variant, c.k, c.residuals, target);
     if (!found) return false;
-    const Params p = params_for(c.variant, c.k, c.residuals, target, found->first);
+    const Params p = params_for(c.variant, c.k, c.residuals, target, *found);
     const Trial sized = trial(p, options_.search_zstd_level, false);
     const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
     if (bytes >= best_bytes || !passes(sized.stats, target)) return false;

@@ -7,6 +7,7 @@
 
 #include "codec/entropy.h"
 #include "codec/euler_anchor_section.h"
+#include "codec/multiplier_search.h"
 #include "codec/quantize.h"
 #include "codec/step_allocation.h"
 #include "core/blob.h"
@@ -28,11 +29,10 @@ constexpr std::uint8_t kLinearPredictorBit = 2;
 constexpr std::uint8_t kMaxBlockCoding = kChannelMajorBit | kLinearPredictorBit;
 constexpr std::size_t kMaxVarintBytes = 10;
 constexpr int kRankingZstdLevel = 3;
-// Rate search: doublings of the step multiplier until the target fails, then bisections (in
-// log scale) between the last pass and the first failure; halvings when even the bound misses.
-constexpr int kMaxDoublings = 24;
-constexpr int kBisections = 5;
+// Rate search (codec/multiplier_search.h): multipliers 2^-12 to 2^24 of the bound's steps, then 5
+// bisections; a multiplier found by halving is kept as found.
 constexpr int kMaxHalvings = 12;
+constexpr MultiplierSchedule kRateSearch{24, kMaxHalvings, 5, false};
 
 Error corrupt(const std::string& what, const std::string& message) {
   return make_error(ErrorCode::kCorrupt, what + ": " + message);
@@ -456,38 +456,15 @@ class RateSearch {
   // The trial with the largest multiplier found that meets the goal; nothing when even the
   // bound-derived steps halved kMaxHalvings times miss it.
   std::optional<std::pair<double, Trial>> best() const {
-    double lo = 1.0;
-    Trial pass = run(lo);
-    if (!passes(pass)) {
-      int halvings = 0;
-      do {
-        if (++halvings > kMaxHalvings) return std::nullopt;
-        lo /= 2.0;
-        pass = run(lo);
-      } while (!passes(pass));
-      return std::make_pair(lo, std::move(pass));
-    }
-    double hi = 0.0;  // 0: no failure seen yet
-    for (int i = 0; i < kMaxDoublings && hi == 0.0; ++i) {
-      Trial t = run(lo * 2.0);
-      if (passes(t)) {
-        lo *= 2.0;
-        pass = std::move(t);
-      } else {
-        hi = lo * 2.0;
-      }
-    }
-    for (int i = 0; i < kBisections && hi > 0.0; ++i) {
-      const double mid = std::sqrt(lo * hi);
-      Trial t = run(mid);
-      if (passes(t)) {
-        lo = mid;
-        pass = std::move(t);
-      } else {
-        hi = mid;
-      }
-    }
-    return std::make_pair(lo, std::move(pass));
+    std::optional<Trial> pass;
+    const std::optional<double> found = search_multiplier(kRateSearch, [&](double m) {
+      Trial t = run(m);
+      if (!passes(t)) return false;
+      pass = std::move(t);
+      return true;
+    });
+    if (!found) return std::nullopt;
+    return std::make_pair(*found, std::move(*pass));
   }
 
  private:
