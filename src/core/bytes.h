@@ -71,13 +71,13 @@ class ByteReader {
   bool u32(std::uint32_t& v) { return get_le(v, 4); }
   bool u64(std::uint64_t& v) { return get_le(v, 8); }
   bool f64(double& v) {
-    std::uint64_t bits;
+    std::uint64_t bits = 0;  // set by u64; 0 quiets GCC 12 (-Wmaybe-uninitialized) when inlined
     if (!u64(bits)) return false;
     std::memcpy(&v, &bits, 8);
     return true;
   }
   bool f32(float& v) {
-    std::uint32_t bits;
+    std::uint32_t bits = 0;
     if (!u32(bits)) return false;
     std::memcpy(&v, &bits, 4);
     return true;

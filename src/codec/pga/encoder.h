@@ -1,0 +1,148 @@
+// One segment's encoder (a segment is a clip of its own), with a model of its own or a given
+// one. Its stages, a file each: prepare.cpp (the source's signals, the model, the bound's steps),
+// rate_search.cpp (candidates and their step multiplier), trial.cpp (one encoding, decoded as the
+// decoder does), step_refinement.cpp (rotation steps raised axis by axis) and detail_choice.cpp
+// (the finest residual symbols chosen frame by frame).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "codec/codec.h"
+#include "codec/error_target.h"
+#include "codec/pga/detail_choice.h"
+#include "codec/pga/layout.h"
+#include "codec/pga/params.h"
+#include "codec/pga/symbol_plans.h"
+#include "codec/pga/trial.h"
+#include "codec/pga_codec.h"
+#include "codec/pose_model.h"
+#include "codec/step_allocation.h"
+#include "motion/clip.h"
+#include "motion/metrics.h"
+#include "motion/skeleton.h"
+
+namespace mocarc::codec::pga {
+
+// The segment's signals as the streams code them (prepare.cpp).
+struct Source {
+  const motion::Skeleton& skeleton;
+  const motion::Clip& clip;
+  SkeletonLayout layout;
+  std::vector<Eigen::Vector3d> root_position;
+  std::vector<Eigen::Quaterniond> root_rotation;
+  Eigen::MatrixXd coefficients;  // K x F, first-order projections on the full quantised model
+  Eigen::MatrixXd targets;       // 3m x F
+  Eigen::MatrixXd translations;  // 3 moving x F
+  std::optional<motion::ErrorMeter> meter;  // the original's global positions
+};
+
+// One segment's encoding: its parameters (model not yet placed in the header), its blocks with
+// frame numbers of the clip, and what it cost.
+struct SegmentEncoding {
+  Params params;
+  std::vector<EncodedBlock> blocks;
+  motion::Clip decoded;
+  std::size_t bytes = 0;  // blocks and segment header, plus the model's blob when it is its own
+  std::size_t model_bytes = 0;  // that blob
+  std::string variant;
+};
+
+// What the rate search tries: a variant with k components, with residuals or not, and the
+// finest pyramid levels it omits in every stream.
+struct Candidate {
+  PgaVariant variant = PgaVariant::kCoefficients;
+  int k = 0;
+  bool residuals = false;
+  int dropped_levels = 0;
+};
+
+class Encoder {
+ public:
+  Encoder(const motion::Skeleton& skeleton, const motion::Clip& segment, const PgaOptions& options,
+          const QuantisedPoseModel* fixed_model, std::uint32_t frame_offset)
+      : source_{skeleton, segment, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt},
+        options_(options),
+        fixed_model_(fixed_model),
+        frame_offset_(frame_offset) {}
+
+  // `reference_spread`: under a distortion target, the RMS spread the target is relative to
+  // (the whole clip's), so that segments meeting it make the clip meet it.
+  Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
+  // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, then its
+  // finest residual symbols chosen frame by frame, each kept when smaller and still meeting the
+  // target. Done once per segment, on the encoding kept, since it costs more than the search.
+  SegmentEncoding refined(SegmentEncoding e, const ErrorTarget& target) const;
+
+ private:
+  // prepare.cpp. `shell_distance`: the metric a tolerance holds (0: joint positions).
+  Status prepare(double shell_distance);
+  // The bound's steps for `tolerance` (rotation_step_, rotation_scalable_, min_position_step_).
+  void prepare_bound(double tolerance, double shell_distance);
+  void classify_slots(double threshold);
+
+  // rate_search.cpp. The model truncated to c.k components, and the steps for `multiplier`.
+  Params params_for(const Candidate& c, const ErrorTarget& target, double multiplier) const;
+  // The largest multiplier (codec/multiplier_search.h) whose trial meets the target.
+  std::optional<double> search(const Candidate& c, const ErrorTarget& target) const;
+  std::size_t model_bytes(int k) const {
+    return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
+  }
+  double rms_spread() const { return source_.meter->rms_spread(); }
+  bool passes(const motion::ErrorStats& s, const ErrorTarget& t) const { return t.met_by(s); }
+
+  // trial.cpp.
+  Trial trial(const TrialRequest& request) const;
+
+  // step_refinement.cpp. Under a tolerance: raises the rotation steps one joint axis at a time
+  // while every frame stays within.
+  void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
+
+  // detail_choice.cpp. Under a tolerance: `e` with the residual symbols of the finest pyramid
+  // levels moved towards 0 wherever every point of their frame stays within, when that is
+  // smaller; otherwise `e`.
+  SegmentEncoding choose_details(SegmentEncoding e, const ErrorTarget& target) const;
+  // One frame f of those levels: `symbols` (rounded, 3 per governed joint), `prediction` and
+  // `value` (in steps) as the pyramid gives them; `decoded` holds the frame's base rotations.
+  void choose_frame_details(DetailChoice& choice, const std::vector<double>& steps, std::size_t f,
+                            const Eigen::VectorXd& prediction,
+                            Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
+                            std::span<std::int32_t> symbols) const;
+  // The same for the root's orientation (its symbols at `step`), chosen before the residuals.
+  void choose_root_details(DetailChoice& choice, double step, std::size_t f,
+                           const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
+                           std::span<std::int32_t> symbols) const;
+  // And for the root's position (`prediction` and `value` in steps of `step`), chosen first.
+  void choose_root_position_details(DetailChoice& choice, double step, std::size_t f,
+                                    const Eigen::VectorXd& prediction,
+                                    Eigen::Ref<const Eigen::VectorXd> value,
+                                    std::span<std::int32_t> symbols) const;
+
+  Source source_;
+  PgaOptions options_;
+  const QuantisedPoseModel* fixed_model_;
+  std::uint32_t frame_offset_;
+  Params base_;  // model (all components), slots, block size
+  std::vector<double> reach_;
+  // Per joint: the mean over frames of sum |p - joint|^2 over the points its rotation moves, and
+  // the number of those points (the weights of d's squared error, for step allocation).
+  std::vector<double> moment_;
+  std::vector<int> moved_points_;
+  ChannelSteps tolerance_steps_;
+  // From the bound's steps, once per encode: per joint rotation step (radians, tangent form) and
+  // whether the rate search scales it; the smallest position step.
+  std::vector<double> rotation_step_;
+  std::vector<bool> rotation_scalable_;
+  double min_position_step_ = 0.0;
+  // The plans of the final encodings' modelled sections. A memo of its keys alone (the same
+  // plans whoever asks first), so const trials may fill it.
+  mutable SymbolPlans plans_;
+};
+
+}  // namespace mocarc::codec::pga

@@ -1,0 +1,196 @@
+// The encoder's rate search (pga/encoder.h, docs/codec.md, Rate control): the candidates, each
+// with the largest step multiplier that meets the target, and the smallest encoding of them.
+#include "codec/pga/encoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "codec/multiplier_search.h"
+#include "codec/pga/header.h"
+#include "codec/step_allocation.h"
+
+namespace mocarc::codec::pga {
+
+namespace {
+
+// "k=3 -2 levels", "k=0 +residuals", "ik k=8": the coefficients variant is the one unnamed (every
+// clip row and segment row holds this text).
+std::string describe_variant(const Params& p) {
+  return std::string(p.variant == PgaVariant::kIk ? "ik " : "") + "k=" + std::to_string(p.k()) +
+         (p.residuals ? " +residuals" : "") +
+         (p.dropped_levels > 0 ? " -" + std::to_string(p.dropped_levels) + " levels" : "");
+}
+
+}  // namespace
+
+Params Encoder::params_for(const Candidate& c, const ErrorTarget& target, double multiplier) const {
+  Params p = base_;
+  p.variant = c.variant;
+  p.dropped_levels = c.dropped_levels;
+  const int n = static_cast<int>(source_.layout.governed.size());
+  set_model(p, base_.quantised.truncated(c.k), source_.layout.governed);
+  const double root_reach = std::max(reach_.empty() ? 1.0 : reach_[0], 1e-9);
+  if (target.kind == ErrorTargetKind::kDistortion && c.residuals) {
+    // d is a mean squared error: uniform quantisation noise of step s at joint a adds about
+    // s^2 moment(a) to it, so steps s_a ~ 1 / sqrt(moment(a)) spend bits where d feels them
+    // (reverse water-filling); root position noise reaches every point.
+    const double e = std::max(target.value / 100.0 * rms_spread(), 1e-9) * multiplier;
+    const double points = std::max(1, source_.meter->point_count());
+    auto rotation_step = [&](int j) {
+      return moment_[j] > 0 ? e * std::sqrt(points / moment_[j])
+                            : kFreeRotationStepDeg * std::numbers::pi / 180.0;
+    };
+    p.root_position_step = e;
+    p.root_rotation_step = rotation_step(0);
+    p.translation_step = e;
+    p.target_step = e;
+    p.residuals = n > 0;
+    std::vector<double> joint_steps;
+    for (int j : source_.layout.governed) joint_steps.push_back(rotation_step(j));
+    snap_residual_steps(p, joint_steps);
+    double smallest = std::numeric_limits<double>::infinity();
+    for (double step : joint_steps) smallest = std::min(smallest, step);
+    p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
+  } else if (target.kind == ErrorTargetKind::kDistortion) {
+    // d is an RMS error relative to the motion's RMS spread: steps start at that error.
+    const double e = std::max(target.value / 100.0 * rms_spread(), 1e-9) * multiplier;
+    p.root_position_step = e;
+    p.root_rotation_step = e / root_reach;
+    p.coefficient_step = e / root_reach;
+    p.target_step = e;
+    p.translation_step = e;
+    p.residuals = false;
+    set_residual_grid(p, 1.0, {});
+  } else {
+    // A tolerance: the reference codec's bound (step_allocation.h) in tangent form, computed
+    // once per encode by prepare_bound.
+    const motion::Skeleton& s = source_.skeleton;
+    p.root_position_step = min_position_step_ * multiplier;
+    p.root_rotation_step =
+        (s.rotation_order(0).count > 0 ? rotation_step_[0] : target.value / root_reach) *
+        multiplier;
+    p.translation_step = min_position_step_ * multiplier;
+    p.residuals = n > 0;
+    std::vector<double> joint_steps;
+    double smallest = std::numeric_limits<double>::infinity();
+    for (int j : source_.layout.governed) {
+      joint_steps.push_back(rotation_scalable_[j] ? rotation_step_[j] * multiplier
+                                                  : rotation_step_[j]);
+      smallest = std::min(smallest, joint_steps.back());
+    }
+    snap_residual_steps(p, joint_steps);
+    // The base only predicts; residuals carry the precision. A coarse base costs little.
+    p.coefficient_step = std::isfinite(smallest) ? 4.0 * smallest : p.root_rotation_step;
+    p.target_step = 4.0 * p.root_position_step;
+  }
+  for (double* s : {&p.root_position_step, &p.root_rotation_step, &p.coefficient_step,
+                    &p.target_step, &p.translation_step}) {
+    *s = stored(*s);
+  }
+  return p;
+}
+
+// Multipliers 2^-19 to 2^11 of the bound's steps, then 6 bisections.
+constexpr MultiplierSchedule kRateSearch{11, 19, 6, true};
+
+std::optional<double> Encoder::search(const Candidate& c, const ErrorTarget& target) const {
+  return search_multiplier(kRateSearch, [&](double m) {
+    return passes(trial({.params = params_for(c, target, m)}).stats, target);
+  });
+}
+
+Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
+  MOCARC_RETURN_IF_ERROR(clip_target.validate());
+  // The shell matters only where a tolerance holds on every frame.
+  const double shell = clip_target.frame_tolerance() > 0.0 ? clip_target.shell_distance : 0.0;
+  MOCARC_RETURN_IF_ERROR(prepare(shell));
+  ErrorTarget target = clip_target;
+  if (target.kind == ErrorTargetKind::kDistortion && rms_spread() > 0 && reference_spread > 0)
+    target.value *= reference_spread / rms_spread();
+  // The bound's steps: for a distortion target, for the tolerance of an error as large as d
+  // allows on average (the rate search scales them).
+  // With both targets, from the smaller tolerance.
+  double tolerance = target.kind == ErrorTargetKind::kTolerance
+                         ? target.value
+                         : std::max(target.value / 100.0 * rms_spread(), 1e-9);
+  if (target.tolerance_cap > 0.0) tolerance = std::min(tolerance, target.tolerance_cap);
+  prepare_bound(tolerance, shell);
+  classify_slots(0.01 * tolerance);
+  // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
+  // the model alone at each k, and with residuals where the model alone falls short.
+  const int K = base_.k();
+  std::vector<int> ks;
+  const std::vector<int>& wanted = target.kind == ErrorTargetKind::kTolerance
+                                       ? options_.tolerance_components
+                                       : options_.candidate_components;
+  for (int k : wanted) {
+    if (k <= K && std::find(ks.begin(), ks.end(), k) == ks.end()) ks.push_back(k);
+  }
+  if (ks.empty()) ks.push_back(K);
+  std::vector<PgaVariant> variants;
+  if (options_.forced_variant) {
+    variants.push_back(*options_.forced_variant);
+  } else {
+    variants.push_back(PgaVariant::kCoefficients);
+    if (options_.try_ik) variants.push_back(PgaVariant::kIk);
+  }
+  std::vector<Candidate> candidates;
+  for (PgaVariant v : variants) {
+    for (int k : ks) candidates.push_back({v, k, target.kind == ErrorTargetKind::kTolerance, 0});
+    if (target.kind == ErrorTargetKind::kDistortion) {
+      candidates.push_back({v, 0, true, 0});
+      if (K > 0) candidates.push_back({v, std::min(K, 8), true, 0});
+    }
+  }
+  std::optional<Params> chosen;
+  std::optional<Candidate> chosen_candidate;
+  std::size_t best_bytes = std::numeric_limits<std::size_t>::max();
+  // The smallest encoding of a candidate; true if it won.
+  auto try_candidate = [&](const Candidate& c) {
+    const std::optional<double> found = search(c, target);
+    if (!found) return false;
+    const Params p = params_for(c, target, *found);
+    const Trial sized = trial({.params = p, .zstd_level = options_.search_zstd_level});
+    const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
+    if (bytes >= best_bytes || !passes(sized.stats, target)) return false;
+    best_bytes = bytes;
+    chosen = p;
+    chosen_candidate = c;
+    return true;
+  };
+  for (const Candidate& c : candidates) {
+    if (c.variant == PgaVariant::kIk && c.k == 0) continue;
+    try_candidate(c);
+  }
+  // Under a distortion target, the paper omits the finest levels of detail: try dropping 1, 2,
+  // 3 levels of the best candidate while that keeps shrinking it (a tolerance bounds every
+  // frame, which interpolated samples cannot promise, so it keeps all levels).
+  if (chosen_candidate && target.kind == ErrorTargetKind::kDistortion) {
+    for (int dropped = 1; dropped <= options_.max_dropped_levels; ++dropped) {
+      Candidate c = *chosen_candidate;
+      c.dropped_levels = dropped;
+      if (!try_candidate(c)) break;
+    }
+  }
+  if (!chosen) {
+    return make_error(ErrorCode::kToleranceMissed, "pga: no setting meets " + target.describe());
+  }
+  Trial final_trial =
+      trial({.params = *chosen, .zstd_level = options_.zstd_level, .want_blocks = true});
+  if (!passes(final_trial.stats, target)) {
+    return make_error(ErrorCode::kToleranceMissed,
+                      "pga: the final encoding misses " + target.describe());
+  }
+  SegmentEncoding out;
+  out.params = *chosen;
+  out.blocks = std::move(final_trial.blocks);
+  out.decoded = std::move(final_trial.decoded);
+  out.model_bytes = model_bytes(chosen->k());
+  out.bytes = final_trial.bytes + segment_bytes(*chosen) + out.model_bytes;
+  out.variant = describe_variant(*chosen);
+  return out;
+}
+
+}  // namespace mocarc::codec::pga
