@@ -44,11 +44,11 @@ using QueryParams = std::multimap<std::string, std::string>;  // decoded
 struct ApiRequest {
   std::string_view target;  // as sent: the path, percent-encoded, then maybe '?' and a query
   const QueryParams& params;
-  std::string_view if_none_match;  // the header's value, "" when absent
-  std::string_view method =
-      "GET";                      // GET and HEAD are answered alike (the server drops HEAD's body)
-  std::string_view body;          // PUT's
-  std::string_view content_type;  // the body's
+  std::string_view if_none_match = {};  // the header's value, "" when absent
+  // GET and HEAD are answered alike (the server drops HEAD's body).
+  std::string_view method = "GET";
+  std::string_view body = {};          // PUT's
+  std::string_view content_type = {};  // the body's
   // HEAD: the server drops the body, so a range that would be streamed is not decoded.
   bool head = false;
 };

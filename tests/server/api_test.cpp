@@ -65,7 +65,7 @@ std::string* ApiTest::db_ = nullptr;
 TEST(AnsweredInline, OnlyWhatIsQuickFromTheRequestLineAlone) {
   auto inline_at = [](std::string_view method, std::string_view target, std::int64_t max = 128) {
     const QueryParams params = parse_query(target);
-    return answered_inline(ApiRequest{target, params, "", method}, max);
+    return answered_inline(ApiRequest{.target = target, .params = params, .method = method}, max);
   };
   for (const char* quick :
        {"/health", "/metrics", "/ui/", "/ui/assets/app-X.js", "/ui/clips/3",
