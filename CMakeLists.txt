@@ -139,6 +139,9 @@ target_link_libraries(mocarc PRIVATE mocarc_cli)
 
 add_executable(mocarc_bench ${PROJECT_SOURCE_DIR}/bench/bench_main.cpp)
 target_link_libraries(mocarc_bench PRIVATE mocarc_service)
+# The codec's decode alone, one thread (issue 17's decode target).
+add_executable(mocarc_decode_bench ${PROJECT_SOURCE_DIR}/bench/decode_bench.cpp)
+target_link_libraries(mocarc_decode_bench PRIVATE mocarc_service)
 # Search by example: quality on labelled clips, query speed, feature cost (docs/performance.md).
 add_executable(mocarc_search_bench ${PROJECT_SOURCE_DIR}/bench/search_bench.cpp)
 target_link_libraries(mocarc_search_bench PRIVATE mocarc_service)

@@ -17,12 +17,11 @@ constexpr int kClasses = 3;  // |s| = 0, 1, 2 or more; or a sign: none, +, -
 int size_class(std::int32_t s) { return s == 0 ? 0 : (s == 1 || s == -1) ? 1 : 2; }
 int sign_class(std::int32_t s) { return s == 0 ? 0 : s > 0 ? 1 : 2; }
 
-// The context of a symbol from its kind and the sizes of its previous symbol and its parent.
-int neighbour_context(const SymbolContext& c, std::span<const std::int32_t> symbols,
+// The context of a symbol from its kind and the classes of its previous symbol and its parent
+// (a missing one counts as 0).
+int neighbour_context(int kind, std::int32_t previous, std::int32_t parent,
                       int (*classify)(std::int32_t)) {
-  const int previous = c.previous >= 0 ? classify(symbols[c.previous]) : 0;
-  const int parent = c.parent >= 0 ? classify(symbols[c.parent]) : 0;
-  return (c.kind * kClasses + previous) * kClasses + parent;
+  return (kind * kClasses + classify(previous)) * kClasses + classify(parent);
 }
 constexpr int kNeighbourContexts = kSymbolKinds * kClasses * kClasses;
 
@@ -61,10 +60,9 @@ bool put_unary(RangeEncoder& rc, std::array<Model, N>& models, std::uint32_t mag
   return false;
 }
 
-// The code, one symbol at a time in its contexts: put(rc, c, symbols) codes symbols[c.index];
-// get(rc, c, symbols, magnitude, negative) reads a nonzero symbol's sign and |s| - 1 after zero()
-// said it is not 0, and returns false when the magnitude leaves 32 bits. Probabilities count
-// first (CountingBitModel), and
+// The code, one symbol at a time in its contexts: put codes a symbol; zero() then get() read
+// one, get() a nonzero symbol's sign and |s| - 1, false when the magnitude leaves 32 bits.
+// Probabilities count first (CountingBitModel), and
 // - the zero flag in the neighbour context and the activity of the symbol's component: the
 //   share of nonzero symbols among those of the component coded so far (none yet, below 5%,
 //   20%, 50%, or more), so a channel that rarely moves keeps its zeros cheap;
@@ -74,22 +72,24 @@ bool put_unary(RangeEncoder& rc, std::array<Model, N>& models, std::uint32_t mag
 //   the neighbour context.
 class SymbolCoder {
  public:
-  explicit SymbolCoder(const SymbolPlan& plan)
-      : zero_(kNeighbourContexts * kActivityClasses),
-        sign_(kNeighbourContexts),
-        magnitude_(kNeighbourContexts) {
+  explicit SymbolCoder(const SymbolPlan& plan) {
     std::int32_t components = 0;
-    for (const SymbolContext& c : plan) components = std::max(components, c.component + 1);
-    nonzero_.assign(static_cast<std::size_t>(components), 0);
-    seen_.assign(static_cast<std::size_t>(components), 0);
+    for (const SymbolRun& r : plan.runs()) components = std::max(components, r.component + 1);
+    activity_.assign(static_cast<std::size_t>(components), Activity{});
   }
 
-  void put(RangeEncoder& rc, const SymbolContext& c, std::span<const std::int32_t> symbols) {
-    const std::int32_t s = symbols[c.index];
-    const int neighbours = neighbour_context(c, symbols, size_class);
-    rc.bit(zero_[neighbours * kActivityClasses + activity(c)], s != 0);
+  // The symbols of a run share a kind and a component.
+  void start_run(const SymbolRun& run) {
+    kind_ = run.kind;
+    activity_of_run_ = run.component >= 0 ? &activity_[run.component] : &no_component_;
+  }
+
+  void put(RangeEncoder& rc, std::int32_t s, std::int32_t previous, std::int32_t parent) {
+    const int neighbours = neighbour_context(kind_, previous, parent, size_class);
+    rc.bit(zero_[neighbours * kActivityClasses + activity_of_run_->klass()], s != 0);
+    activity_of_run_->count(s);
     if (s == 0) return;
-    rc.bit(sign_[neighbour_context(c, symbols, sign_class)], s < 0);
+    rc.bit(sign_[neighbour_context(kind_, previous, parent, sign_class)], s < 0);
     Magnitude& m = magnitude_[neighbours];
     const std::uint32_t magnitude = magnitude_of(s);
     if (put_unary(rc, m.unary, magnitude)) return;
@@ -99,13 +99,16 @@ class SymbolCoder {
     rc.bit(m.prefix[prefix_model(width)], 0);
     put_raw(rc, excess & ((std::uint64_t{1} << width) - 1), width);
   }
-  bool zero(RangeDecoder& rc, const SymbolContext& c, std::span<const std::int32_t> symbols) {
-    neighbours_ = neighbour_context(c, symbols, size_class);
-    return rc.bit(zero_[neighbours_ * kActivityClasses + activity(c)]) == 0;
+  bool zero(RangeDecoder& rc, std::int32_t previous, std::int32_t parent) {
+    neighbours_ = neighbour_context(kind_, previous, parent, size_class);
+    const bool is_zero =
+        rc.bit(zero_[neighbours_ * kActivityClasses + activity_of_run_->klass()]) == 0;
+    activity_of_run_->count(is_zero ? 0 : 1);
+    return is_zero;
   }
-  bool get(RangeDecoder& rc, const SymbolContext& c, std::span<const std::int32_t> symbols,
-           std::uint64_t& magnitude, bool& negative) {
-    negative = rc.bit(sign_[neighbour_context(c, symbols, sign_class)]) != 0;
+  bool get(RangeDecoder& rc, std::int32_t previous, std::int32_t parent, std::uint64_t& magnitude,
+           bool& negative) {
+    negative = rc.bit(sign_[neighbour_context(kind_, previous, parent, sign_class)]) != 0;
     Magnitude& m = magnitude_[neighbours_];
     magnitude = 0;
     while (magnitude < kUnary && rc.bit(m.unary[magnitude]) != 0) ++magnitude;
@@ -117,12 +120,6 @@ class SymbolCoder {
     magnitude += ((std::uint64_t{1} << width) | get_raw(rc, width)) - 1;
     return true;
   }
-  // Counts symbol s, just coded, in its component's activity.
-  void count(const SymbolContext& c, std::int32_t s) {
-    if (c.component < 0) return;
-    nonzero_[c.component] += s != 0;
-    ++seen_[c.component];
-  }
 
  private:
   static constexpr std::uint32_t kUnary = 1;
@@ -132,34 +129,64 @@ class SymbolCoder {
   static constexpr int kPrefixModels = 16;
   static int prefix_model(int i) { return std::min(i, kPrefixModels - 1); }
   static constexpr int kActivityClasses = 5;
-  int activity(const SymbolContext& c) const {
-    if (c.component < 0) return 0;
-    const std::uint32_t nonzero = nonzero_[c.component], seen = seen_[c.component];
-    if (seen == 0) return 0;
-    if (nonzero * 20 < seen) return 1;
-    if (nonzero * 5 < seen) return 2;
-    if (nonzero * 2 < seen) return 3;
-    return 4;
-  }
+  // A component's nonzero symbols among those coded so far.
+  struct Activity {
+    std::uint32_t nonzero = 0, seen = 0;
+    bool counted = true;  // false for the stand-in of symbols without a component
+    int klass() const {
+      if (seen == 0) return 0;
+      if (nonzero * 20 < seen) return 1;
+      if (nonzero * 5 < seen) return 2;
+      if (nonzero * 2 < seen) return 3;
+      return 4;
+    }
+    void count(std::int32_t s) {
+      if (!counted) return;
+      nonzero += s != 0;
+      ++seen;
+    }
+  };
   struct Magnitude {
     std::array<CountingBitModel, kUnary> unary;
     std::array<CountingBitModel, kPrefixModels> prefix;
   };
-  std::vector<CountingBitModel> zero_, sign_;
-  std::vector<Magnitude> magnitude_;
-  std::vector<std::uint32_t> nonzero_, seen_;
+  std::array<CountingBitModel, kNeighbourContexts * kActivityClasses> zero_{};
+  std::array<CountingBitModel, kNeighbourContexts> sign_{};
+  std::array<Magnitude, kNeighbourContexts> magnitude_{};
+  std::vector<Activity> activity_;
+  Activity no_component_{0, 0, false};
+  Activity* activity_of_run_ = &no_component_;
+  int kind_ = 0;
   int neighbours_ = 0;
 };
 
+// Every symbol a run names, and its parents, lie in a section of `count` symbols.
 bool plan_fits(const SymbolPlan& plan, std::size_t count) {
-  for (const SymbolContext& c : plan) {
-    if (c.index >= count || c.kind >= kSymbolKinds) return false;
-    if (c.previous >= static_cast<std::int64_t>(count) ||
-        c.parent >= static_cast<std::int64_t>(count) ||
-        c.component >= static_cast<std::int64_t>(count))
+  const auto last_within = [count](std::int64_t first, std::uint64_t stride, std::uint64_t n) {
+    return n == 0 || (first >= 0 && static_cast<std::uint64_t>(first) + (n - 1) * stride <
+                                        static_cast<std::uint64_t>(count));
+  };
+  for (const SymbolRun& r : plan.runs()) {
+    if (r.kind >= kSymbolKinds || r.component >= static_cast<std::int64_t>(count)) return false;
+    if (!last_within(r.first, r.stride, r.count)) return false;
+    if (r.parent_first >= 0 && !last_within(r.parent_first, r.parent_stride, r.parent_count))
       return false;
   }
   return true;
+}
+
+// Visits a run's symbols in order: visit(index, parent) with the parent's index, or -1.
+template <class Visit>
+void for_each_in_run(const SymbolRun& r, Visit&& visit) {
+  const bool has_parent = r.parent_first >= 0;
+  for (std::uint32_t m = 0; m < r.count; ++m) {
+    const std::size_t index = r.first + static_cast<std::size_t>(m) * r.stride;
+    const std::int64_t parent =
+        has_parent && (m >> 1) < r.parent_count
+            ? r.parent_first + static_cast<std::int64_t>(m >> 1) * r.parent_stride
+            : -1;
+    visit(index, parent);
+  }
 }
 
 }  // namespace
@@ -167,9 +194,14 @@ bool plan_fits(const SymbolPlan& plan, std::size_t count) {
 Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan) {
   RangeEncoder rc;
   SymbolCoder code(plan);
-  for (const SymbolContext& c : plan) {
-    code.put(rc, c, symbols);
-    code.count(c, symbols[c.index]);
+  for (const SymbolRun& run : plan.runs()) {
+    code.start_run(run);
+    std::int32_t previous = 0;
+    for_each_in_run(run, [&](std::size_t index, std::int64_t parent) {
+      const std::int32_t s = symbols[index];
+      code.put(rc, s, previous, parent >= 0 ? symbols[parent] : 0);
+      previous = s;
+    });
   }
   return rc.finish();
 }
@@ -183,23 +215,34 @@ Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::i
   }
   RangeDecoder rc(data);
   SymbolCoder code(plan);
-  for (const SymbolContext& c : plan) {
-    if (code.zero(rc, c, symbols)) {
-      code.count(c, 0);
-      continue;
-    }
-    std::uint64_t magnitude = 0;
-    bool negative = false;
-    const bool fits = code.get(rc, c, symbols, magnitude, negative);
-    // |s| = magnitude + 1 must fit an int32 of the sign read.
-    const std::uint64_t limit = negative ? std::uint64_t{1} << 31 : (std::uint64_t{1} << 31) - 1;
-    if (!fits || magnitude + 1 > limit) {
+  for (const SymbolRun& run : plan.runs()) {
+    code.start_run(run);
+    std::int32_t previous = 0;
+    std::int64_t outside = -1;  // the index of a symbol whose magnitude left 32 bits
+    for_each_in_run(run, [&](std::size_t index, std::int64_t parent_index) {
+      if (outside >= 0) return;
+      const std::int32_t parent = parent_index >= 0 ? symbols[parent_index] : 0;
+      if (code.zero(rc, previous, parent)) {
+        previous = 0;
+        return;
+      }
+      std::uint64_t magnitude = 0;
+      bool negative = false;
+      const bool fits = code.get(rc, previous, parent, magnitude, negative);
+      // |s| = magnitude + 1 must fit an int32 of the sign read.
+      const std::uint64_t limit = negative ? std::uint64_t{1} << 31 : (std::uint64_t{1} << 31) - 1;
+      if (!fits || magnitude + 1 > limit) {
+        outside = static_cast<std::int64_t>(index);
+        return;
+      }
+      const auto size = static_cast<std::int64_t>(magnitude + 1);
+      previous = static_cast<std::int32_t>(negative ? -size : size);
+      symbols[index] = previous;
+    });
+    if (outside >= 0) {
       return make_error(ErrorCode::kCorrupt, std::string(what) + ": symbol " +
-                                                 std::to_string(c.index) + " is outside 32 bits");
+                                                 std::to_string(outside) + " is outside 32 bits");
     }
-    const auto size = static_cast<std::int64_t>(magnitude + 1);
-    symbols[c.index] = static_cast<std::int32_t>(negative ? -size : size);
-    code.count(c, symbols[c.index]);
   }
   return Status::success();
 }

@@ -22,17 +22,41 @@ namespace mocarc::codec {
 
 inline constexpr int kSymbolKinds = 16;
 
-// One symbol of a section, in coding order: every context symbol is coded before it.
-struct SymbolContext {
-  std::uint32_t index = 0;  // into the section's symbol array
-  std::int32_t previous = -1;
-  std::int32_t parent = -1;
+// A run of a section's symbols, in coding order: `count` symbols at first, first + stride, ...
+// Each one's previous symbol is the one before it in the run, and the m-th one's parent is the
+// (m / 2)-th symbol of the parent run (one pyramid level coarser) while that run has one. Every
+// context symbol is coded before the symbol it is a context of.
+struct SymbolRun {
+  std::uint32_t first = 0;
+  std::uint32_t stride = 1;
+  std::uint32_t count = 0;
+  std::int64_t parent_first = -1;  // -1: no parent
+  std::uint32_t parent_stride = 1;
+  std::uint32_t parent_count = 0;
   std::uint8_t kind = 0;  // < kSymbolKinds
-  // The symbol's component in its section, whose share of nonzero symbols so far is a context;
+  // The run's component in its section, whose share of nonzero symbols so far is a context;
   // -1 for none.
   std::int32_t component = -1;
 };
-using SymbolPlan = std::vector<SymbolContext>;
+
+// A section's symbols as runs: a few per pyramid level and component, however long the section.
+class SymbolPlan {
+ public:
+  void add(const SymbolRun& run) {
+    runs_.push_back(run);
+    size_ += run.count;
+  }
+  void clear() {
+    runs_.clear();
+    size_ = 0;
+  }
+  std::span<const SymbolRun> runs() const { return runs_; }
+  std::size_t size() const { return size_; }  // symbols in all runs
+
+ private:
+  std::vector<SymbolRun> runs_;
+  std::size_t size_ = 0;
+};
 
 Bytes encode_modelled(std::span<const std::int32_t> symbols, const SymbolPlan& plan);
 // Resizes `symbols` to the plan's size. Fails (kCorrupt, naming `what`) on a plan that does not

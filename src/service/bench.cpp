@@ -1,5 +1,6 @@
 #include "service/bench.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "codec/codec.h"
@@ -16,6 +17,28 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+constexpr int kDecodeRuns = 5;
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// Decodes the whole clip kDecodeRuns times, recording each run's seconds; returns the last result
+// (or the first error).
+Result<motion::Clip> decode_timed(const codec::Codec& codec, const motion::Skeleton& skeleton,
+                                  const codec::EncodedClip& encoded,
+                                  const std::vector<codec::ModelRef>& models,
+                                  const std::vector<codec::BlockRef>& refs, std::size_t frames,
+                                  std::vector<double>& seconds) {
+  for (int run = 1;; ++run) {
+    const auto start = Clock::now();
+    auto decoded = codec.decode(skeleton, encoded.header, models, refs, frames, 0, frames);
+    seconds.push_back(seconds_since(start));
+    if (!decoded || run == kDecodeRuns) return decoded;
+  }
 }
 
 }  // namespace
@@ -61,10 +84,11 @@ BenchSummary run_bench(const std::vector<std::string>& paths, const BenchOptions
       c.stored_bytes += static_cast<std::int64_t>(b.payload.size());
     for (const auto& m : encoded->models)
       c.stored_bytes += static_cast<std::int64_t>(m.payload.size());
-    const auto dstart = Clock::now();
-    auto decoded = codec->decode(motion->skeleton, encoded->header, models, refs, clip.frame_count,
-                                 0, clip.frame_count);
-    const double d_s = seconds_since(dstart);
+    // The median of several decodes: one run is at the mercy of a page fault or a preemption.
+    std::vector<double> decode_runs;
+    auto decoded = decode_timed(*codec, motion->skeleton, *encoded, models, refs, clip.frame_count,
+                                decode_runs);
+    const double d_s = decode_runs.empty() ? 0.0 : median(decode_runs);
     if (!decoded) {
       c.error = decoded.error().message;
       summary.clips.push_back(std::move(c));

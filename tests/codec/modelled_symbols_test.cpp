@@ -13,22 +13,20 @@ namespace mocarc::codec {
 namespace {
 
 // A two-level plan over n symbols: the first half "coarse" (kind 0), the second half details
-// (kind 1) whose parent is the coarse symbol at half their position. With `components`, symbol
-// i is of component i % components (a context of the zero flag).
-SymbolPlan two_level_plan(std::size_t n, int components = 0) {
+// (kind 1) whose parent is the coarse symbol at half their position.
+SymbolPlan two_level_plan(std::size_t n) {
+  const auto half = static_cast<std::uint32_t>(n / 2);
+  SymbolRun coarse;
+  coarse.count = half;
+  SymbolRun details;
+  details.first = half;
+  details.count = static_cast<std::uint32_t>(n) - half;
+  details.kind = 1;
+  details.parent_first = 0;
+  details.parent_count = half;
   SymbolPlan plan;
-  const std::size_t half = n / 2;
-  for (std::size_t i = 0; i < n; ++i) {
-    SymbolContext c;
-    c.index = static_cast<std::uint32_t>(i);
-    const bool detail = i >= half;
-    const std::size_t first = detail ? half : 0;
-    c.previous = i > first ? static_cast<std::int32_t>(i - 1) : -1;
-    c.parent = detail ? static_cast<std::int32_t>((i - half) / 2) : -1;
-    c.kind = detail ? 1 : 0;
-    if (components > 0) c.component = static_cast<std::int32_t>(i % components);
-    plan.push_back(c);
-  }
+  plan.add(coarse);
+  plan.add(details);
   return plan;
 }
 
@@ -62,7 +60,8 @@ TEST(ModelledSymbols, RoundTripsAndBeatsZstdOnDetailLikeSymbols) {
 }
 
 // The code counts each component's share of nonzero symbols: where one component rarely moves
-// and another often does, telling them apart codes smaller, and both plans round trip.
+// and another often does, telling them apart codes smaller, and both plans round trip. Each
+// symbol is a run of its own, so neither a previous symbol nor a parent tells them apart.
 TEST(ModelledSymbols, LearnsEachComponentsActivity) {
   std::mt19937 rng(3);
   std::vector<std::int32_t> symbols(12000, 0);
@@ -70,18 +69,23 @@ TEST(ModelledSymbols, LearnsEachComponentsActivity) {
     const bool busy = i % 2 == 1;
     if (rng() % 100 < (busy ? 60u : 2u)) symbols[i] = static_cast<std::int32_t>(rng() % 9) - 4;
   }
-  const SymbolPlan mixed = two_level_plan(symbols.size());
-  const SymbolPlan apart = two_level_plan(symbols.size(), 2);
   std::size_t sizes[2] = {0, 0};
-  for (int i = 0; i < 2; ++i) {
-    const SymbolPlan& plan = i == 0 ? mixed : apart;
+  for (int apart = 0; apart < 2; ++apart) {
+    SymbolPlan plan;
+    for (std::uint32_t i = 0; i < symbols.size(); ++i) {
+      SymbolRun run;
+      run.first = i;
+      run.count = 1;
+      if (apart) run.component = static_cast<std::int32_t>(i % 2);
+      plan.add(run);
+    }
     const Bytes coded = encode_modelled(symbols, plan);
     std::vector<std::int32_t> back;
     ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
     EXPECT_EQ(back, symbols);
-    sizes[i] = coded.size();
+    sizes[apart] = coded.size();
   }
-  EXPECT_LT(static_cast<double>(sizes[1]), 0.95 * static_cast<double>(sizes[0]));
+  EXPECT_LT(static_cast<double>(sizes[1]), 0.9 * static_cast<double>(sizes[0]));
 }
 
 // The code models a sign by the signs of the previous symbol and the parent: where signs come
@@ -148,19 +152,47 @@ TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
   EXPECT_GT(errors, 0);
 }
 
-TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
+// A plan whose runs name symbols outside the section, or an unknown kind, is refused.
+SymbolPlan with_run(SymbolRun run) {
   SymbolPlan plan = two_level_plan(10);
-  plan[3].parent = 10;
+  plan.add(run);
+  return plan;
+}
+
+TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
   std::vector<std::int32_t> out;
+  // 0 and 7 lie within the 12 symbols of that plan; 0, 7 and 14 leave its 13.
+  SymbolRun past_the_end;
+  past_the_end.first = 0;
+  past_the_end.stride = 7;
+  past_the_end.count = 2;
+  ASSERT_TRUE(decode_modelled(Bytes{}, with_run(past_the_end), out, "section").ok());
+  past_the_end.count = 3;
+  SymbolPlan plan = with_run(past_the_end);
   const Status st = decode_modelled(Bytes{1, 2, 3}, plan, out, "section");
   ASSERT_FALSE(st);
   EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
-  plan = two_level_plan(10);
-  plan[5].component = 10;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
-  plan = two_level_plan(10);
-  plan[0].kind = kSymbolKinds;
-  EXPECT_FALSE(decode_modelled(Bytes{}, plan, out, "section"));
+  EXPECT_NE(st.error().message.find("section"), std::string::npos);
+
+  SymbolRun parent_outside;
+  parent_outside.count = 1;
+  parent_outside.parent_first = 10;  // the last of 11 symbols
+  parent_outside.parent_count = 1;
+  EXPECT_TRUE(decode_modelled(Bytes{}, with_run(parent_outside), out, "section").ok());
+  parent_outside.parent_count = 2;
+  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(parent_outside), out, "section"));
+
+  SymbolRun component_outside;
+  component_outside.count = 1;
+  component_outside.component = 10;
+  EXPECT_TRUE(decode_modelled(Bytes{}, with_run(component_outside), out, "section").ok());
+  component_outside.component = 11;
+  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(component_outside), out, "section"));
+
+  SymbolRun unknown_kind;
+  unknown_kind.count = 1;
+  unknown_kind.kind = kSymbolKinds;
+  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(unknown_kind), out, "section"));
 }
 
 // Block sections: the writer keeps the smallest of raw varints, zstd and the

@@ -35,11 +35,18 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
     return corrupt("the range needs " + std::to_string(needed) + " blocks, " +
                    std::to_string(blocks.size()) + " are stored");
   }
-  motion::Clip decoded;
-  decoded.frame_time_s = p.frame_time_s;
-  decoded.joint_count = skeleton.joint_count();
-  decoded.translated_joints = skeleton.translated_joints();
-  decoded.resize(block_end - block_first);
+  // A range of whole blocks (any whole-clip decode) is decoded in place; others go through
+  // their blocks' frames and are cut from them.
+  const bool whole_blocks = a == block_first && b == block_end;
+  motion::Clip blocks_frames;
+  if (!whole_blocks) {
+    blocks_frames.frame_time_s = p.frame_time_s;
+    blocks_frames.joint_count = skeleton.joint_count();
+    blocks_frames.translated_joints = skeleton.translated_joints();
+    blocks_frames.resize(block_end - block_first);
+  }
+  motion::Clip& decoded = whole_blocks ? out : blocks_frames;
+  const std::size_t decoded_first = whole_blocks ? out_first : 0;  // where block_first goes
 
   const int k = p.k();
   const std::vector<double> coefficient_steps(k, p.coefficient_step);
@@ -88,11 +95,12 @@ Status decode_segment(const motion::Skeleton& skeleton, const SkeletonLayout& l,
         return corrupt(std::string("block ") + kStreamNames[stream.id] + " at frame " +
                        std::to_string(at) + ": " + st.error().message);
     }
-    assembler.base(s, n, decoded, bf - block_first);
-    assembler.add_residuals(s, n, decoded, bf - block_first);
-    assembler.project_subsets(n, decoded, bf - block_first);
+    const std::size_t to = decoded_first + bf - block_first;
+    assembler.base(s, n, decoded, to);
+    assembler.add_residuals(s, n, decoded, to);
+    assembler.project_subsets(n, decoded, to);
   }
-  copy_frames(decoded, a - block_first, b - a, out, out_first);
+  if (!whole_blocks) copy_frames(decoded, a - block_first, b - a, out, out_first);
   return Status::success();
 }
 

@@ -29,24 +29,27 @@ void append_plan(std::size_t offset, std::size_t n, int dimension, int dropped,
     start[l] = next;
     next += count[l] * d;
   }
-  auto at = [&](int l, std::size_t c, std::size_t m) {
-    return static_cast<std::int32_t>(component_major ? start[l] + c * count[l] + m
-                                                     : start[l] + m * d + c);
+  // Symbol m of component c on level l is at first(l, c) + m * stride.
+  const std::size_t stride = component_major ? 1 : d;
+  auto first = [&](int l, std::size_t c) {
+    return component_major ? start[l] + c * count[l] : start[l] + c;
   };
   auto add_level = [&](int l, int parent_level, std::uint8_t kind) {
     for (std::size_t c = 0; c < d; ++c) {
-      for (std::size_t m = 0; m < count[l]; ++m) {
-        SymbolContext sc;
-        sc.index = static_cast<std::uint32_t>(at(l, c, m));
-        sc.previous = m > 0 ? at(l, c, m - 1) : -1;
-        sc.parent =
-            parent_level > 0 && m / 2 < count[parent_level] ? at(parent_level, c, m / 2) : -1;
-        sc.kind = kind;
-        // The residuals' components (joint axes) differ most in how often they move, so their
-        // activity is a context.
-        if (component_major) sc.component = static_cast<std::int32_t>(c);
-        plan.push_back(sc);
+      SymbolRun run;
+      run.first = static_cast<std::uint32_t>(first(l, c));
+      run.stride = static_cast<std::uint32_t>(stride);
+      run.count = static_cast<std::uint32_t>(count[l]);
+      if (parent_level > 0) {
+        run.parent_first = static_cast<std::int64_t>(first(parent_level, c));
+        run.parent_stride = run.stride;
+        run.parent_count = static_cast<std::uint32_t>(count[parent_level]);
       }
+      run.kind = kind;
+      // The residuals' components (joint axes) differ most in how often they move, so their
+      // activity is a context.
+      if (component_major) run.component = static_cast<std::int32_t>(c);
+      plan.add(run);
     }
   };
   add_level(0, 0, static_cast<std::uint8_t>(kind_base));
@@ -61,7 +64,6 @@ const SymbolPlan& SymbolPlans::of(const StreamLayout& s, std::size_t n, int drop
   Cached& c = cache_[s.id];
   if (c.dimension != s.dimension || c.samples != n || c.dropped != dropped) {
     c.plan.clear();
-    c.plan.reserve(stream_symbol_count(s, n, dropped));
     append_plan(0, n, s.dimension, dropped, s.id == kResiduals, 0, c.plan);
     if (s.id == kRoot) append_plan(c.plan.size(), n, 3, dropped, false, 5, c.plan);
     c.dimension = s.dimension;

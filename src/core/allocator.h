@@ -1,0 +1,14 @@
+// Process-wide allocator settings, made once at start by each program's main.
+#pragma once
+
+namespace mocarc {
+
+// glibc's malloc gives the free top of its heaps back to the kernel past a threshold that it
+// adapts as it goes, and maps blocks past another one with mmap, to unmap them when freed. A
+// decode's frames (hundreds of kilobytes to megabytes) then fault their pages in again on every
+// call, and which way a block goes flips with the allocation history: the same decode took one
+// or three times as long from one run to the next (docs/architecture.md, "Memory"). This keeps
+// blocks below 32 MB on the heap and freed memory in the process until 256 MB of it is free.
+void keep_freed_memory();
+
+}  // namespace mocarc
