@@ -153,8 +153,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
     pga::Encoder own_encoder(skeleton, segment, options_, nullptr, at);
     Result<pga::SegmentEncoding> own = own_encoder.run(target, reference_spread);
     // The stored models that best explain the segment with as many components as its own
-    // encoding uses, each encoded with; the cheapest is kept if it costs less than the
-    // segment's own model with it.
+    // encoding uses (by fit_error, without encoding), each encoded with near the choices of its
+    // own encoding; the cheapest is kept if it costs less than the segment's own model.
     std::vector<std::pair<double, std::shared_ptr<const SharedPoseModel>>> ranked;
     if (!l.governed.empty()) {
       const int k_own = own ? own->params.k() : 0;
@@ -173,7 +173,8 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
     std::optional<pga::Encoder> shared_encoder;
     for (const auto& [fit, m] : ranked) {
       pga::Encoder candidate(skeleton, segment, options_, &m->quantised, at);
-      Result<pga::SegmentEncoding> e = candidate.run(target, reference_spread);
+      Result<pga::SegmentEncoding> e = own ? candidate.run_like(*own, target, reference_spread)
+                                           : candidate.run(target, reference_spread);
       if (e && (!shared || e->bytes < shared->bytes)) {
         shared = std::move(*e);
         shared_encoder.emplace(std::move(candidate));

@@ -65,8 +65,10 @@ struct PgaOptions {
   // When a stored model is offered, a new model's bytes count at this weight against it: a new
   // model is offered to later segments in its turn (1: the segment's bytes alone decide).
   double new_model_weight = 0.5;
-  // How many offered models (those that fit the segment best) are tried.
-  std::size_t shared_model_trials = 3;
+  // How many offered models (those that fit the segment best by fit_error, a cheap statistic)
+  // are tried, each searched near the segment's own encoding (docs/codec.md, Design decisions:
+  // Offered models).
+  std::size_t shared_model_trials = 1;
   // Under a tolerance, raise each joint's rotation step on its own while every frame stays
   // within it (after the common multiplier's search).
   bool refine_steps = true;

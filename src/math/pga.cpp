@@ -139,8 +139,15 @@ void pga_reconstruct_linear(const PgaModel& model, Eigen::Ref<const Eigen::Vecto
                             Eigen::Quaterniond* frame_rotations) {
   const int k = static_cast<int>(t.size());
   assert(k <= model.component_count());
+  const Eigen::Index rows = model.directions.rows();
+  const double* directions = model.directions.data();  // column-major: component j at j * rows
   for (int i = 0; i < model.joint_count(); ++i) {
-    const Eigen::Vector3d u = model.directions.block(3 * i, 0, 3, k) * t;
+    // u = directions.block(3i, 0, 3, k) * t, summed in component order, without the dynamic
+    // product's call per joint (this runs for every joint of every frame of every trial).
+    Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    for (int j = 0; j < k; ++j) {
+      u += t[j] * Eigen::Map<const Eigen::Vector3d>(directions + j * rows + 3 * i);
+    }
     frame_rotations[model.joints[i]] = (model.mean[i] * so3_exp(u)).normalized();
   }
 }

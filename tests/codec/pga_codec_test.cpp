@@ -344,8 +344,10 @@ TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
   EXPECT_LE(motion::measure_error(m.skeleton, later, *d).d, 5.0);
 }
 
-// Every offered model the encoder tries competes on bytes: offered together, the cheaper one is
-// kept; with no trials allowed, the segment keeps a model of its own.
+// Every offered model the encoder tries competes on bytes: offered together with two trials,
+// the cheaper one is kept; with one (the default), the one that fits best by the cheap statistic
+// is the one tried, here the near one; with no trials allowed, the segment keeps a model of its
+// own.
 TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
   const io::MotionFile walk = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
   const io::MotionFile dash = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
@@ -365,9 +367,15 @@ TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
   };
   auto with_near = codec.encode(walk.skeleton, later, target, EncodeContext{{near_model}});
   auto with_other = codec.encode(walk.skeleton, later, target, EncodeContext{{other_model}});
+  PgaOptions two;
+  two.shared_model_trials = 2;
   auto with_both =
+      PgaCodec(two).encode(walk.skeleton, later, target, EncodeContext{{other_model, near_model}});
+  auto fitting_best =
       codec.encode(walk.skeleton, later, target, EncodeContext{{other_model, near_model}});
-  ASSERT_TRUE(with_near.ok() && with_other.ok() && with_both.ok());
+  ASSERT_TRUE(with_near.ok() && with_other.ok() && with_both.ok() && fitting_best.ok());
+  ASSERT_EQ(fitting_best->models.size(), 1u);
+  EXPECT_EQ(fitting_best->models[0].content_hash, near->models[0].content_hash);
   ASSERT_EQ(with_other->models.size(), 1u);
   EXPECT_TRUE(with_other->models[0].reused);  // the same topology: the dash model is tried too
   EXPECT_NE(stored(*with_near), stored(*with_other));

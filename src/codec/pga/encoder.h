@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -43,6 +44,15 @@ struct Source {
   std::optional<motion::ErrorMeter> meter;  // the original's global positions
 };
 
+// What the rate search tries: a variant with k components, with residuals or not, and the
+// finest pyramid levels it omits in every stream.
+struct Candidate {
+  PgaVariant variant = PgaVariant::kCoefficients;
+  int k = 0;
+  bool residuals = false;
+  int dropped_levels = 0;
+};
+
 // One segment's encoding: its parameters (model not yet placed in the header), its blocks with
 // frame numbers of the clip, and what it cost.
 struct SegmentEncoding {
@@ -52,15 +62,15 @@ struct SegmentEncoding {
   std::size_t bytes = 0;  // blocks and segment header, plus the model's blob when it is its own
   std::size_t model_bytes = 0;  // that blob
   std::string variant;
-};
-
-// What the rate search tries: a variant with k components, with residuals or not, and the
-// finest pyramid levels it omits in every stream.
-struct Candidate {
-  PgaVariant variant = PgaVariant::kCoefficients;
-  int k = 0;
-  bool residuals = false;
-  int dropped_levels = 0;
+  Candidate candidate;      // what the rate search chose
+  double multiplier = 1.0;  // and its multiplier of the bound's steps
+  // Every candidate the search sized: its multiplier and bytes (run_like starts from these).
+  struct Tried {
+    Candidate candidate;
+    double multiplier = 1.0;
+    std::size_t bytes = 0;
+  };
+  std::vector<Tried> tried;
 };
 
 class Encoder {
@@ -75,6 +85,10 @@ class Encoder {
   // `reference_spread`: under a distortion target, the RMS spread the target is relative to
   // (the whole clip's), so that segments meeting it make the clip meet it.
   Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
+  // The same with the candidate `like` chose (another encoder's run of the same segment), its
+  // multiplier searched near like's only: how a stored model is tried (rate_search.cpp).
+  Result<SegmentEncoding> run_like(const SegmentEncoding& like, const ErrorTarget& target,
+                                   double reference_spread);
   // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, then its
   // finest residual symbols chosen frame by frame, each kept when smaller and still meeting the
   // target. Done once per segment, on the encoding kept, since it costs more than the search.
@@ -87,10 +101,29 @@ class Encoder {
   void prepare_bound(double tolerance, double shell_distance);
   void classify_slots(double threshold);
 
-  // rate_search.cpp. The model truncated to c.k components, and the steps for `multiplier`.
+  // rate_search.cpp. The segment prepared for `clip_target`, and the target its trials meet.
+  Result<ErrorTarget> begin(const ErrorTarget& clip_target, double reference_spread);
+  // The smallest encoding found so far.
+  struct Chosen {
+    std::optional<Params> params;
+    std::optional<Candidate> candidate;
+    double multiplier = 1.0;
+    std::size_t bytes = std::numeric_limits<std::size_t>::max();
+    std::vector<SegmentEncoding::Tried> tried;
+  };
+  // Candidate c at `multiplier` (none: its search found nothing) becomes `best` when it is
+  // smaller and meets the target; true if it did.
+  bool offer(const Candidate& c, std::optional<double> multiplier, const ErrorTarget& target,
+             Chosen& best) const;
+  // The final encoding of `best`.
+  Result<SegmentEncoding> finish(const Chosen& best, const ErrorTarget& target) const;
+  // The model truncated to c.k components, and the steps for `multiplier`.
   Params params_for(const Candidate& c, const ErrorTarget& target, double multiplier) const;
   // The largest multiplier (codec/multiplier_search.h) whose trial meets the target.
   std::optional<double> search(const Candidate& c, const ErrorTarget& target) const;
+  // The same, searched near `seed` only (run_like).
+  std::optional<double> search_near(const Candidate& c, const ErrorTarget& target,
+                                    double seed) const;
   std::size_t model_bytes(int k) const {
     return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
   }

@@ -101,7 +101,7 @@ std::optional<double> Encoder::search(const Candidate& c, const ErrorTarget& tar
   });
 }
 
-Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
+Result<ErrorTarget> Encoder::begin(const ErrorTarget& clip_target, double reference_spread) {
   MOCARC_RETURN_IF_ERROR(clip_target.validate());
   // The shell matters only where a tolerance holds on every frame.
   const double shell = clip_target.frame_tolerance() > 0.0 ? clip_target.shell_distance : 0.0;
@@ -118,6 +118,52 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
   if (target.tolerance_cap > 0.0) tolerance = std::min(tolerance, target.tolerance_cap);
   prepare_bound(tolerance, shell);
   classify_slots(0.01 * tolerance);
+  return target;
+}
+
+bool Encoder::offer(const Candidate& c, std::optional<double> multiplier, const ErrorTarget& target,
+                    Chosen& best) const {
+  if (!multiplier) return false;
+  const Params p = params_for(c, target, *multiplier);
+  const Trial sized = trial({.params = p, .zstd_level = options_.search_zstd_level});
+  const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
+  if (!passes(sized.stats, target)) return false;
+  best.tried.push_back({c, *multiplier, bytes});
+  if (bytes >= best.bytes) return false;
+  best.params = p;
+  best.candidate = c;
+  best.multiplier = *multiplier;
+  best.bytes = bytes;
+  return true;
+}
+
+Result<SegmentEncoding> Encoder::finish(const Chosen& best, const ErrorTarget& target) const {
+  if (!best.params) {
+    return make_error(ErrorCode::kToleranceMissed, "pga: no setting meets " + target.describe());
+  }
+  Trial final_trial =
+      trial({.params = *best.params, .zstd_level = options_.zstd_level, .want_blocks = true});
+  if (!passes(final_trial.stats, target)) {
+    return make_error(ErrorCode::kToleranceMissed,
+                      "pga: the final encoding misses " + target.describe());
+  }
+  SegmentEncoding out;
+  out.params = *best.params;
+  out.candidate = *best.candidate;
+  out.multiplier = best.multiplier;
+  out.tried = best.tried;
+  out.blocks = std::move(final_trial.blocks);
+  out.decoded = std::move(final_trial.decoded);
+  out.model_bytes = model_bytes(best.params->k());
+  out.bytes = final_trial.bytes + segment_bytes(*best.params) + out.model_bytes;
+  out.variant = describe_variant(*best.params);
+  return out;
+}
+
+Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double reference_spread) {
+  auto prepared = begin(clip_target, reference_spread);
+  if (!prepared) return prepared.error();
+  const ErrorTarget& target = *prepared;
   // Candidates: (variant, k, residuals). A tolerance needs residuals; a distortion target tries
   // the model alone at each k, and with residuals where the model alone falls short.
   const int K = base_.k();
@@ -144,53 +190,85 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
       if (K > 0) candidates.push_back({v, std::min(K, 8), true, 0});
     }
   }
-  std::optional<Params> chosen;
-  std::optional<Candidate> chosen_candidate;
-  std::size_t best_bytes = std::numeric_limits<std::size_t>::max();
-  // The smallest encoding of a candidate; true if it won.
-  auto try_candidate = [&](const Candidate& c) {
-    const std::optional<double> found = search(c, target);
-    if (!found) return false;
-    const Params p = params_for(c, target, *found);
-    const Trial sized = trial({.params = p, .zstd_level = options_.search_zstd_level});
-    const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
-    if (bytes >= best_bytes || !passes(sized.stats, target)) return false;
-    best_bytes = bytes;
-    chosen = p;
-    chosen_candidate = c;
-    return true;
-  };
+  Chosen best;
   for (const Candidate& c : candidates) {
     if (c.variant == PgaVariant::kIk && c.k == 0) continue;
-    try_candidate(c);
+    offer(c, search(c, target), target, best);
   }
   // Under a distortion target, the paper omits the finest levels of detail: try dropping 1, 2,
   // 3 levels of the best candidate while that keeps shrinking it (a tolerance bounds every
   // frame, which interpolated samples cannot promise, so it keeps all levels).
-  if (chosen_candidate && target.kind == ErrorTargetKind::kDistortion) {
+  if (best.candidate && target.kind == ErrorTargetKind::kDistortion) {
     for (int dropped = 1; dropped <= options_.max_dropped_levels; ++dropped) {
-      Candidate c = *chosen_candidate;
+      Candidate c = *best.candidate;
       c.dropped_levels = dropped;
-      if (!try_candidate(c)) break;
+      if (!offer(c, search(c, target), target, best)) break;
     }
   }
-  if (!chosen) {
-    return make_error(ErrorCode::kToleranceMissed, "pga: no setting meets " + target.describe());
+  return finish(best, target);
+}
+
+// A stored model's encoding is searched only near the choices of the segment's own (docs/codec.md,
+// Design decisions: Offered models): the candidates that came within kShortlist of its best,
+// each multiplier in quarter octaves either way from its own, then three bisections.
+constexpr double kShortlist = 3.0;
+constexpr MultiplierSchedule kNearSearch{4, 8, 3, true};
+constexpr double kNearStep = 1.189207115002721;  // 2^(1/4)
+
+std::optional<double> Encoder::search_near(const Candidate& c, const ErrorTarget& target,
+                                           double seed) const {
+  // search_multiplier's doublings and halvings are quarter octaves about the seed here.
+  const auto near = [seed](double x) { return seed * std::pow(kNearStep, std::log2(x)); };
+  const auto found = search_multiplier(kNearSearch, [&](double x) {
+    return passes(trial({.params = params_for(c, target, near(x))}).stats, target);
+  });
+  if (!found) return std::nullopt;
+  return near(*found);
+}
+
+Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
+                                          const ErrorTarget& clip_target, double reference_spread) {
+  auto prepared = begin(clip_target, reference_spread);
+  if (!prepared) return prepared.error();
+  const ErrorTarget& target = *prepared;
+  std::size_t least = std::numeric_limits<std::size_t>::max();
+  for (const auto& t : like.tried) least = std::min(least, t.bytes);
+  // The multiplier like found for a candidate, or nothing.
+  const auto seed_of = [&](const Candidate& c) -> std::optional<double> {
+    for (const auto& t : like.tried) {
+      const Candidate& o = t.candidate;
+      if (o.variant == c.variant && o.k == c.k && o.residuals == c.residuals &&
+          o.dropped_levels == c.dropped_levels)
+        return t.multiplier;
+    }
+    return std::nullopt;
+  };
+  Chosen best;
+  std::vector<Candidate> done;
+  for (const auto& t : like.tried) {
+    if (t.candidate.dropped_levels > 0 ||
+        static_cast<double>(t.bytes) > kShortlist * static_cast<double>(least))
+      continue;
+    Candidate c = t.candidate;
+    c.k = std::min(c.k, base_.k());
+    if (c.variant == PgaVariant::kIk && c.k == 0) continue;
+    const bool seen = std::any_of(done.begin(), done.end(), [&](const Candidate& o) {
+      return o.variant == c.variant && o.k == c.k && o.residuals == c.residuals;
+    });
+    if (seen) continue;
+    done.push_back(c);
+    offer(c, search_near(c, target, t.multiplier), target, best);
   }
-  Trial final_trial =
-      trial({.params = *chosen, .zstd_level = options_.zstd_level, .want_blocks = true});
-  if (!passes(final_trial.stats, target)) {
-    return make_error(ErrorCode::kToleranceMissed,
-                      "pga: the final encoding misses " + target.describe());
+  // As run() does, the finest levels dropped while that shrinks it.
+  if (best.candidate && target.kind == ErrorTargetKind::kDistortion) {
+    for (int dropped = 1; dropped <= options_.max_dropped_levels; ++dropped) {
+      Candidate c = *best.candidate;
+      c.dropped_levels = dropped;
+      const double seed = seed_of(c).value_or(best.multiplier);
+      if (!offer(c, search_near(c, target, seed), target, best)) break;
+    }
   }
-  SegmentEncoding out;
-  out.params = *chosen;
-  out.blocks = std::move(final_trial.blocks);
-  out.decoded = std::move(final_trial.decoded);
-  out.model_bytes = model_bytes(chosen->k());
-  out.bytes = final_trial.bytes + segment_bytes(*chosen) + out.model_bytes;
-  out.variant = describe_variant(*chosen);
-  return out;
+  return finish(best, target);
 }
 
 }  // namespace mocarc::codec::pga
