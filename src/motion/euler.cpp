@@ -9,6 +9,9 @@ namespace mocarc::motion {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+// Below this cos b (b within 0.06 degrees of +-90), the third Tait-Bryan angle is taken from the
+// residual rotation rather than the matrix.
+constexpr double kClosedFormCosB = 1e-3;
 
 Eigen::Quaterniond axis_rotation(int axis, double angle) {
   const double h = 0.5 * angle;
@@ -42,10 +45,16 @@ void decompose_three(int i, int j, int k, const Eigen::Quaterniond& q, double ou
   const double cos_b = std::sqrt(std::max(0.0, 1.0 - sin_b * sin_b));
   // At gimbal lock only a + c (or a - c) is defined: take a = 0 and let c absorb the rest.
   const double a = cos_b > 1e-10 ? std::atan2(-s * m(j, k), m(k, k)) : 0.0;
-  // c from the residual rotation, which stays accurate near the lock.
-  const Eigen::Quaterniond residual = (axis_rotation(i, a) * axis_rotation(j, b)).conjugate() * q;
   out[0] = a;
   out[1] = b;
+  // c = atan2(-s m(i, j), m(i, i)), both terms scaled by cos b: their rounding costs about
+  // 1e-16 / cos b radians, 1e-13 at the threshold. Nearer the lock, c comes from the residual
+  // rotation, which stays accurate there but costs two sincos and an atan2 more.
+  if (cos_b > kClosedFormCosB) {
+    out[2] = std::atan2(-s * m(i, j), m(i, i));
+    return;
+  }
+  const Eigen::Quaterniond residual = (axis_rotation(i, a) * axis_rotation(j, b)).conjugate() * q;
   out[2] = twist_angle(residual, k);
 }
 
@@ -103,21 +112,22 @@ void quaternion_to_euler(const RotationOrder& order, const Eigen::Quaterniond& q
     return;
   }
   // The same rotation also has the angles (a + pi, pi - b, c + pi); with 2 pi turns, pick the
-  // set nearest the hint.
-  const double alternative[3] = {angles[0] + kPi, kPi - angles[1], angles[2] + kPi};
-  double best_cost = 1e300;
-  const double* candidates[2] = {angles, alternative};
-  for (const double* candidate : candidates) {
-    double wrapped[3], cost = 0.0;
+  // set nearest the hint (the first on a tie).
+  const auto wrapped_cost = [&](const double* candidate, double* wrapped) {
+    double cost = 0.0;
     for (int s = 0; s < 3; ++s) {
       wrapped[s] = wrap_near(candidate[s], hint_rad[s]);
       cost += std::abs(wrapped[s] - hint_rad[s]);
     }
-    if (cost < best_cost) {
-      best_cost = cost;
-      for (int s = 0; s < 3; ++s) angles_rad[s] = wrapped[s];
-    }
-  }
+    return cost;
+  };
+  const double cost = wrapped_cost(angles, angles_rad);
+  // The other set's first angle is pi from this one's, so it is at least pi - cost from the
+  // hint: within pi / 2 (nearly always, the hint being the frame before), this set wins.
+  if (cost < kPi / 2) return;
+  const double alternative[3] = {angles[0] + kPi, kPi - angles[1], angles[2] + kPi};
+  double wrapped[3];
+  if (wrapped_cost(alternative, wrapped) < cost) std::copy(wrapped, wrapped + 3, angles_rad);
 }
 
 }  // namespace mocarc::motion

@@ -63,6 +63,28 @@ TEST(Euler, RoundTripsAtGimbalLock) {
   }
 }
 
+// The third angle comes from the matrix where cos b > 1e-3 and from the residual rotation
+// nearer the lock: both sides of that switch give back the rotation and the angles.
+TEST(Euler, RoundTripsOnBothSidesOfTheClosedForm) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> angle(-kPi, kPi);
+  for (const RotationOrder& order : all_three_axis_orders()) {
+    for (double cos_b : {0.5, 2e-3, 1.001e-3, 0.999e-3, 5e-4, 1e-5}) {
+      for (double sign : {1.0, -1.0}) {
+        const double in[3] = {angle(rng), sign * std::acos(cos_b), angle(rng)};
+        const Eigen::Quaterniond q = euler_to_quaternion(order, in);
+        double out[3];
+        quaternion_to_euler(order, q, out);
+        // b itself (asin near 1) loses about 1e-16 / cos b on either side.
+        EXPECT_QUAT_NEAR(euler_to_quaternion(order, out), q, 1e-12 + 1e-15 / cos_b);
+        if (cos_b > 1e-4) {
+          for (int s = 0; s < 3; ++s) EXPECT_NEAR(out[s], in[s], 1e-9) << cos_b;
+        }
+      }
+    }
+  }
+}
+
 TEST(Euler, HintPicksTheContinuousBranch) {
   const RotationOrder zyx = order_of({2, 1, 0});
   // Angles beyond +-180 and a middle angle beyond 90, as real files hold after unwrapping.
