@@ -40,11 +40,12 @@ int run_extract(const ExtractArgs& args, Io& io) {
   }
   auto payload = (*archive)->load_clip(record->id, range->first, range->count);
   if (!payload) return fail(io, payload.error());
-  auto frames = service::decode_frames(*payload, payload->blocks, range->first, range->count);
-  if (!frames) return fail(io, frames.error());
+  // Without rows: the writers work each frame's out as they write it.
+  auto clip = service::decode_clip_frames(*payload, payload->blocks, range->first, range->count);
+  if (!clip) return fail(io, clip.error());
 
   std::ostream& out = file ? file->stream() : io.out;
-  service::write_export(out, *format, payload->skeleton, frames->clip, range->first, frames->rows);
+  service::write_export(out, *format, payload->skeleton, *clip, range->first, {});
   if (file) {
     if (Status st = file->commit(); !st) return fail(io, st.error());
   } else if (!io.out) {

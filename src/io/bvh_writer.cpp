@@ -137,19 +137,9 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip,
   for (const Joint& joint : skeleton.joints) {
     for (motion::ChannelType c : joint.channels) is_rotation.push_back(motion::is_rotation(c));
   }
-  // Without rows given, each frame's row is worked out as it is written: a long clip needs no
-  // array of them all.
-  std::vector<double> own_row(rows.empty() ? channel_count : 0);
-  motion::EulerReferences references(clip.joint_count, clip.euler_anchors);
+  motion::ChannelRows source(channels, clip, rows);
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    // rows.data() is null when no rows are given: no offset from it (undefined behaviour).
-    const double* row = own_row.data();
-    if (rows.empty()) {
-      references.advance_to(f);
-      channels.from_clip(clip, f, own_row.data(), references);
-    } else {
-      row = rows.data() + f * channel_count;
-    }
+    const double* row = source.row(f);
     for (std::size_t c = 0; c < channel_count; ++c) {
       if (c > 0) out += ' ';
       if (is_rotation[c]) {

@@ -179,4 +179,21 @@ Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::ve
   return clip;
 }
 
+ChannelRows::ChannelRows(const PoseChannels& channels, const Clip& clip,
+                         std::span<const double> given)
+    : channels_(channels),
+      clip_(clip),
+      given_(given),
+      references_(clip.joint_count, clip.euler_anchors),
+      own_(given.empty() ? static_cast<std::size_t>(channels.channel_count()) : 0) {}
+
+const double* ChannelRows::row(std::size_t f) {
+  // given_.data() is null when no rows are given: no offset from it (undefined behaviour).
+  if (!given_.empty())
+    return given_.data() + f * static_cast<std::size_t>(channels_.channel_count());
+  references_.advance_to(f);
+  channels_.from_clip(clip_, f, own_.data(), references_);
+  return own_.data();
+}
+
 }  // namespace mocarc::motion

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "motion/clip.h"
@@ -63,5 +64,22 @@ class PoseChannels {
 // A clip built from `frames` rows of channel values, with their Euler anchors.
 Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
                     std::size_t frames);
+
+// A clip's rows in frame order, for writers: the rows given (frames x channels), or else each
+// frame's worked out when it is asked for, so that a long clip's rows are never all held.
+class ChannelRows {
+ public:
+  ChannelRows(const PoseChannels& channels, const Clip& clip, std::span<const double> given);
+  // Frame f's channel_count() values; without rows given, f must not decrease from call to
+  // call, and the pointer holds until the next call.
+  const double* row(std::size_t f);
+
+ private:
+  const PoseChannels& channels_;
+  const Clip& clip_;
+  std::span<const double> given_;
+  EulerReferences references_;
+  std::vector<double> own_;  // the last frame worked out
+};
 
 }  // namespace mocarc::motion

@@ -8,9 +8,9 @@
 
 namespace mocarc::service {
 
-Result<DecodedFrames> decode_frames(const store::ClipPayload& head,
-                                    std::span<const store::StoredBlock> blocks, std::int64_t first,
-                                    std::int64_t count) {
+Result<motion::Clip> decode_clip_frames(const store::ClipPayload& head,
+                                        std::span<const store::StoredBlock> blocks,
+                                        std::int64_t first, std::int64_t count) {
   auto clip = decode_range(head, blocks, first, count);
   if (!clip) return clip.error();
   if (clip->frame_count != static_cast<std::size_t>(count)) {
@@ -19,6 +19,14 @@ Result<DecodedFrames> decode_frames(const store::ClipPayload& head,
                                                std::to_string(count) + " decoded to " +
                                                std::to_string(clip->frame_count) + " frames");
   }
+  return clip;
+}
+
+Result<DecodedFrames> decode_frames(const store::ClipPayload& head,
+                                    std::span<const store::StoredBlock> blocks, std::int64_t first,
+                                    std::int64_t count) {
+  auto clip = decode_clip_frames(head, blocks, first, count);
+  if (!clip) return clip.error();
   DecodedFrames out;
   out.rows = motion::PoseChannels(head.skeleton).all_rows(*clip);
   out.clip = std::move(*clip);

@@ -20,8 +20,13 @@ struct DecodedFrames {
 };
 
 // Frames [first, first + count) of a stored clip, from its head (record, skeleton, header,
-// models) and the blocks overlapping them, with their rows. A decode that gives another number
-// of frames is a kCorrupt error.
+// models) and the blocks overlapping them. A decode that gives another number of frames is a
+// kCorrupt error.
+Result<motion::Clip> decode_clip_frames(const store::ClipPayload& head,
+                                        std::span<const store::StoredBlock> blocks,
+                                        std::int64_t first, std::int64_t count);
+
+// The same with their rows, as the server keeps them.
 Result<DecodedFrames> decode_frames(const store::ClipPayload& head,
                                     std::span<const store::StoredBlock> blocks, std::int64_t first,
                                     std::int64_t count);

@@ -141,14 +141,6 @@ class TextOut {
 };
 
 // Channel values with 6 decimals (fixed6), as BVH and JSON write them.
-// The rows given, or the clip's own (held in `own`).
-std::span<const double> rows_of(const motion::PoseChannels& channels, const motion::Clip& clip,
-                                std::span<const double> rows, std::vector<double>& own) {
-  if (!rows.empty()) return rows;
-  own = channels.all_rows(clip);
-  return own;
-}
-
 void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
                std::int64_t first_frame, std::span<const double> given_rows) {
   TextOut out(stream);
@@ -163,14 +155,14 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
   }
   out.put('\n');
   const motion::PoseChannels channels(skeleton);
-  std::vector<double> own_rows;
-  const std::span<const double> rows = rows_of(channels, clip, given_rows, own_rows);
+  motion::ChannelRows rows(channels, clip, given_rows);
   const int n = channels.channel_count();
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
     out.integer(first_frame + static_cast<std::int64_t>(f));
+    const double* row = rows.row(f);
     for (int c = 0; c < n; ++c) {
       out.put(',');
-      out.fixed6(rows[f * n + c]);
+      out.fixed6(row[c]);
     }
     out.put('\n');
   }
@@ -184,8 +176,7 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
                 std::int64_t first_frame, std::span<const double> given_rows) {
   TextOut out(stream);
   const motion::PoseChannels channels(skeleton);
-  std::vector<double> own_rows;
-  const std::span<const double> rows = rows_of(channels, clip, given_rows, own_rows);
+  motion::ChannelRows rows(channels, clip, given_rows);
   const motion::ForwardKinematics fk(skeleton);
   std::vector<Eigen::Vector3d> points(fk.point_count());
   const int n = channels.channel_count();
@@ -200,9 +191,10 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
   for (std::size_t f = 0; f < clip.frame_count; ++f) {
     if (f > 0) out.put(',');
     out.put("{\"channels\":[");
+    const double* row = rows.row(f);
     for (int c = 0; c < n; ++c) {
       if (c > 0) out.put(',');
-      out.json_fixed6(rows[f * n + c]);
+      out.json_fixed6(row[c]);
     }
     out.put("],\"index\":");
     out.integer(first_frame + static_cast<std::int64_t>(f));

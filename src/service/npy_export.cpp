@@ -80,13 +80,12 @@ void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
   const motion::PoseChannels channels(skeleton);
   const auto n = static_cast<std::size_t>(channels.channel_count());
   out << npy_header(shape_2d(clip.frame_count, n));
-  std::vector<double> own_rows;
-  if (rows.empty()) {
-    own_rows = channels.all_rows(clip);
-    rows = own_rows;
-  }
+  motion::ChannelRows source(channels, clip, rows);
   FloatOut floats(out);
-  for (double v : rows) floats.put(v);
+  for (std::size_t f = 0; f < clip.frame_count; ++f) {
+    const double* row = source.row(f);
+    for (std::size_t c = 0; c < n; ++c) floats.put(row[c]);
+  }
 }
 
 void write_npy_positions(std::ostream& out, const motion::Skeleton& skeleton,

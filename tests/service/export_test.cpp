@@ -118,7 +118,9 @@ TEST(Export, CsvHasSixDecimalsWithin5e7AndLongRangesComeWhole) {
     EXPECT_EQ(cell, std::to_string(7 + f));
     for (std::size_t c = 0; std::getline(cells, cell, ','); ++c, ++checked) {
       const std::size_t point = cell.find('.');
-      if (point != std::string::npos) EXPECT_LE(cell.size() - point - 1, 6u) << cell;
+      if (point != std::string::npos) {
+        EXPECT_LE(cell.size() - point - 1, 6u) << cell;
+      }
       ASSERT_LT(f * 9 + c, expected.size());
       EXPECT_NEAR(std::stod(cell), expected[f * 9 + c], 5e-7 + 1e-12) << f << " " << c;
     }
