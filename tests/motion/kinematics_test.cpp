@@ -69,5 +69,29 @@ TEST(PoseChannels, RowsRoundTripThroughTheClip) {
   }
 }
 
+// Writers take rows frame by frame: worked out one at a time they equal all_rows, anchors
+// included; given, they are the rows given.
+TEST(ChannelRows, FrameByFrameEqualsAllRowsAndGivenRowsPassThrough) {
+  const Skeleton s = testing::small_skeleton();
+  const PoseChannels channels(s);
+  const auto n = static_cast<std::size_t>(s.channel_count());
+  std::vector<double> rows;
+  for (int f = 0; f < 40; ++f) {
+    for (std::size_t c = 0; c < n; ++c) rows.push_back(std::cos(0.2 * f + c) * 175.0 + 5.0 * f);
+  }
+  const Clip clip = clip_from_rows(s, 1.0 / 60, rows, 40);
+  ASSERT_FALSE(clip.euler_anchors.empty());
+  const std::vector<double> all = channels.all_rows(clip);
+  ChannelRows worked_out(channels, clip, {});
+  for (std::size_t f = 0; f < clip.frame_count; ++f) {
+    const double* row = worked_out.row(f);
+    for (std::size_t c = 0; c < n; ++c) EXPECT_EQ(row[c], all[f * n + c]) << f << " " << c;
+  }
+  std::vector<double> given(all.size());
+  for (std::size_t i = 0; i < given.size(); ++i) given[i] = static_cast<double>(i);
+  ChannelRows passed(channels, clip, given);
+  EXPECT_EQ(passed.row(7), given.data() + 7 * n);
+}
+
 }  // namespace
 }  // namespace mocarc::motion
