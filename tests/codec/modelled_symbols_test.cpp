@@ -174,25 +174,26 @@ TEST(ModelledSymbols, APlanOutsideItsSectionIsCorrupt) {
   EXPECT_EQ(st.error().code, ErrorCode::kCorrupt);
   EXPECT_NE(st.error().message.find("section"), std::string::npos);
 
-  SymbolRun parent_outside;
-  parent_outside.count = 1;
-  parent_outside.parent_first = 10;  // the last of 11 symbols
-  parent_outside.parent_count = 1;
-  EXPECT_TRUE(decode_modelled(Bytes{}, with_run(parent_outside), out, "section").ok());
-  parent_outside.parent_count = 2;
-  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(parent_outside), out, "section"));
-
-  SymbolRun component_outside;
-  component_outside.count = 1;
-  component_outside.component = 10;
-  EXPECT_TRUE(decode_modelled(Bytes{}, with_run(component_outside), out, "section").ok());
-  component_outside.component = 11;
-  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(component_outside), out, "section"));
-
-  SymbolRun unknown_kind;
-  unknown_kind.count = 1;
-  unknown_kind.kind = kSymbolKinds;
-  EXPECT_FALSE(decode_modelled(Bytes{}, with_run(unknown_kind), out, "section"));
+  // Plans of 11 symbols: the ten of two_level_plan(10) and one more run of one.
+  const auto fits = [&](const SymbolRun& run) {
+    return decode_modelled(Bytes{}, with_run(run), out, "section").ok();
+  };
+  SymbolRun one;
+  one.count = 1;
+  SymbolRun parent = one;
+  parent.parent_first = 10;  // the last symbol
+  parent.parent_count = 1;
+  EXPECT_TRUE(fits(parent));
+  parent.parent_count = 2;
+  EXPECT_FALSE(fits(parent));
+  SymbolRun component = one;
+  component.component = 10;
+  EXPECT_TRUE(fits(component));
+  component.component = 11;
+  EXPECT_FALSE(fits(component));
+  SymbolRun kind = one;
+  kind.kind = kSymbolKinds;
+  EXPECT_FALSE(fits(kind));
 }
 
 // Block sections: the writer keeps the smallest of raw varints, zstd and the
