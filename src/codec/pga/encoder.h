@@ -51,6 +51,7 @@ struct Candidate {
   int k = 0;
   bool residuals = false;
   int dropped_levels = 0;
+  bool operator==(const Candidate&) const = default;
 };
 
 // One segment's encoding: its parameters (model not yet placed in the header), its blocks with

@@ -236,10 +236,7 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
   // The multiplier like found for a candidate, or nothing.
   const auto seed_of = [&](const Candidate& c) -> std::optional<double> {
     for (const auto& t : like.tried) {
-      const Candidate& o = t.candidate;
-      if (o.variant == c.variant && o.k == c.k && o.residuals == c.residuals &&
-          o.dropped_levels == c.dropped_levels)
-        return t.multiplier;
+      if (t.candidate == c) return t.multiplier;
     }
     return std::nullopt;
   };
@@ -252,10 +249,8 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
     Candidate c = t.candidate;
     c.k = std::min(c.k, base_.k());
     if (c.variant == PgaVariant::kIk && c.k == 0) continue;
-    const bool seen = std::any_of(done.begin(), done.end(), [&](const Candidate& o) {
-      return o.variant == c.variant && o.k == c.k && o.residuals == c.residuals;
-    });
-    if (seen) continue;
+    // Two of like's candidates can be one here, where k is clamped to this model's.
+    if (std::find(done.begin(), done.end(), c) != done.end()) continue;
     done.push_back(c);
     offer(c, search_near(c, target, t.multiplier), target, best);
   }
