@@ -47,6 +47,10 @@ double fit_error(const math::PgaModel& model, const motion::Clip& clip) {
   return sum / static_cast<double>(count);
 }
 
+// How the offered models are searched (docs/codec.md, Design decisions: Offered models).
+constexpr pga::Encoder::NearSearch kBestFitSearch{3.0, 3};
+constexpr pga::Encoder::NearSearch kNextFitSearch{1.5, 1};
+
 }  // namespace
 
 Status PgaOptions::validate() const {
@@ -84,6 +88,8 @@ Status PgaOptions::validate() const {
     return bad("block_seconds must be a finite number > 0");
   if (!(new_model_weight >= 0.0 && new_model_weight <= 1.0))
     return bad("new_model_weight must be within 0..1");
+  if (!(shared_model_fit_ratio >= 1.0 && std::isfinite(shared_model_fit_ratio)))
+    return bad("shared_model_fit_ratio must be 1 or more");
   const SegmentationOptions& g = segmentation;
   for (double v : {g.min_seconds, g.max_seconds, g.sample_hz, g.explained, g.sigmas})
     if (!(v > 0.0) || !std::isfinite(v)) return bad("segmentation settings must be finite and > 0");
@@ -163,18 +169,29 @@ Result<EncodedClip> PgaCodec::encode(const motion::Skeleton& skeleton, const mot
         ranked.emplace_back(fit_error(m->quantised.truncated(k).dequantise(l.governed), segment),
                             m);
       }
-      const std::size_t keep = std::min<std::size_t>(ranked.size(), options_.shared_model_trials);
+      // At k = 0 the models differ only in their mean pose: a second one is not worth its search
+      // (docs/codec.md, Design decisions: Offered models).
+      const std::size_t trials = k_own == 0 ? std::min<std::size_t>(1, options_.shared_model_trials)
+                                            : options_.shared_model_trials;
+      const std::size_t keep = std::min<std::size_t>(ranked.size(), trials);
       std::partial_sort(ranked.begin(), ranked.begin() + keep, ranked.end(),
                         [](const auto& a, const auto& b) { return a.first < b.first; });
       ranked.resize(keep);
+      while (ranked.size() > 1 &&
+             ranked.back().first > options_.shared_model_fit_ratio * ranked.front().first)
+        ranked.pop_back();
     }
     std::shared_ptr<const SharedPoseModel> best;
     std::optional<pga::SegmentEncoding> shared;
     std::optional<pga::Encoder> shared_encoder;
-    for (const auto& [fit, m] : ranked) {
+    for (std::size_t r = 0; r < ranked.size(); ++r) {
+      const std::shared_ptr<const SharedPoseModel>& m = ranked[r].second;
       pga::Encoder candidate(skeleton, segment, options_, &m->quantised, at);
-      Result<pga::SegmentEncoding> e = own ? candidate.run_like(*own, target, reference_spread)
-                                           : candidate.run(target, reference_spread);
+      // The best fit gets the wider search; the next a narrower one.
+      Result<pga::SegmentEncoding> e =
+          own ? candidate.run_like(*own, r == 0 ? kBestFitSearch : kNextFitSearch, target,
+                                   reference_spread)
+              : candidate.run(target, reference_spread);
       if (e && (!shared || e->bytes < shared->bytes)) {
         shared = std::move(*e);
         shared_encoder.emplace(std::move(candidate));

@@ -67,8 +67,10 @@ struct PgaOptions {
   double new_model_weight = 0.5;
   // How many offered models (those that fit the segment best by fit_error, a cheap statistic)
   // are tried, each searched near the segment's own encoding (docs/codec.md, Design decisions:
-  // Offered models).
-  std::size_t shared_model_trials = 1;
+  // Offered models); a model after the first only when its fit_error is within
+  // `shared_model_fit_ratio` times the first's.
+  std::size_t shared_model_trials = 2;
+  double shared_model_fit_ratio = 1.2;
   // Under a tolerance, raise each joint's rotation step on its own while every frame stays
   // within it (after the common multiplier's search).
   bool refine_steps = true;

@@ -238,6 +238,7 @@ TEST(PgaCodec, BadOptionsAreRefusedByName) {
       {"max_block_frames", [](PgaOptions& o) { o.max_block_frames = 8; }},
       {"block_seconds", [](PgaOptions& o) { o.block_seconds = 0.0; }},
       {"new_model_weight", [](PgaOptions& o) { o.new_model_weight = 1.5; }},
+      {"shared_model_fit_ratio", [](PgaOptions& o) { o.shared_model_fit_ratio = 0.9; }},
       {"segmentation", [](PgaOptions& o) { o.segmentation.min_seconds = 200.0; }},
   };
   for (const Case& c : cases) {
@@ -344,10 +345,9 @@ TEST(PgaCodec, NearDuplicateClipReusesAnOfferedModelAndCostsLess) {
   EXPECT_LE(motion::measure_error(m.skeleton, later, *d).d, 5.0);
 }
 
-// Every offered model the encoder tries competes on bytes: offered together with two trials,
-// the cheaper one is kept; with one (the default), the one that fits best by the cheap statistic
-// is the one tried, here the near one; with no trials allowed, the segment keeps a model of its
-// own.
+// Every offered model the encoder tries competes on bytes: offered together, both tried, the
+// cheaper one is kept; by default the near one, which fits best by the cheap statistic, is kept;
+// with no trials allowed, the segment keeps a model of its own.
 TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
   const io::MotionFile walk = test::load_data_bvh("dataset-1_walk_normal_002.bvh");
   const io::MotionFile dash = test::load_data_bvh("dataset-1_dash_normal_001.bvh");
@@ -369,6 +369,7 @@ TEST(PgaCodec, TheCheapestOfTheOfferedModelsIsKept) {
   auto with_other = codec.encode(walk.skeleton, later, target, EncodeContext{{other_model}});
   PgaOptions two;
   two.shared_model_trials = 2;
+  two.shared_model_fit_ratio = 1e9;  // the dash model fits far worse: try it all the same
   auto with_both =
       PgaCodec(two).encode(walk.skeleton, later, target, EncodeContext{{other_model, near_model}});
   auto fitting_best =

@@ -86,10 +86,16 @@ class Encoder {
   // `reference_spread`: under a distortion target, the RMS spread the target is relative to
   // (the whole clip's), so that segments meeting it make the clip meet it.
   Result<SegmentEncoding> run(const ErrorTarget& target, double reference_spread);
-  // The same with the candidate `like` chose (another encoder's run of the same segment), its
-  // multiplier searched near like's only: how a stored model is tried (rate_search.cpp).
-  Result<SegmentEncoding> run_like(const SegmentEncoding& like, const ErrorTarget& target,
-                                   double reference_spread);
+  // How run_like searches: like's candidates within `shortlist` times its best bytes, each
+  // multiplier in quarter octaves about like's, then bisected `bisections` times.
+  struct NearSearch {
+    double shortlist = 3.0;
+    int bisections = 3;
+  };
+  // The same with the candidates `like` tried (another encoder's run of the same segment), their
+  // multipliers searched near like's only: how a stored model is tried (rate_search.cpp).
+  Result<SegmentEncoding> run_like(const SegmentEncoding& like, const NearSearch& near,
+                                   const ErrorTarget& target, double reference_spread);
   // Under a tolerance, `e` (from run) with its rotation steps raised axis by axis, then its
   // finest residual symbols chosen frame by frame, each kept when smaller and still meeting the
   // target. Done once per segment, on the encoding kept, since it costs more than the search.
@@ -122,9 +128,9 @@ class Encoder {
   Params params_for(const Candidate& c, const ErrorTarget& target, double multiplier) const;
   // The largest multiplier (codec/multiplier_search.h) whose trial meets the target.
   std::optional<double> search(const Candidate& c, const ErrorTarget& target) const;
-  // The same, searched near `seed` only (run_like).
-  std::optional<double> search_near(const Candidate& c, const ErrorTarget& target,
-                                    double seed) const;
+  // The same, searched near `seed` only (run_like), with `bisections`.
+  std::optional<double> search_near(const Candidate& c, const ErrorTarget& target, double seed,
+                                    int bisections) const;
   std::size_t model_bytes(int k) const {
     return fixed_model_ ? 0 : write_pose_model(base_.quantised.truncated(k)).size();
   }

@@ -209,24 +209,25 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
 }
 
 // A stored model's encoding is searched only near the choices of the segment's own (docs/codec.md,
-// Design decisions: Offered models): the candidates that came within kShortlist of its best,
-// each multiplier in quarter octaves either way from its own, then three bisections.
-constexpr double kShortlist = 3.0;
-constexpr MultiplierSchedule kNearSearch{4, 8, 3, true};
+// Design decisions: Offered models): the candidates that came within a shortlist of its best,
+// each multiplier in quarter octaves either way from its own, then a few bisections.
 constexpr double kNearStep = 1.189207115002721;  // 2^(1/4)
+constexpr int kNearSteps = 4;                    // an octave either way
+constexpr int kNearStepsDown = 8;
 
 std::optional<double> Encoder::search_near(const Candidate& c, const ErrorTarget& target,
-                                           double seed) const {
+                                           double seed, int bisections) const {
   // search_multiplier's doublings and halvings are quarter octaves about the seed here.
   const auto near = [seed](double x) { return seed * std::pow(kNearStep, std::log2(x)); };
-  const auto found = search_multiplier(kNearSearch, [&](double x) {
+  const MultiplierSchedule schedule{kNearSteps, kNearStepsDown, bisections, true};
+  const auto found = search_multiplier(schedule, [&](double x) {
     return passes(trial({.params = params_for(c, target, near(x))}).stats, target);
   });
   if (!found) return std::nullopt;
   return near(*found);
 }
 
-Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
+Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like, const NearSearch& near,
                                           const ErrorTarget& clip_target, double reference_spread) {
   auto prepared = begin(clip_target, reference_spread);
   if (!prepared) return prepared.error();
@@ -244,7 +245,7 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
   std::vector<Candidate> done;
   for (const auto& t : like.tried) {
     if (t.candidate.dropped_levels > 0 ||
-        static_cast<double>(t.bytes) > kShortlist * static_cast<double>(least))
+        static_cast<double>(t.bytes) > near.shortlist * static_cast<double>(least))
       continue;
     Candidate c = t.candidate;
     c.k = std::min(c.k, base_.k());
@@ -252,7 +253,7 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
     // Two of like's candidates can be one here, where k is clamped to this model's.
     if (std::find(done.begin(), done.end(), c) != done.end()) continue;
     done.push_back(c);
-    offer(c, search_near(c, target, t.multiplier), target, best);
+    offer(c, search_near(c, target, t.multiplier, near.bisections), target, best);
   }
   // As run() does, the finest levels dropped while that shrinks it.
   if (best.candidate && target.kind == ErrorTargetKind::kDistortion) {
@@ -260,7 +261,7 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like,
       Candidate c = *best.candidate;
       c.dropped_levels = dropped;
       const double seed = seed_of(c).value_or(best.multiplier);
-      if (!offer(c, search_near(c, target, seed), target, best)) break;
+      if (!offer(c, search_near(c, target, seed, near.bisections), target, best)) break;
     }
   }
   return finish(best, target);
