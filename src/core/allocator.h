@@ -1,4 +1,5 @@
-// Process-wide allocator settings, made once at start by each program's main.
+// Process-wide allocator settings, made once at start by a program's main (mocarc, and the decode
+// benchmark that measures it).
 #pragma once
 
 namespace mocarc {
