@@ -9,7 +9,8 @@
   /usr/bin/python3 bench/viewer_bench.py --mocarc build/mocarc --corpus-db CORPUS.db \
       --corpus ../shared/corpus --work /tmp/viewer-bench [--json]
 
-CORPUS.db: the whole corpus ingested (bench/corpus_at_1cm.sh MOCARC CORPUS OUT pga writes one).
+CORPUS.db: the whole corpus ingested (bench/corpus_at_1cm.sh MOCARC CORPUS OUT pga writes one);
+not needed with --startup-only, which measures the 10-minute clip's start alone.
 """
 import argparse
 import json
@@ -119,7 +120,7 @@ def playback(server, clip, seconds=10.0):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--mocarc', required=True)
-    parser.add_argument('--corpus-db', required=True)
+    parser.add_argument('--corpus-db', help='the whole corpus ingested; not needed with --startup-only')
     parser.add_argument('--corpus', required=True)
     parser.add_argument('--work', required=True)
     parser.add_argument('--runs', type=int, default=3)
@@ -128,6 +129,8 @@ def main():
                         help="only the 10-minute clip's startup, --runs times, with its marks")
     parser.add_argument('--web-root', help="serve this built page (web/build.mjs's output) instead")
     args = parser.parse_args()
+    if not args.startup_only and not args.corpus_db:
+        parser.error('--corpus-db is needed unless --startup-only is given')
     extra = ['--web-root', args.web_root] if args.web_root else []
     os.makedirs(args.work, exist_ok=True)
     long_db = os.path.join(args.work, 'long.db')
