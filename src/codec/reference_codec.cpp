@@ -445,8 +445,9 @@ class RateSearch {
       decoded[i] = dequantize(trial.q[i], step);
     }
     trial.quantized = true;
+    // Positions alone are measured: no anchors needed.
     const motion::Clip clip =
-        motion::clip_from_rows(skeleton_, clip_.frame_time_s, decoded, clip_.frame_count);
+        motion::frames_from_rows(skeleton_, clip_.frame_time_s, decoded, clip_.frame_count);
     trial.stats = motion::measure_error(skeleton_, clip_, clip, shell_distance_);
     return trial;
   }
@@ -667,7 +668,8 @@ Result<motion::Clip> ReferenceCodec::decode(const motion::Skeleton& skeleton, By
       }
     }
   }
-  motion::Clip out = motion::clip_from_rows(skeleton, h.frame_time_s, rows, count);
+  // The anchors are the header's, cut to the range.
+  motion::Clip out = motion::frames_from_rows(skeleton, h.frame_time_s, rows, count);
   out.euler_anchors =
       motion::anchors_of_range(h.euler_anchors, skeleton.joint_count(), first, count);
   return out;

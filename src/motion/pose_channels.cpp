@@ -162,19 +162,26 @@ void PoseChannels::AnchorFinder::add_row(const double* values) {
   ++frame_;
 }
 
-Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
-                    std::size_t frames) {
+Clip frames_from_rows(const Skeleton& skeleton, double frame_time_s,
+                      const std::vector<double>& rows, std::size_t frames) {
   Clip clip;
   clip.frame_time_s = frame_time_s;
   clip.joint_count = skeleton.joint_count();
   clip.translated_joints = skeleton.translated_joints();
   clip.resize(frames);
   const PoseChannels channels(skeleton);
-  PoseChannels::AnchorFinder anchors(channels);
-  for (std::size_t f = 0; f < frames; ++f) {
+  for (std::size_t f = 0; f < frames; ++f)
     channels.to_clip(rows.data() + f * channels.channel_count(), clip, f);
+  return clip;
+}
+
+Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
+                    std::size_t frames) {
+  Clip clip = frames_from_rows(skeleton, frame_time_s, rows, frames);
+  const PoseChannels channels(skeleton);
+  PoseChannels::AnchorFinder anchors(channels);
+  for (std::size_t f = 0; f < frames; ++f)
     anchors.add_row(rows.data() + f * channels.channel_count());
-  }
   clip.euler_anchors = anchors.take();
   return clip;
 }

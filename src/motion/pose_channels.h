@@ -64,6 +64,9 @@ class PoseChannels {
 // A clip built from `frames` rows of channel values, with their Euler anchors.
 Clip clip_from_rows(const Skeleton& skeleton, double frame_time_s, const std::vector<double>& rows,
                     std::size_t frames);
+// The same without the anchors, for a caller that has its own or measures positions alone.
+Clip frames_from_rows(const Skeleton& skeleton, double frame_time_s,
+                      const std::vector<double>& rows, std::size_t frames);
 
 // A clip's rows in frame order, for writers: the rows given (frames x channels), or else each
 // frame's worked out when it is asked for, so that a long clip's rows are never all held.

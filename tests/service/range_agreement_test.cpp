@@ -176,7 +176,9 @@ void expect_ranges_agree(const std::string& codec_name) {
         if (!is_rotation[k]) continue;
         const double decoded_step = std::abs(whole_rows[f * n + k] - whole_rows[(f - 1) * n + k]);
         const double source_step = std::abs(source_rows[f * n + k] - source_rows[(f - 1) * n + k]);
-        if (decoded_step > 90.0) EXPECT_GT(source_step, 90.0) << "frame " << f << ", channel " << k;
+        if (decoded_step > 90.0) {
+          EXPECT_GT(source_step, 90.0) << "frame " << f << ", channel " << k;
+        }
       }
     }
   }
