@@ -45,7 +45,11 @@ find_package(Boost 1.74 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(ZLIB REQUIRED)
 pkg_check_modules(BROTLI REQUIRED IMPORTED_TARGET libbrotlienc libbrotlidec)
-pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)  # the PostgreSQL backend
+# The PostgreSQL backend: libpq's headers at build time, the library loaded on the first
+# connection (src/store/libpq_library.h).
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+add_library(mocarc_libpq_headers INTERFACE)
+target_include_directories(mocarc_libpq_headers INTERFACE ${LIBPQ_INCLUDE_DIRS})
 
 # One library per module; links point one way:
 # cli -> server -> service -> {store, search -> codec, io} -> {motion, math} -> core.
@@ -79,7 +83,7 @@ add_custom_command(
           -P ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
   DEPENDS ${schema_files} ${PROJECT_SOURCE_DIR}/cmake/embed_schema.cmake
   COMMENT "Embedding schema migrations")
-mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3 PkgConfig::LIBPQ)
+mocarc_module(store DEPS mocarc_motion PRIVATE_DEPS SQLite::SQLite3 mocarc_libpq_headers ${CMAKE_DL_LIBS})
 target_sources(mocarc_store PRIVATE ${schema_cpp})
 
 mocarc_module(service DEPS mocarc_store mocarc_codec mocarc_io mocarc_search nlohmann_json::nlohmann_json

@@ -4,7 +4,6 @@
 //              [--tokens FILE | --no-auth] [--open-metrics] [--tls-cert FILE --tls-key FILE]
 //              [--web-root DIR]
 // Flags and their defaults: docs/usage.md.
-#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -74,17 +73,7 @@ class SignalStop {
   std::thread waiter_;
 };
 
-// Requests allocate and free buffers of hundreds of kilobytes (decoded frames, response text).
-// By default glibc maps each such buffer afresh and returns freed memory to the system, so that
-// every request pays page faults; keeping them in the heap makes memory settle at the peak a
-// worker needs and stay there.
-void keep_freed_memory() {
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-}
-
 int run_serve(ServeArgs& args, Io& io) {
-  keep_freed_memory();
   args.options.db_path = resolve_db_path(args.db);
   args.options.head_cache_bytes = args.head_cache_mb << 20;
   args.options.tile_cache_bytes = args.frame_cache_mb << 20;

@@ -9,7 +9,11 @@ namespace mocarc {
 // decode's frames (hundreds of kilobytes to megabytes) then fault their pages in again on every
 // call, and which way a block goes flips with the allocation history: the same decode took one
 // or three times as long from one run to the next (docs/architecture.md, "Memory"). This keeps
-// blocks below 32 MB on the heap and freed memory in the process until 256 MB of it is free.
+// blocks below 32 MB on the heap and freed memory in the process until 256 MB of it is free,
+// and asks the kernel to back the first 30 MB of the heap with 2 MB pages where it offers
+// transparent huge pages on request: a decode of a few thousand frames touches megabytes once,
+// and one fault per 2 MB instead of per 4 kB is most of a short command's time
+// (docs/architecture.md, "Memory").
 void keep_freed_memory();
 
 }  // namespace mocarc

@@ -1,7 +1,5 @@
 #include "store/postgres_connection.h"
 
-#include <libpq-fe.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -11,6 +9,8 @@
 #include <thread>
 #include <utility>
 #include <vector>
+
+#include "store/libpq_library.h"
 
 namespace mocarc::store {
 
@@ -76,9 +76,9 @@ class PostgresConnection;
 
 class PostgresStatement final : public StatementImpl {
  public:
-  PostgresStatement(PostgresConnection& c, std::string sql, std::string doing)
-      : c_(c), sql_(std::move(sql)), doing_(std::move(doing)) {}
-  ~PostgresStatement() override { PQclear(result_); }
+  PostgresStatement(PostgresConnection& c, const LibPq& pq, std::string sql, std::string doing)
+      : c_(c), pq_(pq), sql_(std::move(sql)), doing_(std::move(doing)) {}
+  ~PostgresStatement() override { pq_.PQclear(result_); }
 
   void bind(int index, std::int64_t value) override { set(index, std::to_string(value), kInt8, 0); }
   void bind(int index, double value) override {
@@ -97,7 +97,7 @@ class PostgresStatement final : public StatementImpl {
 
   Result<bool> step() override;
   void reset() override {
-    PQclear(result_);
+    pq_.PQclear(result_);
     result_ = nullptr;
     row_ = -1;
     params_.clear();
@@ -114,7 +114,9 @@ class PostgresStatement final : public StatementImpl {
   }
   std::string column_text(int index) const override { return value(index); }
   ByteView column_blob(int index) const override;
-  bool column_is_null(int index) const override { return PQgetisnull(result_, row_, index) != 0; }
+  bool column_is_null(int index) const override {
+    return pq_.PQgetisnull(result_, row_, index) != 0;
+  }
   std::string error_prefix() const override;
   const std::string& doing() const override { return doing_; }
 
@@ -132,9 +134,10 @@ class PostgresStatement final : public StatementImpl {
     if (params_.size() < static_cast<std::size_t>(index)) params_.resize(index);
     params_[static_cast<std::size_t>(index - 1)] = Param{std::move(value), type, format, false};
   }
-  const char* value(int index) const { return PQgetvalue(result_, row_, index); }
+  const char* value(int index) const { return pq_.PQgetvalue(result_, row_, index); }
 
   PostgresConnection& c_;
+  const LibPq& pq_;
   std::string sql_;
   std::string doing_;
   std::vector<Param> params_;
@@ -145,8 +148,9 @@ class PostgresStatement final : public StatementImpl {
 
 class PostgresConnection final : public Connection {
  public:
-  PostgresConnection(PGconn* conn, std::string name) : conn_(conn), name_(std::move(name)) {}
-  ~PostgresConnection() override { PQfinish(conn_); }
+  PostgresConnection(const LibPq& pq, PGconn* conn, std::string name)
+      : pq_(pq), conn_(conn), name_(std::move(name)) {}
+  ~PostgresConnection() override { pq_.PQfinish(conn_); }
 
   Backend backend() const override { return Backend::kPostgres; }
   const std::string& name() const override { return name_; }
@@ -156,16 +160,16 @@ class PostgresConnection final : public Connection {
   // caller's transaction is retried (after reconnect()) or reported. False when still not
   // connected: then PQerrorMessage says why (better than "no connection to the server").
   bool reconnect_if_lost() {
-    if (in_transaction_ || PQstatus(conn_) == CONNECTION_OK) return true;
-    PQreset(conn_);
-    return PQstatus(conn_) == CONNECTION_OK && configure();
+    if (in_transaction_ || pq_.PQstatus(conn_) == CONNECTION_OK) return true;
+    pq_.PQreset(conn_);
+    return pq_.PQstatus(conn_) == CONNECTION_OK && configure();
   }
   Status reconnect(std::chrono::milliseconds wait) override {
     in_transaction_ = false;
     const auto deadline = std::chrono::steady_clock::now() + wait;
     while (true) {
-      PQreset(conn_);
-      if (PQstatus(conn_) == CONNECTION_OK && configure()) return Status::success();
+      pq_.PQreset(conn_);
+      if (pq_.PQstatus(conn_) == CONNECTION_OK && configure()) return Status::success();
       const auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::steady_clock::duration::zero()) break;
       std::this_thread::sleep_for(
@@ -175,33 +179,33 @@ class PostgresConnection final : public Connection {
         ErrorCode::kConnectionLost,
         name_ + ": postgres: the server did not come back within " +
             std::to_string(std::chrono::duration_cast<std::chrono::seconds>(wait).count()) +
-            " s: " + one_line(PQerrorMessage(conn_)));
+            " s: " + one_line(pq_.PQerrorMessage(conn_)));
   }
   // What every connection gets, again after PQreset (a new session: the old one's settings are
   // gone). PQexec, not exec: exec may reconnect, which configures.
   Status configure() {
     // NOTICEs (such as "relation already exists, skipping") would go to stderr.
-    PQsetNoticeProcessor(
+    pq_.PQsetNoticeProcessor(
         conn_, [](void*, const char*) {}, nullptr);
-    PGresult* result = PQexec(conn_, "SET client_min_messages = warning");
-    Status st = PQresultStatus(result) == PGRES_COMMAND_OK
+    PGresult* result = pq_.PQexec(conn_, "SET client_min_messages = warning");
+    Status st = pq_.PQresultStatus(result) == PGRES_COMMAND_OK
                     ? Status::success()
                     : Status(error("setting connection options", result));
-    PQclear(result);
+    pq_.PQclear(result);
     return st;
   }
 
   Error error(std::string_view doing, const PGresult* result) const {
-    const char* state = result ? PQresultErrorField(result, PG_DIAG_SQLSTATE) : nullptr;
+    const char* state = result ? pq_.PQresultErrorField(result, PG_DIAG_SQLSTATE) : nullptr;
     const std::string message =
-        one_line(result && *PQresultErrorMessage(result) ? PQresultErrorMessage(result)
-                                                         : PQerrorMessage(conn_));
+        one_line(result && *pq_.PQresultErrorMessage(result) ? pq_.PQresultErrorMessage(result)
+                                                             : pq_.PQerrorMessage(conn_));
     ErrorCode code = ErrorCode::kIo;
     std::string what;
     if (state && std::strncmp(state, "XX001", 5) == 0) code = ErrorCode::kCorrupt;
     // A failed statement on a connection libpq now finds broken: the server went away (a
     // restart), not a statement the server refused (a constraint), which leaves it CONNECTION_OK.
-    if (PQstatus(conn_) == CONNECTION_BAD) {
+    if (pq_.PQstatus(conn_) == CONNECTION_BAD) {
       code = ErrorCode::kConnectionLost;
       what = "the connection to the server was lost: ";
     }
@@ -211,19 +215,19 @@ class PostgresConnection final : public Connection {
 
   Result<Statement> prepare(std::string_view sql, std::string doing) override {
     return Statement(
-        std::make_unique<PostgresStatement>(*this, to_dollar_params(sql), std::move(doing)));
+        std::make_unique<PostgresStatement>(*this, pq_, to_dollar_params(sql), std::move(doing)));
   }
   Status exec(std::string_view sql, std::string_view doing) override {
     if (!reconnect_if_lost()) return error(doing, nullptr);
     const std::string text(sql);
-    PGresult* result = PQexec(conn_, text.c_str());
-    const ExecStatusType status = PQresultStatus(result);
+    PGresult* result = pq_.PQexec(conn_, text.c_str());
+    const ExecStatusType status = pq_.PQresultStatus(result);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
       Error e = error(doing, result);
-      PQclear(result);
+      pq_.PQclear(result);
       return e;
     }
-    PQclear(result);
+    pq_.PQclear(result);
     return Status::success();
   }
   Status begin_write(std::string_view doing) override { return begin("BEGIN", doing); }
@@ -237,8 +241,8 @@ class PostgresConnection final : public Connection {
   }
   void rollback() noexcept override {
     in_transaction_ = false;
-    if (PQstatus(conn_) != CONNECTION_OK) return;
-    PQclear(PQexec(conn_, "ROLLBACK"));
+    if (pq_.PQstatus(conn_) != CONNECTION_OK) return;
+    pq_.PQclear(pq_.PQexec(conn_, "ROLLBACK"));
   }
   Status lock_schema(std::string_view doing) override {
     return exec("SELECT pg_advisory_xact_lock(" + std::to_string(kSchemaLockKey) + ")", doing);
@@ -309,6 +313,7 @@ class PostgresConnection final : public Connection {
   }
 
  private:
+  const LibPq& pq_;
   PGconn* conn_;
   std::string name_;
   // Ours, not PQtransactionStatus: on a lost connection that is PQTRANS_UNKNOWN, whether or not
@@ -328,19 +333,19 @@ Result<bool> PostgresStatement::step() {
       formats.push_back(p.format);
       types.push_back(p.type);
     }
-    result_ = PQexecParams(c_.conn(), sql_.c_str(), static_cast<int>(params_.size()), types.data(),
-                           values.data(), lengths.data(), formats.data(), 0);
-    const ExecStatusType status = PQresultStatus(result_);
+    result_ = pq_.PQexecParams(c_.conn(), sql_.c_str(), static_cast<int>(params_.size()),
+                               types.data(), values.data(), lengths.data(), formats.data(), 0);
+    const ExecStatusType status = pq_.PQresultStatus(result_);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
       Error e = c_.error(doing_, result_);
-      PQclear(result_);
+      pq_.PQclear(result_);
       result_ = nullptr;
       return e;
     }
     row_ = -1;
   }
   blobs_.clear();
-  if (row_ + 1 < PQntuples(result_)) {
+  if (row_ + 1 < pq_.PQntuples(result_)) {
     ++row_;
     return true;
   }
@@ -348,10 +353,10 @@ Result<bool> PostgresStatement::step() {
 }
 
 ByteView PostgresStatement::column_blob(int index) const {
-  if (PQgetisnull(result_, row_, index)) return {};
+  if (pq_.PQgetisnull(result_, row_, index)) return {};
   // bytea in text results is hex: "\x0a1b...".
-  const char* v = PQgetvalue(result_, row_, index);
-  const int length = PQgetlength(result_, row_, index);
+  const char* v = pq_.PQgetvalue(result_, row_, index);
+  const int length = pq_.PQgetlength(result_, row_, index);
   if (blobs_.size() <= static_cast<std::size_t>(index)) blobs_.resize(index + 1);
   Bytes& out = blobs_[static_cast<std::size_t>(index)];
   out.clear();
@@ -467,11 +472,15 @@ Result<std::unique_ptr<Connection>> open_postgres(const std::string& uri) {
   // expanded from dbname, wins over ours.
   const char* keywords[] = {"connect_timeout", "dbname", nullptr};
   const char* values[] = {kConnectTimeoutS, uri.c_str(), nullptr};
-  PGconn* conn = PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
-  auto c = std::make_unique<PostgresConnection>(conn, name);
-  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
-    return make_error(ErrorCode::kIo, name + ": postgres: cannot connect: " +
-                                          one_line(conn ? PQerrorMessage(conn) : "out of memory"));
+  auto loaded = load_libpq();
+  if (!loaded) return loaded.error();
+  const LibPq* pq = *loaded;
+  PGconn* conn = pq->PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
+  auto c = std::make_unique<PostgresConnection>(*pq, conn, name);
+  if (conn == nullptr || pq->PQstatus(conn) != CONNECTION_OK) {
+    return make_error(ErrorCode::kIo,
+                      name + ": postgres: cannot connect: " +
+                          one_line(conn ? pq->PQerrorMessage(conn) : "out of memory"));
   }
   MOCARC_RETURN_IF_ERROR(c->configure());
   return std::unique_ptr<Connection>(std::move(c));
