@@ -1,11 +1,14 @@
 // mocarc extract [--db FILE] CLIP [--frames A:B] [--format bvh|csv|json|npy] [-o OUT]
+#include <algorithm>
 #include <optional>
+#include <thread>
 
 #include "command.h"
+#include "core/allocator.h"
 #include "io/output_file.h"
 #include "service/clip_codec.h"
-#include "service/decoded_frames.h"
 #include "service/export.h"
+#include "service/range_writer.h"
 
 namespace mocarc::cli {
 
@@ -40,12 +43,16 @@ int run_extract(const ExtractArgs& args, Io& io) {
   }
   auto payload = (*archive)->load_clip(record->id, range->first, range->count);
   if (!payload) return fail(io, payload.error());
-  // Without rows: the writers work each frame's out as they write it.
-  auto clip = service::decode_clip_frames(*payload, payload->blocks, range->first, range->count);
-  if (!clip) return fail(io, clip.error());
-
+  // Decoded and formatted in pieces, on as many threads as the machine has cores, from the heap
+  // on huge pages (core/allocator.h).
+  share_main_heap();
   std::ostream& out = file ? file->stream() : io.out;
-  service::write_export(out, *format, payload->skeleton, *clip, range->first, {});
+  service::RangeWriting how;
+  how.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (Status st = service::write_range(out, *format, *payload, range->first, range->count, how);
+      !st) {
+    return fail(io, st.error());
+  }
   if (file) {
     if (Status st = file->commit(); !st) return fail(io, st.error());
   } else if (!io.out) {

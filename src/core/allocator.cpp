@@ -44,4 +44,10 @@ void keep_freed_memory() {
 #endif
 }
 
+void share_main_heap() {
+#if defined(__GLIBC__)
+  mallopt(M_ARENA_MAX, 1);
+#endif
+}
+
 }  // namespace mocarc

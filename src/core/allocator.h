@@ -16,4 +16,11 @@ namespace mocarc {
 // (docs/architecture.md, "Memory").
 void keep_freed_memory();
 
+// For a short command whose few threads each allocate megabytes once (extract's decode
+// workers): every thread allocates from the main heap, which keep_freed_memory() put on huge
+// pages, instead of from an arena of its own that faults its 4 kB pages in one by one. Call it
+// before the threads start. Threads then share malloc's lock, which threads that decode and
+// format between allocations barely meet.
+void share_main_heap();
+
 }  // namespace mocarc

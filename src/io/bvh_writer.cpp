@@ -1,5 +1,6 @@
 #include "io/bvh_writer.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <vector>
@@ -124,21 +125,44 @@ template <typename Sink>
 void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip,
                     std::span<const double> rows, std::size_t flush_bytes, Sink&& sink) {
   std::string out;
+  append_bvh_head(out, skeleton, clip.frame_count, clip.frame_time_s);
+  const motion::PoseChannels channels(skeleton);
+  constexpr std::size_t kFramesPerPiece = 64;
+  for (std::size_t f = 0; f < clip.frame_count; f += kFramesPerPiece) {
+    append_bvh_frames(out, channels, clip, f, std::min(clip.frame_count, f + kFramesPerPiece),
+                      rows);
+    if (out.size() >= flush_bytes) {
+      sink(out);
+      out.clear();
+    }
+  }
+  sink(out);
+}
+
+}  // namespace
+
+void append_bvh_head(std::string& out, const Skeleton& skeleton, std::size_t frame_count,
+                     double frame_time_s) {
   append_hierarchy(out, skeleton);
   out += "MOTION\nFrames: ";
-  out += std::to_string(clip.frame_count);
+  out += std::to_string(frame_count);
   out += "\nFrame Time: ";
-  append_exact(out, clip.frame_time_s);
+  append_exact(out, frame_time_s);
   out += '\n';
+}
 
-  const motion::PoseChannels channels(skeleton);
+void append_bvh_frames(std::string& out, const motion::PoseChannels& channels,
+                       const motion::Clip& clip, std::size_t begin, std::size_t end,
+                       std::span<const double> rows) {
+  const Skeleton& skeleton = channels.skeleton();
   const std::size_t channel_count = static_cast<std::size_t>(channels.channel_count());
   std::vector<bool> is_rotation;
+  is_rotation.reserve(channel_count);
   for (const Joint& joint : skeleton.joints) {
     for (motion::ChannelType c : joint.channels) is_rotation.push_back(motion::is_rotation(c));
   }
   motion::ChannelRows source(channels, clip, rows);
-  for (std::size_t f = 0; f < clip.frame_count; ++f) {
+  for (std::size_t f = begin; f < end; ++f) {
     const double* row = source.row(f);
     for (std::size_t c = 0; c < channel_count; ++c) {
       if (c > 0) out += ' ';
@@ -149,15 +173,8 @@ void write_bvh_text(const Skeleton& skeleton, const motion::Clip& clip,
       }
     }
     out += '\n';
-    if (out.size() >= flush_bytes) {
-      sink(out);
-      out.clear();
-    }
   }
-  sink(out);
 }
-
-}  // namespace
 
 void write_bvh(std::ostream& out, const Skeleton& skeleton, const motion::Clip& clip) {
   write_bvh(out, skeleton, clip, {});

@@ -17,6 +17,7 @@ class PoseChannels {
  public:
   explicit PoseChannels(const Skeleton& skeleton);
 
+  const Skeleton& skeleton() const { return skeleton_; }
   int channel_count() const { return channel_count_; }
   // Reads one row of `channel_count()` values into frame `f` of `clip`.
   void to_clip(const double* values, Clip& clip, std::size_t f) const;

@@ -26,26 +26,25 @@ Result<ExportFormat> parse_export_format(std::string_view name) {
 
 namespace {
 
-// Text is built in a fixed buffer and handed to the stream whenever it fills: the stream sees
-// few large writes, and nothing grows or is copied as it grows. Numbers are written straight
-// into the buffer (a one-second JSON range holds tens of thousands of them).
+// Text appended to a string through a cursor: numbers are written straight into its bytes (a
+// one-second JSON range holds tens of thousands of them), and the string grows in steps, not
+// per character. On destruction the string ends where the text does.
 class TextOut {
  public:
-  explicit TextOut(std::ostream& out) : out_(out), buffer_(kBufferBytes) {}
+  explicit TextOut(std::string& out) : out_(out) {
+    const std::size_t used = out_.size();
+    grow(kStepBytes);
+    next_ = out_.data() + used;
+  }
   TextOut(const TextOut&) = delete;
   TextOut& operator=(const TextOut&) = delete;
-  ~TextOut() { flush(); }
+  ~TextOut() { out_.resize(static_cast<std::size_t>(next_ - out_.data())); }
 
   void put(char ch) {
     room(1);
     *next_++ = ch;
   }
   void put(std::string_view text) {
-    if (text.size() > kNumberBytes) {
-      flush();
-      out_.write(text.data(), static_cast<std::streamsize>(text.size()));
-      return;
-    }
     room(text.size());
     next_ = std::copy(text.begin(), text.end(), next_);
   }
@@ -118,13 +117,9 @@ class TextOut {
     json_number(v.z());
     put(']');
   }
-  void flush() {
-    out_.write(buffer_.data(), next_ - buffer_.data());
-    next_ = buffer_.data();
-  }
 
  private:
-  static constexpr std::size_t kBufferBytes = std::size_t{64} << 10;
+  static constexpr std::size_t kStepBytes = std::size_t{64} << 10;
   static constexpr std::size_t kNumberBytes = 40;  // the longest number with its sign
   static constexpr char kDigitPairs[] =
       "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
@@ -132,18 +127,22 @@ class TextOut {
       "8081828384858687888990919293949596979899";
 
   void room(std::size_t n) {
-    if (static_cast<std::size_t>(buffer_.data() + buffer_.size() - next_) < n) flush();
+    if (static_cast<std::size_t>(out_.data() + out_.size() - next_) < n) {
+      const auto used = static_cast<std::size_t>(next_ - out_.data());
+      grow(std::max(n, out_.size()));
+      next_ = out_.data() + used;
+    }
   }
+  // Makes the string `bytes` longer (the cursor must be saved around it).
+  void grow(std::size_t bytes) { out_.resize(out_.size() + bytes); }
 
-  std::ostream& out_;
-  std::vector<char> buffer_;
-  char* next_ = buffer_.data();
+  std::string& out_;
+  char* next_ = nullptr;
 };
 
-// Channel values with 6 decimals (fixed6), as BVH and JSON write them.
-void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
-               std::int64_t first_frame, std::span<const double> given_rows) {
-  TextOut out(stream);
+// The CSV column line.
+void csv_head(std::string& text, const motion::Skeleton& skeleton) {
+  TextOut out(text);
   out.put("frame");
   for (const motion::Joint& j : skeleton.joints) {
     for (motion::ChannelType c : j.channels) {
@@ -154,11 +153,17 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
     }
   }
   out.put('\n');
-  const motion::PoseChannels channels(skeleton);
+}
+
+// Channel values with 6 decimals (fixed6), as BVH and JSON write them.
+void csv_frames(std::string& text, const motion::PoseChannels& channels, const motion::Clip& clip,
+                std::int64_t clip_first, std::size_t begin, std::size_t end,
+                std::span<const double> given_rows) {
+  TextOut out(text);
   motion::ChannelRows rows(channels, clip, given_rows);
   const int n = channels.channel_count();
-  for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    out.integer(first_frame + static_cast<std::int64_t>(f));
+  for (std::size_t f = begin; f < end; ++f) {
+    out.integer(clip_first + static_cast<std::int64_t>(f));
     const double* row = rows.row(f);
     for (int c = 0; c < n; ++c) {
       out.put(',');
@@ -172,24 +177,30 @@ void write_csv(std::ostream& stream, const motion::Skeleton& skeleton, const mot
 // thousands of numbers, and a document node for each costs more than decoding them. Keys are
 // in alphabetical order. Per-frame values have 6 decimals (json_fixed6); the skeleton's
 // offsets and the frame time are exact.
-void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const motion::Clip& clip,
-                std::int64_t first_frame, std::span<const double> given_rows) {
-  TextOut out(stream);
-  const motion::PoseChannels channels(skeleton);
-  motion::ChannelRows rows(channels, clip, given_rows);
-  const motion::ForwardKinematics fk(skeleton);
-  std::vector<Eigen::Vector3d> points(fk.point_count());
-  const int n = channels.channel_count();
-
+void json_head(std::string& text, double frame_time_s, std::int64_t first_frame,
+               std::int64_t frame_count) {
+  TextOut out(text);
   out.put("{\"first_frame\":");
   out.integer(first_frame);
   out.put(",\"frame_count\":");
-  out.integer(static_cast<std::int64_t>(clip.frame_count));
+  out.integer(frame_count);
   out.put(",\"frame_time_s\":");
-  out.json_number(clip.frame_time_s);
+  out.json_number(frame_time_s);
   out.put(",\"frames\":[");
-  for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    if (f > 0) out.put(',');
+}
+
+// Frames after the range's first are preceded by a comma.
+void json_frames(std::string& text, const motion::PoseChannels& channels, const motion::Clip& clip,
+                 std::int64_t clip_first, std::int64_t range_first, std::size_t begin,
+                 std::size_t end, std::span<const double> given_rows) {
+  TextOut out(text);
+  motion::ChannelRows rows(channels, clip, given_rows);
+  const motion::ForwardKinematics fk(channels.skeleton());  // one per call: it keeps scratch
+  std::vector<Eigen::Vector3d> points(fk.point_count());
+  const int n = channels.channel_count();
+  for (std::size_t f = begin; f < end; ++f) {
+    const std::int64_t index = clip_first + static_cast<std::int64_t>(f);
+    if (index > range_first) out.put(',');
     out.put("{\"channels\":[");
     const double* row = rows.row(f);
     for (int c = 0; c < n; ++c) {
@@ -197,7 +208,7 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
       out.json_fixed6(row[c]);
     }
     out.put("],\"index\":");
-    out.integer(first_frame + static_cast<std::int64_t>(f));
+    out.integer(index);
     out.put(",\"positions\":[");
     fk.positions(clip, f, points.data());
     for (std::size_t p = 0; p < points.size(); ++p) {
@@ -212,6 +223,10 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
     }
     out.put("]}");
   }
+}
+
+void json_tail(std::string& text, const motion::Skeleton& skeleton) {
+  TextOut out(text);
   out.put("],\"points\":\"joints in order, then End Sites in joint order\",\"skeleton\":{");
   out.put("\"joints\":[");
   for (std::size_t i = 0; i < skeleton.joints.size(); ++i) {
@@ -242,23 +257,75 @@ void write_json(std::ostream& stream, const motion::Skeleton& skeleton, const mo
 
 }  // namespace
 
+ExportFormatter::ExportFormatter(ExportFormat format, const motion::Skeleton& skeleton,
+                                 std::int64_t first_frame, std::int64_t frame_count)
+    : format_(format),
+      skeleton_(skeleton),
+      channels_(skeleton),
+      first_frame_(first_frame),
+      frame_count_(frame_count) {}
+
+void ExportFormatter::append_head(std::string& out, double frame_time_s) const {
+  switch (format_) {
+    case ExportFormat::kBvh:
+      io::append_bvh_head(out, skeleton_, static_cast<std::size_t>(frame_count_), frame_time_s);
+      break;
+    case ExportFormat::kCsv:
+      csv_head(out, skeleton_);
+      break;
+    case ExportFormat::kJson:
+      json_head(out, frame_time_s, first_frame_, frame_count_);
+      break;
+    case ExportFormat::kNpy:
+      out += npy_channels_head(skeleton_, static_cast<std::size_t>(frame_count_));
+      break;
+  }
+}
+
+void ExportFormatter::append_frames(std::string& out, const motion::Clip& clip,
+                                    std::int64_t clip_first, std::size_t begin, std::size_t end,
+                                    std::span<const double> rows) const {
+  switch (format_) {
+    case ExportFormat::kBvh:
+      io::append_bvh_frames(out, channels_, clip, begin, end, rows);
+      break;
+    case ExportFormat::kCsv:
+      csv_frames(out, channels_, clip, clip_first, begin, end, rows);
+      break;
+    case ExportFormat::kJson:
+      json_frames(out, channels_, clip, clip_first, first_frame_, begin, end, rows);
+      break;
+    case ExportFormat::kNpy:
+      append_npy_channel_frames(out, channels_, clip, begin, end, rows);
+      break;
+  }
+}
+
+void ExportFormatter::append_tail(std::string& out) const {
+  if (format_ == ExportFormat::kJson) json_tail(out, skeleton_);
+}
+
 void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
                   const motion::Clip& clip, std::int64_t first_frame,
                   std::span<const double> rows) {
-  switch (format) {
-    case ExportFormat::kBvh:
-      io::write_bvh(out, skeleton, clip, rows);
-      break;
-    case ExportFormat::kCsv:
-      write_csv(out, skeleton, clip, first_frame, rows);
-      break;
-    case ExportFormat::kJson:
-      write_json(out, skeleton, clip, first_frame, rows);
-      break;
-    case ExportFormat::kNpy:
-      write_npy_channels(out, skeleton, clip, rows);
-      break;
+  // Written in pieces of about kWriteBytes, so that a long range's text is never all held.
+  constexpr std::size_t kFramesPerPiece = 64;
+  constexpr std::size_t kWriteBytes = std::size_t{64} << 10;
+  const ExportFormatter formatter(format, skeleton, first_frame,
+                                  static_cast<std::int64_t>(clip.frame_count));
+  std::string text;
+  const auto write = [&] {
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    text.clear();
+  };
+  formatter.append_head(text, clip.frame_time_s);
+  for (std::size_t f = 0; f < clip.frame_count; f += kFramesPerPiece) {
+    formatter.append_frames(text, clip, first_frame, f,
+                            std::min(clip.frame_count, f + kFramesPerPiece), rows);
+    if (text.size() >= kWriteBytes) write();
   }
+  formatter.append_tail(text);
+  write();
 }
 
 }  // namespace mocarc::service

@@ -75,17 +75,34 @@ std::size_t npy_positions_bytes(const motion::Skeleton& skeleton, std::size_t fr
   return npy_header(shape_3d(frames, points)).size() + 12 * frames * points;
 }
 
+std::string npy_channels_head(const motion::Skeleton& skeleton, std::size_t frames) {
+  return npy_header(shape_2d(frames, static_cast<std::size_t>(skeleton.channel_count())));
+}
+
+void append_npy_channel_frames(std::string& out, const motion::PoseChannels& channels,
+                               const motion::Clip& clip, std::size_t begin, std::size_t end,
+                               std::span<const double> rows) {
+  const auto n = static_cast<std::size_t>(channels.channel_count());
+  motion::ChannelRows source(channels, clip, rows);
+  const std::size_t at = out.size();
+  out.resize(at + (end - begin) * n * sizeof(float));
+  char* next = out.data() + at;
+  for (std::size_t f = begin; f < end; ++f) {
+    const double* row = source.row(f);
+    for (std::size_t c = 0; c < n; ++c) {
+      const auto value = static_cast<float>(row[c]);
+      std::memcpy(next, &value, sizeof value);
+      next += sizeof value;
+    }
+  }
+}
+
 void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
                         const motion::Clip& clip, std::span<const double> rows) {
   const motion::PoseChannels channels(skeleton);
-  const auto n = static_cast<std::size_t>(channels.channel_count());
-  out << npy_header(shape_2d(clip.frame_count, n));
-  motion::ChannelRows source(channels, clip, rows);
-  FloatOut floats(out);
-  for (std::size_t f = 0; f < clip.frame_count; ++f) {
-    const double* row = source.row(f);
-    for (std::size_t c = 0; c < n; ++c) floats.put(row[c]);
-  }
+  std::string bytes = npy_channels_head(skeleton, clip.frame_count);
+  append_npy_channel_frames(bytes, channels, clip, 0, clip.frame_count, rows);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 void write_npy_positions(std::ostream& out, const motion::Skeleton& skeleton,

@@ -10,10 +10,12 @@
 #pragma once
 
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "motion/clip.h"
+#include "motion/pose_channels.h"
 #include "motion/skeleton.h"
 
 namespace mocarc::service {
@@ -23,6 +25,13 @@ void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
                         const motion::Clip& clip, std::span<const double> rows = {});
 void write_npy_positions(std::ostream& out, const motion::Skeleton& skeleton,
                          const motion::Clip& clip);
+
+// The channels file in two parts, for a writer that makes it in pieces (service/export.h): the
+// header for `frames` frames, then the values of frames [begin, end) of `clip`.
+std::string npy_channels_head(const motion::Skeleton& skeleton, std::size_t frames);
+void append_npy_channel_frames(std::string& out, const motion::PoseChannels& channels,
+                               const motion::Clip& clip, std::size_t begin, std::size_t end,
+                               std::span<const double> rows);
 
 // The file's size, for a Content-Length or a reserve.
 std::size_t npy_channels_bytes(const motion::Skeleton& skeleton, std::size_t frames);
