@@ -1,6 +1,7 @@
 // The codec interface: an encoder turns a clip into a header and independently decodable blocks
 // of frames; a decoder turns a header and the blocks overlapping a range back into frames.
-// Codecs are pure: no I/O, no global state.
+// Codecs are pure: no I/O, and no state that outlives a call and could change its result (the
+// one thing kept between calls is each thread's zstd scratch contexts, codec/entropy.cpp).
 #pragma once
 
 #include <cstdint>

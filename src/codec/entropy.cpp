@@ -18,7 +18,9 @@ struct DctxDeleter {
   void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
 };
 
-// One context per thread: creating one per call costs more than decoding a small block.
+// One context per thread, reused: creating one per call costs more than decoding a small block.
+// A context is scratch memory; every call resets it (the one-shot ZSTD_compressCCtx and
+// ZSTD_decompressDCtx), so no call's result depends on the calls before it.
 ZSTD_CCtx* thread_cctx() {
   thread_local std::unique_ptr<ZSTD_CCtx, CctxDeleter> cctx(ZSTD_createCCtx());
   return cctx.get();
