@@ -140,6 +140,26 @@ Frame Time: 0.0333333
         frames = {"frames": 0x64, "escaped": 0x10, "repeated": 0x01, "reversed": 0xFF}[name]
         write("request_params_fuzz", name, bytes([frames]) + target)
 
+    # api_fuzz: method byte (0 GET, 1 HEAD, 2 PUT, 3 DELETE), target, If-None-Match, body.
+    for name, method, target, etag, body in (
+            ("health", 0, b"/health", b"", b""),
+            ("metrics", 0, b"/metrics", b"", b""),
+            ("clips", 0, b"/clips?sort=name&limit=5", b"", b""),
+            ("clip", 0, b"/clips/1", b"", b""),
+            ("frames_json", 0, b"/clips/02_01/frames?from=0&to=24&format=json", b"", b""),
+            ("frames_streamed", 0, b"/clips/default%2F02_01/frames?from=100&to=344&format=csv",
+             b"", b""),
+            ("frames_head", 1, b"/clips/2/frames?format=bvh", b"", b""),
+            ("positions", 0, b"/clips/1/frames?from=5&to=10&values=positions&format=npy", b"", b""),
+            ("etag", 0, b"/clips/2/frames?from=0&to=8", b'W/"1-0-8"', b""),
+            ("report", 0, b"/report", b"", b""),
+            ("search", 0, b"/search?like=02_01&from=0&to=120&limit=3", b"", b""),
+            ("model", 0, b"/models/1", b"", b""),
+            ("page", 0, b"/ui/clips/1", b"", b""),
+            ("put", 2, b"/clips/uploaded", b"", b"HIERARCHY\nROOT Hips\n"),
+            ("delete", 3, b"/clips/1", b"", b"")):
+        write("api_fuzz", name, bytes([method]) + target + b"\n" + etag + b"\n" + body)
+
     rng = random.Random(18)
     for n in (16, 64, 256, 1024):
         write("round_trip_fuzz", "random_%d" % n, bytes(rng.randrange(256) for _ in range(n)))
