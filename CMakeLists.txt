@@ -157,7 +157,7 @@ if(MOCARC_BUILD_TESTS)
   file(GLOB support_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/support/*.cpp)
   add_library(mocarc_test_support STATIC ${support_sources})
   target_include_directories(mocarc_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(mocarc_test_support PUBLIC mocarc_service GTest::gtest PkgConfig::LIBPQ)
+  target_link_libraries(mocarc_test_support PUBLIC mocarc_service GTest::gtest mocarc_libpq_headers)
   target_compile_definitions(mocarc_test_support PUBLIC
     MOCARC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     MOCARC_CORPUS_DIR="${PROJECT_SOURCE_DIR}/../shared/corpus"

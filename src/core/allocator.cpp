@@ -19,12 +19,14 @@ namespace {
 // kernel has no transparent huge pages, or the block came from mmap, nothing changes.
 void advise_huge_pages_for_heap(std::size_t bytes) {
   constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto break_before = reinterpret_cast<std::uintptr_t>(sbrk(0));
   void* block = std::malloc(bytes);
   if (block == nullptr) return;
   const auto start = reinterpret_cast<std::uintptr_t>(block);
-  const auto heap_end = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  const auto break_after = reinterpret_cast<std::uintptr_t>(sbrk(0));
   std::free(block);
-  if (heap_end < start + bytes) return;  // not on the brk heap
+  // On the brk heap, and grown for it: the block ends past the old break, within the new one.
+  if (start + bytes <= break_before || start + bytes > break_after) return;
   const std::uintptr_t first = (start + kHugePage - 1) & ~(kHugePage - 1);
   const std::uintptr_t last = (start + bytes) & ~(kHugePage - 1);
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);

@@ -1,11 +1,12 @@
 #include "service/range_writer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <system_error>
 #include <thread>
 
 #include "service/decoded_frames.h"
@@ -82,7 +83,7 @@ std::vector<std::int64_t> range_cuts(std::span<const store::StoredBlock> blocks,
   std::sort(starts.begin(), starts.end());
   std::vector<std::int64_t> cuts{first};
   for (std::int64_t start : starts) {
-    if (start - cuts.back() >= min_frames) cuts.push_back(start);
+    if (start - cuts.back() >= std::max<std::int64_t>(1, min_frames)) cuts.push_back(start);
   }
   if (count > 0) cuts.push_back(end);
   return cuts;
@@ -93,34 +94,55 @@ Status write_range(std::ostream& out, ExportFormat format, const store::ClipPayl
   const std::vector<std::int64_t> cuts =
       range_cuts(payload.blocks, first, count, how.min_piece_frames);
   const std::size_t pieces = cuts.size() - 1;
-  if (pieces <= 1 || how.threads < 1) {
+  const auto write_whole = [&]() -> Status {
     auto clip = decode_clip_frames(payload, payload.blocks, first, count);
     if (!clip) return clip.error();
     write_export(out, format, payload.skeleton, *clip, first);
     return Status::success();
-  }
+  };
+  if (pieces <= 1 || how.threads < 1) return write_whole();
   const ExportFormatter formatter(format, payload.skeleton, first, count);
   const auto workers = std::min<std::size_t>(static_cast<std::size_t>(how.threads), pieces);
   PieceQueue queue(pieces, workers + 1);
+  const auto make_piece = [&](std::size_t piece) -> Result<std::string> {
+    const std::int64_t piece_first = cuts[piece];
+    auto clip =
+        decode_clip_frames(payload, payload.blocks, piece_first, cuts[piece + 1] - piece_first);
+    if (!clip) return clip.error();
+    std::string text;
+    if (piece == 0) formatter.append_head(text, clip->frame_time_s);
+    formatter.append_frames(text, *clip, piece_first, 0, clip->frame_count, {});
+    if (piece + 1 == pieces) formatter.append_tail(text);
+    return text;
+  };
+  // An exception (out of memory) must not leave its thread: it becomes the piece's error.
   const auto make_pieces = [&] {
     while (const std::optional<std::size_t> piece = queue.take()) {
-      const std::int64_t piece_first = cuts[*piece];
-      auto clip =
-          decode_clip_frames(payload, payload.blocks, piece_first, cuts[*piece + 1] - piece_first);
-      if (!clip) {
-        queue.finish(*piece, clip.error());
-        continue;
+      try {
+        queue.finish(*piece, make_piece(*piece));
+      } catch (const std::exception& e) {
+        queue.finish(
+            *piece, make_error(ErrorCode::kIo, std::string("writing frames ") +
+                                                   std::to_string(cuts[*piece]) + ": " + e.what()));
       }
-      std::string text;
-      if (*piece == 0) formatter.append_head(text, clip->frame_time_s);
-      formatter.append_frames(text, *clip, piece_first, 0, clip->frame_count, {});
-      if (*piece + 1 == pieces) formatter.append_tail(text);
-      queue.finish(*piece, std::move(text));
     }
   };
   std::vector<std::thread> pool;
+  // Stops and joins the workers however this function leaves.
+  struct JoinOnExit {
+    PieceQueue& queue;
+    std::vector<std::thread>& pool;
+    ~JoinOnExit() {
+      queue.stop();
+      for (std::thread& worker : pool) worker.join();
+    }
+  } join_on_exit{queue, pool};
   pool.reserve(workers);
-  for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(make_pieces);
+  try {
+    for (std::size_t w = 0; w < workers; ++w) pool.emplace_back(make_pieces);
+  } catch (const std::system_error&) {
+    if (pool.empty()) return write_whole();  // no thread could start: all on this one
+  }
   Status status;
   for (std::size_t piece = 0; piece < pieces; ++piece) {
     Result<std::string> text = queue.wait_for(piece);
@@ -130,8 +152,6 @@ Status write_range(std::ostream& out, ExportFormat format, const store::ClipPayl
     }
     out.write(text->data(), static_cast<std::streamsize>(text->size()));
   }
-  queue.stop();
-  for (std::thread& worker : pool) worker.join();
   return status;
 }
 

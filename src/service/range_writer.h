@@ -19,8 +19,8 @@ namespace mocarc::service {
 
 struct RangeWriting {
   int threads = 1;  // decoding and formatting, besides the caller's, which writes
-  // A piece shorter than this is joined to the next: each decode reads the clip's header and
-  // models again.
+  // A piece shorter than this is joined to the next (the range's last piece excepted): each
+  // decode reads the clip's header and models again.
   std::int64_t min_piece_frames = 256;
 };
 

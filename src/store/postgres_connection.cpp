@@ -473,7 +473,7 @@ Result<std::unique_ptr<Connection>> open_postgres(const std::string& uri) {
   const char* keywords[] = {"connect_timeout", "dbname", nullptr};
   const char* values[] = {kConnectTimeoutS, uri.c_str(), nullptr};
   auto loaded = load_libpq();
-  if (!loaded) return loaded.error();
+  if (!loaded) return make_error(loaded.error().code, name + ": " + loaded.error().message);
   const LibPq* pq = *loaded;
   PGconn* conn = pq->PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
   auto c = std::make_unique<PostgresConnection>(*pq, conn, name);

@@ -4,7 +4,6 @@
 // restarted, or gone, during an ingest: on a cluster of the test's own.
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <libpq-fe.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,6 +19,7 @@
 
 #include "cli_run.h"
 #include "store/archive.h"
+#include "store/libpq_library.h"
 #include "support/archive_targets.h"
 #include "support/test_support.h"
 
@@ -234,14 +234,19 @@ class Child {
 
 // The rows of `table` in the archive at `uri`; -1 while the server or the table is not there.
 int rows_in(const std::string& uri, const std::string& table) {
-  PGconn* c = PQconnectdb(uri.c_str());
+  auto loaded = store::load_libpq();
+  if (!loaded) return -1;
+  const store::LibPq& pq = **loaded;
+  const char* keywords[] = {"dbname", nullptr};
+  const char* values[] = {uri.c_str(), nullptr};
+  PGconn* c = pq.PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
   int rows = -1;
-  if (PQstatus(c) == CONNECTION_OK) {
-    PGresult* r = PQexec(c, ("SELECT COUNT(*) FROM " + table).c_str());
-    if (PQresultStatus(r) == PGRES_TUPLES_OK) rows = std::atoi(PQgetvalue(r, 0, 0));
-    PQclear(r);
+  if (pq.PQstatus(c) == CONNECTION_OK) {
+    PGresult* r = pq.PQexec(c, ("SELECT COUNT(*) FROM " + table).c_str());
+    if (pq.PQresultStatus(r) == PGRES_TUPLES_OK) rows = std::atoi(pq.PQgetvalue(r, 0, 0));
+    pq.PQclear(r);
   }
-  PQfinish(c);
+  pq.PQfinish(c);
   return rows;
 }
 

@@ -101,9 +101,10 @@ TEST_F(SyntheticIndex, ARangeIsFoundWhereItIsInAnotherClip) {
   // Ranges of one clip do not overlap.
   for (std::size_t i = 0; i < matches.size(); ++i)
     for (std::size_t j = i + 1; j < matches.size(); ++j)
-      if (matches[i].clip == matches[j].clip)
+      if (matches[i].clip == matches[j].clip) {
         EXPECT_TRUE(matches[i].end_sample <= matches[j].first_sample ||
                     matches[j].end_sample <= matches[i].first_sample);
+      }
 }
 
 TEST_F(SyntheticIndex, ARangeOfTheWalkPrefersWalksToWaves) {

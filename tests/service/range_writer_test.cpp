@@ -118,7 +118,7 @@ TEST(WriteRange, ABlockThatFailsToDecodeIsAnErrorAndStopsTheWriting) {
   const io::MotionFile m = test::load_data_bvh("05_01.bvh");
   store::ClipPayload payload = payload_of(m, "pga", 0.5);
   ASSERT_GT(payload.blocks.size(), 2u);
-  // The last block's framing names another kind: its decode fails, the pieces before it do not.
+  // The last block's magic is damaged: its decode fails, the pieces before it do not.
   store::StoredBlock& last = payload.blocks.back();
   last.payload[2] ^= 0x7f;
   RangeWriting how;

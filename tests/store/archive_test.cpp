@@ -155,7 +155,9 @@ TEST(ArchiveOpen, MigrationsAreNumberedUpwardsFromOneAndBothBackendsHaveTheSame)
   ASSERT_EQ(sqlite.size(), postgres.size());
   EXPECT_EQ(sqlite[0].version, 1);
   for (std::size_t i = 0; i < sqlite.size(); ++i) {
-    if (i > 0) EXPECT_GT(sqlite[i].version, sqlite[i - 1].version) << sqlite[i].file;
+    if (i > 0) {
+      EXPECT_GT(sqlite[i].version, sqlite[i - 1].version) << sqlite[i].file;
+    }
     EXPECT_EQ(sqlite[i].version, postgres[i].version) << postgres[i].file;
     EXPECT_FALSE(sqlite[i].sql.empty());
     EXPECT_FALSE(postgres[i].sql.empty());

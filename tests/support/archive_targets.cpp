@@ -1,6 +1,5 @@
 #include "support/archive_targets.h"
 
-#include <libpq-fe.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -13,6 +12,8 @@
 #include <fstream>
 #include <iostream>
 #include <thread>
+
+#include "store/libpq_library.h"
 
 namespace mocarc::test {
 
@@ -65,12 +66,20 @@ std::string fresh_archive_target(ArchiveBackend backend, const TempDir& dir,
   static std::atomic<int> counter{0};
   const std::string database =
       "mocarc_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++);
-  PGconn* admin = PQconnectdb(postgres_test_uri().c_str());
-  EXPECT_EQ(PQstatus(admin), CONNECTION_OK) << PQerrorMessage(admin);
-  PGresult* r = PQexec(admin, ("CREATE DATABASE " + database).c_str());
-  EXPECT_EQ(PQresultStatus(r), PGRES_COMMAND_OK) << PQresultErrorMessage(r);
-  PQclear(r);
-  PQfinish(admin);
+  // Through the library as the backend loads it (store/libpq_library.h), not a linked one.
+  auto loaded = store::load_libpq();
+  EXPECT_TRUE(loaded.ok()) << loaded.error().message;
+  if (!loaded) return postgres_uri_for(database);
+  const store::LibPq& pq = **loaded;
+  const std::string admin_uri = postgres_test_uri();
+  const char* keywords[] = {"dbname", nullptr};
+  const char* values[] = {admin_uri.c_str(), nullptr};
+  PGconn* admin = pq.PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
+  EXPECT_EQ(pq.PQstatus(admin), CONNECTION_OK) << pq.PQerrorMessage(admin);
+  PGresult* r = pq.PQexec(admin, ("CREATE DATABASE " + database).c_str());
+  EXPECT_EQ(pq.PQresultStatus(r), PGRES_COMMAND_OK) << pq.PQresultErrorMessage(r);
+  pq.PQclear(r);
+  pq.PQfinish(admin);
   return postgres_uri_for(database);
 }
 
