@@ -27,15 +27,11 @@ Result<ExportFormat> parse_export_format(std::string_view name) {
 namespace {
 
 // Text appended to a string through a cursor: numbers are written straight into its bytes (a
-// one-second JSON range holds tens of thousands of them), and the string grows in steps, not
+// one-second JSON range holds tens of thousands of them), and the string grows by doubling, not
 // per character. On destruction the string ends where the text does.
 class TextOut {
  public:
-  explicit TextOut(std::string& out) : out_(out) {
-    const std::size_t used = out_.size();
-    grow(kStepBytes);
-    next_ = out_.data() + used;
-  }
+  explicit TextOut(std::string& out) : out_(out), next_(out.data() + out.size()) {}
   TextOut(const TextOut&) = delete;
   TextOut& operator=(const TextOut&) = delete;
   ~TextOut() { out_.resize(static_cast<std::size_t>(next_ - out_.data())); }
@@ -119,7 +115,7 @@ class TextOut {
   }
 
  private:
-  static constexpr std::size_t kStepBytes = std::size_t{64} << 10;
+  static constexpr std::size_t kMinStepBytes = 4096;
   static constexpr std::size_t kNumberBytes = 40;  // the longest number with its sign
   static constexpr char kDigitPairs[] =
       "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
@@ -129,15 +125,12 @@ class TextOut {
   void room(std::size_t n) {
     if (static_cast<std::size_t>(out_.data() + out_.size() - next_) < n) {
       const auto used = static_cast<std::size_t>(next_ - out_.data());
-      grow(std::max(n, out_.size()));
+      out_.resize(out_.size() + std::max({n, kMinStepBytes, out_.size()}));
       next_ = out_.data() + used;
     }
   }
-  // Makes the string `bytes` longer (the cursor must be saved around it).
-  void grow(std::size_t bytes) { out_.resize(out_.size() + bytes); }
-
   std::string& out_;
-  char* next_ = nullptr;
+  char* next_;
 };
 
 // The CSV column line.
