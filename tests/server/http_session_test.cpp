@@ -392,13 +392,14 @@ TEST_F(HostileClientTest, AccessLogHasALinePerRequestWithItsId) {
     server.client().get("/nosuch\xff");
   }
   const std::string log = test::read_text(o.access_log);
-  const std::size_t line_end = log.find('\n');
-  ASSERT_NE(line_end, std::string::npos) << log;
-  const std::string first = log.substr(0, line_end);
-  EXPECT_NE(first.find(" 127.0.0.1:"), std::string::npos) << first;
-  EXPECT_NE(first.find(" GET /clips/02_01/frames?from=0&to=2&format=csv 200 "), std::string::npos)
-      << first;
-  EXPECT_NE(first.find("us " + id), std::string::npos) << first;
+  // A line is written once its answer has gone, so the second request's may come first.
+  const std::size_t at = log.find(" GET /clips/02_01/frames?from=0&to=2&format=csv 200 ");
+  ASSERT_NE(at, std::string::npos) << log;
+  const std::size_t line_start =
+      log.rfind('\n', at) == std::string::npos ? 0 : log.rfind('\n', at) + 1;
+  const std::string frames_line = log.substr(line_start, log.find('\n', at) - line_start);
+  EXPECT_NE(frames_line.find(" 127.0.0.1:"), std::string::npos) << frames_line;
+  EXPECT_NE(frames_line.find("us " + id), std::string::npos) << frames_line;
   EXPECT_NE(log.find("GET /nosuch%FF 404 "), std::string::npos) << log;
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 2) << log;
 }
