@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -26,21 +28,39 @@ Result<ExportFormat> parse_export_format(std::string_view name) {
 
 namespace {
 
-// Text appended to a string through a cursor: numbers are written straight into its bytes (a
-// one-second JSON range holds tens of thousands of them), and the string grows by doubling, not
-// per character. On destruction the string ends where the text does.
+// Where TextOut hands its text: a stream, or the end of a string.
+using TextSink = std::function<void(std::string_view)>;
+
+TextSink append_to(std::string& out) {
+  return [&out](std::string_view text) { out.append(text); };
+}
+TextSink write_to(std::ostream& out) {
+  return [&out](std::string_view text) {
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  };
+}
+
+// Text is built in a fixed buffer and handed to the sink whenever it fills: the sink sees few
+// large pieces, and nothing grows or is copied as it grows. Numbers are written straight into
+// the buffer (a one-second JSON range holds tens of thousands of them).
 class TextOut {
  public:
-  explicit TextOut(std::string& out) : out_(out), next_(out.data() + out.size()) {}
+  explicit TextOut(TextSink sink)
+      : sink_(std::move(sink)), buffer_(new char[kBufferBytes]), next_(buffer_.get()) {}
   TextOut(const TextOut&) = delete;
   TextOut& operator=(const TextOut&) = delete;
-  ~TextOut() { out_.resize(static_cast<std::size_t>(next_ - out_.data())); }
+  ~TextOut() { flush(); }
 
   void put(char ch) {
     room(1);
     *next_++ = ch;
   }
   void put(std::string_view text) {
+    if (text.size() > kNumberBytes) {
+      flush();
+      sink_(text);
+      return;
+    }
     room(text.size());
     next_ = std::copy(text.begin(), text.end(), next_);
   }
@@ -113,9 +133,14 @@ class TextOut {
     json_number(v.z());
     put(']');
   }
+  void flush() {
+    if (next_ != buffer_.get())
+      sink_({buffer_.get(), static_cast<std::size_t>(next_ - buffer_.get())});
+    next_ = buffer_.get();
+  }
 
  private:
-  static constexpr std::size_t kMinStepBytes = 4096;
+  static constexpr std::size_t kBufferBytes = std::size_t{64} << 10;
   static constexpr std::size_t kNumberBytes = 40;  // the longest number with its sign
   static constexpr char kDigitPairs[] =
       "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
@@ -123,19 +148,16 @@ class TextOut {
       "8081828384858687888990919293949596979899";
 
   void room(std::size_t n) {
-    if (static_cast<std::size_t>(out_.data() + out_.size() - next_) < n) {
-      const auto used = static_cast<std::size_t>(next_ - out_.data());
-      out_.resize(out_.size() + std::max({n, kMinStepBytes, out_.size()}));
-      next_ = out_.data() + used;
-    }
+    if (static_cast<std::size_t>(buffer_.get() + kBufferBytes - next_) < n) flush();
   }
-  std::string& out_;
+
+  TextSink sink_;
+  std::unique_ptr<char[]> buffer_;  // not zero-filled: only what is written is read
   char* next_;
 };
 
 // The CSV column line.
-void csv_head(std::string& text, const motion::Skeleton& skeleton) {
-  TextOut out(text);
+void csv_head(TextOut& out, const motion::Skeleton& skeleton) {
   out.put("frame");
   for (const motion::Joint& j : skeleton.joints) {
     for (motion::ChannelType c : j.channels) {
@@ -149,10 +171,9 @@ void csv_head(std::string& text, const motion::Skeleton& skeleton) {
 }
 
 // Channel values with 6 decimals (fixed6), as BVH and JSON write them.
-void csv_frames(std::string& text, const motion::PoseChannels& channels, const motion::Clip& clip,
+void csv_frames(TextOut& out, const motion::PoseChannels& channels, const motion::Clip& clip,
                 std::int64_t clip_first, std::size_t begin, std::size_t end,
                 std::span<const double> given_rows) {
-  TextOut out(text);
   motion::ChannelRows rows(channels, clip, given_rows);
   const int n = channels.channel_count();
   for (std::size_t f = begin; f < end; ++f) {
@@ -170,9 +191,8 @@ void csv_frames(std::string& text, const motion::PoseChannels& channels, const m
 // thousands of numbers, and a document node for each costs more than decoding them. Keys are
 // in alphabetical order. Per-frame values have 6 decimals (json_fixed6); the skeleton's
 // offsets and the frame time are exact.
-void json_head(std::string& text, double frame_time_s, std::int64_t first_frame,
+void json_head(TextOut& out, double frame_time_s, std::int64_t first_frame,
                std::int64_t frame_count) {
-  TextOut out(text);
   out.put("{\"first_frame\":");
   out.integer(first_frame);
   out.put(",\"frame_count\":");
@@ -183,10 +203,9 @@ void json_head(std::string& text, double frame_time_s, std::int64_t first_frame,
 }
 
 // Frames after the range's first are preceded by a comma.
-void json_frames(std::string& text, const motion::PoseChannels& channels, const motion::Clip& clip,
+void json_frames(TextOut& out, const motion::PoseChannels& channels, const motion::Clip& clip,
                  std::int64_t clip_first, std::int64_t range_first, std::size_t begin,
                  std::size_t end, std::span<const double> given_rows) {
-  TextOut out(text);
   motion::ChannelRows rows(channels, clip, given_rows);
   const motion::ForwardKinematics fk(channels.skeleton());  // one per call: it keeps scratch
   std::vector<Eigen::Vector3d> points(fk.point_count());
@@ -218,8 +237,7 @@ void json_frames(std::string& text, const motion::PoseChannels& channels, const 
   }
 }
 
-void json_tail(std::string& text, const motion::Skeleton& skeleton) {
-  TextOut out(text);
+void json_tail(TextOut& out, const motion::Skeleton& skeleton) {
   out.put("],\"points\":\"joints in order, then End Sites in joint order\",\"skeleton\":{");
   out.put("\"joints\":[");
   for (std::size_t i = 0; i < skeleton.joints.size(); ++i) {
@@ -263,12 +281,16 @@ void ExportFormatter::append_head(std::string& out, double frame_time_s) const {
     case ExportFormat::kBvh:
       io::append_bvh_head(out, skeleton_, static_cast<std::size_t>(frame_count_), frame_time_s);
       break;
-    case ExportFormat::kCsv:
-      csv_head(out, skeleton_);
+    case ExportFormat::kCsv: {
+      TextOut text(append_to(out));
+      csv_head(text, skeleton_);
       break;
-    case ExportFormat::kJson:
-      json_head(out, frame_time_s, first_frame_, frame_count_);
+    }
+    case ExportFormat::kJson: {
+      TextOut text(append_to(out));
+      json_head(text, frame_time_s, first_frame_, frame_count_);
       break;
+    }
     case ExportFormat::kNpy:
       out += npy_channels_head(skeleton_, static_cast<std::size_t>(frame_count_));
       break;
@@ -282,12 +304,16 @@ void ExportFormatter::append_frames(std::string& out, const motion::Clip& clip,
     case ExportFormat::kBvh:
       io::append_bvh_frames(out, channels_, clip, begin, end, rows);
       break;
-    case ExportFormat::kCsv:
-      csv_frames(out, channels_, clip, clip_first, begin, end, rows);
+    case ExportFormat::kCsv: {
+      TextOut text(append_to(out));
+      csv_frames(text, channels_, clip, clip_first, begin, end, rows);
       break;
-    case ExportFormat::kJson:
-      json_frames(out, channels_, clip, clip_first, first_frame_, begin, end, rows);
+    }
+    case ExportFormat::kJson: {
+      TextOut text(append_to(out));
+      json_frames(text, channels_, clip, clip_first, first_frame_, begin, end, rows);
       break;
+    }
     case ExportFormat::kNpy:
       append_npy_channel_frames(out, channels_, clip, begin, end, rows);
       break;
@@ -295,13 +321,30 @@ void ExportFormatter::append_frames(std::string& out, const motion::Clip& clip,
 }
 
 void ExportFormatter::append_tail(std::string& out) const {
-  if (format_ == ExportFormat::kJson) json_tail(out, skeleton_);
+  if (format_ == ExportFormat::kJson) {
+    TextOut text(append_to(out));
+    json_tail(text, skeleton_);
+  }
 }
 
 void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
                   const motion::Clip& clip, std::int64_t first_frame,
                   std::span<const double> rows) {
-  // Written in pieces of about kWriteBytes, so that a long range's text is never all held.
+  // CSV and JSON go through one TextOut straight to the stream, as a server's answer does.
+  if (format == ExportFormat::kCsv || format == ExportFormat::kJson) {
+    const motion::PoseChannels channels(skeleton);
+    TextOut text(write_to(out));
+    if (format == ExportFormat::kCsv) {
+      csv_head(text, skeleton);
+      csv_frames(text, channels, clip, first_frame, 0, clip.frame_count, rows);
+    } else {
+      json_head(text, clip.frame_time_s, first_frame, static_cast<std::int64_t>(clip.frame_count));
+      json_frames(text, channels, clip, first_frame, first_frame, 0, clip.frame_count, rows);
+      json_tail(text, skeleton);
+    }
+    return;
+  }
+  // BVH and npy in pieces of about kWriteBytes, so that a long range's text is never all held.
   constexpr std::size_t kFramesPerPiece = 64;
   constexpr std::size_t kWriteBytes = std::size_t{64} << 10;
   const ExportFormatter formatter(format, skeleton, first_frame,
