@@ -12,7 +12,7 @@ namespace mocarc {
 // blocks below 32 MB on the heap and freed memory in the process until 256 MB of it is free,
 // and asks the kernel to back the first 30 MB of the heap with 2 MB pages where it offers
 // transparent huge pages on request: a decode of a few thousand frames touches megabytes once,
-// and one fault per 2 MB instead of per 4 kB is most of a short command's time
+// and faulting them in 4 kB at a time was a third of a short command's time
 // (docs/architecture.md, "Memory").
 void keep_freed_memory();
 
