@@ -330,38 +330,19 @@ void ExportFormatter::append_tail(std::string& out) const {
 void write_export(std::ostream& out, ExportFormat format, const motion::Skeleton& skeleton,
                   const motion::Clip& clip, std::int64_t first_frame,
                   std::span<const double> rows) {
+  if (format == ExportFormat::kBvh) return io::write_bvh(out, skeleton, clip, rows);
+  if (format == ExportFormat::kNpy) return write_npy_channels(out, skeleton, clip, rows);
   // CSV and JSON go through one TextOut straight to the stream, as a server's answer does.
-  if (format == ExportFormat::kCsv || format == ExportFormat::kJson) {
-    const motion::PoseChannels channels(skeleton);
-    TextOut text(write_to(out));
-    if (format == ExportFormat::kCsv) {
-      csv_head(text, skeleton);
-      csv_frames(text, channels, clip, first_frame, 0, clip.frame_count, rows);
-    } else {
-      json_head(text, clip.frame_time_s, first_frame, static_cast<std::int64_t>(clip.frame_count));
-      json_frames(text, channels, clip, first_frame, first_frame, 0, clip.frame_count, rows);
-      json_tail(text, skeleton);
-    }
-    return;
+  const motion::PoseChannels channels(skeleton);
+  TextOut text(write_to(out));
+  if (format == ExportFormat::kCsv) {
+    csv_head(text, skeleton);
+    csv_frames(text, channels, clip, first_frame, 0, clip.frame_count, rows);
+  } else {
+    json_head(text, clip.frame_time_s, first_frame, static_cast<std::int64_t>(clip.frame_count));
+    json_frames(text, channels, clip, first_frame, first_frame, 0, clip.frame_count, rows);
+    json_tail(text, skeleton);
   }
-  // BVH and npy in pieces of about kWriteBytes, so that a long range's text is never all held.
-  constexpr std::size_t kFramesPerPiece = 64;
-  constexpr std::size_t kWriteBytes = std::size_t{64} << 10;
-  const ExportFormatter formatter(format, skeleton, first_frame,
-                                  static_cast<std::int64_t>(clip.frame_count));
-  std::string text;
-  const auto write = [&] {
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    text.clear();
-  };
-  formatter.append_head(text, clip.frame_time_s);
-  for (std::size_t f = 0; f < clip.frame_count; f += kFramesPerPiece) {
-    formatter.append_frames(text, clip, first_frame, f,
-                            std::min(clip.frame_count, f + kFramesPerPiece), rows);
-    if (text.size() >= kWriteBytes) write();
-  }
-  formatter.append_tail(text);
-  write();
 }
 
 }  // namespace mocarc::service

@@ -1,5 +1,6 @@
 #include "service/npy_export.h"
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -99,10 +100,17 @@ void append_npy_channel_frames(std::string& out, const motion::PoseChannels& cha
 
 void write_npy_channels(std::ostream& out, const motion::Skeleton& skeleton,
                         const motion::Clip& clip, std::span<const double> rows) {
+  // In pieces, so that a long range's values are never all held twice.
+  constexpr std::size_t kFramesPerWrite = 1024;
   const motion::PoseChannels channels(skeleton);
   std::string bytes = npy_channels_head(skeleton, clip.frame_count);
-  append_npy_channel_frames(bytes, channels, clip, 0, clip.frame_count, rows);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  for (std::size_t f = 0; f < clip.frame_count; f += kFramesPerWrite) {
+    bytes.clear();
+    append_npy_channel_frames(bytes, channels, clip, f,
+                              std::min(clip.frame_count, f + kFramesPerWrite), rows);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
 }
 
 void write_npy_positions(std::ostream& out, const motion::Skeleton& skeleton,

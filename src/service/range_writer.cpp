@@ -15,11 +15,6 @@ namespace mocarc::service {
 
 namespace {
 
-// One piece's text, or why it has none.
-struct PieceText {
-  std::optional<Result<std::string>> text;  // empty until its worker is done
-};
-
 // The pieces in flight, shared by the workers and the writing thread: a worker takes the next
 // piece once fewer than `window` are waiting to be written, so memory stays bounded however long
 // the range.
@@ -38,16 +33,16 @@ class PieceQueue {
   void finish(std::size_t piece, Result<std::string> text) {
     {
       std::lock_guard lock(mutex_);
-      texts_[piece].text.emplace(std::move(text));
+      texts_[piece].emplace(std::move(text));
     }
     changed_.notify_all();
   }
   // Waits for piece `piece` (taken in order) and hands over its text.
   Result<std::string> wait_for(std::size_t piece) {
     std::unique_lock lock(mutex_);
-    changed_.wait(lock, [&] { return texts_[piece].text.has_value(); });
-    Result<std::string> text = std::move(*texts_[piece].text);
-    texts_[piece].text.reset();
+    changed_.wait(lock, [&] { return texts_[piece].has_value(); });
+    Result<std::string> text = std::move(*texts_[piece]);
+    texts_[piece].reset();
     written_ = piece + 1;
     lock.unlock();
     changed_.notify_all();
@@ -64,7 +59,7 @@ class PieceQueue {
  private:
   std::mutex mutex_;
   std::condition_variable changed_;
-  std::vector<PieceText> texts_;
+  std::vector<std::optional<Result<std::string>>> texts_;  // each empty until made
   std::size_t window_;
   std::size_t next_ = 0;
   std::size_t written_ = 0;
