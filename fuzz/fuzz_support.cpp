@@ -21,10 +21,10 @@ struct GoldenFile {
 };
 constexpr GoldenFile kGoldenFiles[] = {
     {"reference", "reference_v2", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v7", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v7_modelled", "02_01.bvh"},
-    {"pga", "pga_v7_raw_sections", "dataset-1_dash_normal_001.bvh"},
-    {"pga", "pga_v7_zstd_sections", "fixtures/sinusoidal.bvh"},
+    {"pga", "pga_v8", "dataset-1_dash_normal_001.bvh"},
+    {"pga", "pga_v8_modelled", "02_01.bvh"},
+    {"pga", "pga_v8_raw_sections", "dataset-1_dash_normal_001.bvh"},
+    {"pga", "pga_v8_zstd_sections", "fixtures/alternating.bvh"},
 };
 
 [[noreturn]] void die(const std::string& what) {

@@ -27,7 +27,7 @@ const io::MotionFile& data_clip(const std::string& name);
 
 // A golden of tests/data/golden: the clip's encoded parts and the source they decode against.
 struct Golden {
-  std::string name;  // "pga_v7_modelled"
+  std::string name;  // "pga_v8_modelled"
   const io::MotionFile* source = nullptr;
   Bytes header;
   std::vector<codec::EncodedBlock> blocks;

@@ -13,7 +13,7 @@ OUT = os.path.join(ROOT, "fuzz", "seeds")
 BLOB_HEADER = 20
 
 # The order of fuzz/fuzz_support.cpp's kGoldenFiles, per codec.
-PGA_GOLDENS = ["pga_v7", "pga_v7_modelled", "pga_v7_raw_sections", "pga_v7_zstd_sections"]
+PGA_GOLDENS = ["pga_v8", "pga_v8_modelled", "pga_v8_raw_sections", "pga_v8_zstd_sections"]
 
 
 def varint(data, pos):
@@ -127,10 +127,10 @@ Frame Time: 0.0333333
     for j, block in enumerate(blocks):
         write("reference_fuzz", "block_%d" % j, bytes([1 + j]) + block[BLOB_HEADER:])
 
-    header, blocks, models = unpack("pga_v7")
-    write("blob_fuzz", "pga_v7_header", header)
-    write("blob_fuzz", "pga_v7_block", blocks[0])
-    write("blob_fuzz", "pga_v7_model", models[0])
+    header, blocks, models = unpack("pga_v8")
+    write("blob_fuzz", "pga_v8_header", header)
+    write("blob_fuzz", "pga_v8_block", blocks[0])
+    write("blob_fuzz", "pga_v8_model", models[0])
     write("blob_fuzz", "reference_v2_header", unpack("reference_v2")[0])
 
     for name, target in (("frames", b"/clips/02_01/frames?from=0&to=24&format=json"),

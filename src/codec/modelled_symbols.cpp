@@ -43,33 +43,21 @@ std::uint64_t get_raw(RangeDecoder& rc, int count) {
   return rc.direct_bits(count);
 }
 
-// |s| - 1 of a nonzero symbol.
-std::uint32_t magnitude_of(std::int32_t s) {
-  return static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(s)) - 1);
-}
-
-// Codes min(magnitude, N) in unary, bit i in models[i]; true when that ends the magnitude's code
-// (magnitude < N).
-template <class Model, std::size_t N>
-bool put_unary(RangeEncoder& rc, std::array<Model, N>& models, std::uint32_t magnitude) {
-  for (std::uint32_t i = 0; i < N; ++i) {
-    const int more = magnitude > i;
-    rc.bit(models[i], more);
-    if (!more) return true;
-  }
-  return false;
+std::uint64_t magnitude_of(std::int32_t s) {
+  return static_cast<std::uint64_t>(std::abs(static_cast<std::int64_t>(s)));
 }
 
 // The code, one symbol at a time in its contexts: put codes a symbol; zero() then get() read
-// one, get() a nonzero symbol's sign and |s| - 1, false when the magnitude leaves 32 bits.
-// Probabilities count first (CountingBitModel), and
+// one, get() a nonzero symbol's sign and |s|. Probabilities count first (CountingBitModel), and
 // - the zero flag in the neighbour context and the activity of the symbol's component: the
 //   share of nonzero symbols among those of the component coded so far (none yet, below 5%,
 //   20%, 50%, or more), so a channel that rarely moves keeps its zeros cheap;
 // - the sign in the kind and the signs of the previous symbol and the parent;
-// - |s| - 1 in unary up to kUnary, then the rest in an Exp-Golomb code whose prefix (its width
-//   less one, in unary) is modelled bit by bit and whose suffix bits are raw, in the models of
-//   the neighbour context.
+// - |s| by its width w (bit_width, 1 to 32) in unary, the bit below its top, and w - 2 raw bits:
+//   the width's and that bit's models are chosen by the kind and the run's scale, the octave of
+//   a running mean of |s| over the run plus the parent's |s|. Fine symbols range over a dozen
+//   octaves from one joint axis to the next, which sizes 0, 1 and 2+ cannot tell apart
+//   (docs/codec.md, "Entropy coding of the symbols").
 class SymbolCoder {
  public:
   explicit SymbolCoder(const SymbolPlan& plan) {
@@ -82,52 +70,64 @@ class SymbolCoder {
   void start_run(const SymbolRun& run) {
     kind_ = run.kind;
     activity_of_run_ = run.component >= 0 ? &activity_[run.component] : &no_component_;
+    scale_ = 0;
   }
 
   void put(RangeEncoder& rc, std::int32_t s, std::int32_t previous, std::int32_t parent) {
     const int neighbours = neighbour_context(kind_, previous, parent, size_class);
+    Magnitude& m = magnitude_[magnitude_context(parent)];
     rc.bit(zero_[neighbours * kActivityClasses + activity_of_run_->klass()], s != 0);
     activity_of_run_->count(s);
+    const std::uint64_t magnitude = magnitude_of(s);
+    follow_scale(magnitude);
     if (s == 0) return;
     rc.bit(sign_[neighbour_context(kind_, previous, parent, sign_class)], s < 0);
-    Magnitude& m = magnitude_[neighbours];
-    const std::uint32_t magnitude = magnitude_of(s);
-    if (put_unary(rc, m.unary, magnitude)) return;
-    const std::uint64_t excess = static_cast<std::uint64_t>(magnitude - kUnary) + 1;
-    const int width = std::bit_width(excess) - 1;
-    for (int i = 0; i < width; ++i) rc.bit(m.prefix[prefix_model(i)], 1);
-    rc.bit(m.prefix[prefix_model(width)], 0);
-    put_raw(rc, excess & ((std::uint64_t{1} << width) - 1), width);
+    const int width = std::bit_width(magnitude);
+    for (int w = 1; w < width; ++w) rc.bit(m.width[width_model(w)], 1);
+    if (width < kMaxWidth) rc.bit(m.width[width_model(width)], 0);
+    if (width < 2) return;
+    rc.bit(m.top[width_model(width)], static_cast<int>((magnitude >> (width - 2)) & 1));
+    put_raw(rc, magnitude & ((std::uint64_t{1} << (width - 2)) - 1), width - 2);
   }
   bool zero(RangeDecoder& rc, std::int32_t previous, std::int32_t parent) {
-    neighbours_ = neighbour_context(kind_, previous, parent, size_class);
+    const int neighbours = neighbour_context(kind_, previous, parent, size_class);
+    magnitude_of_symbol_ = &magnitude_[magnitude_context(parent)];
     const bool is_zero =
-        rc.bit(zero_[neighbours_ * kActivityClasses + activity_of_run_->klass()]) == 0;
+        rc.bit(zero_[neighbours * kActivityClasses + activity_of_run_->klass()]) == 0;
     activity_of_run_->count(is_zero ? 0 : 1);
+    if (is_zero) follow_scale(0);
     return is_zero;
   }
-  bool get(RangeDecoder& rc, std::int32_t previous, std::int32_t parent, std::uint64_t& magnitude,
-           bool& negative) {
+  // |s| of a nonzero symbol, up to 2^32 - 1: the caller checks that it fits the sign's int32.
+  std::uint64_t get(RangeDecoder& rc, std::int32_t previous, std::int32_t parent, bool& negative) {
     negative = rc.bit(sign_[neighbour_context(kind_, previous, parent, sign_class)]) != 0;
-    Magnitude& m = magnitude_[neighbours_];
-    magnitude = 0;
-    while (magnitude < kUnary && rc.bit(m.unary[magnitude]) != 0) ++magnitude;
-    if (magnitude < kUnary) return true;
-    int width = 0;
-    while (rc.bit(m.prefix[prefix_model(width)]) != 0) {
-      if (++width > kMaxWidth) return false;
+    Magnitude& m = *magnitude_of_symbol_;
+    int width = 1;
+    while (width < kMaxWidth && rc.bit(m.width[width_model(width)]) != 0) ++width;
+    std::uint64_t magnitude = 1;
+    if (width >= 2) {
+      magnitude = 2 | static_cast<std::uint64_t>(rc.bit(m.top[width_model(width)]));
+      magnitude = (magnitude << (width - 2)) | get_raw(rc, width - 2);
     }
-    magnitude += ((std::uint64_t{1} << width) | get_raw(rc, width)) - 1;
-    return true;
+    follow_scale(magnitude);
+    return magnitude;
   }
 
  private:
-  static constexpr std::uint32_t kUnary = 1;
-  // |s| - 1 - kUnary + 1 < 2^31: a width (less one) of at most 30. Widths from 15 on share a
-  // model: so large a detail is rare.
-  static constexpr int kMaxWidth = 30;
-  static constexpr int kPrefixModels = 16;
-  static int prefix_model(int i) { return std::min(i, kPrefixModels - 1); }
+  // An int32's |s| is at most 2^31: 32 bits wide. Widths from 15 on share their models: so
+  // large a detail is rare.
+  static constexpr int kMaxWidth = 32;
+  static constexpr int kWidthModels = 16;
+  static int width_model(int w) { return std::min(w, kWidthModels - 1); }
+  // The scale's octave: bit_width of (the run's running mean of |s|) + the parent's |s|, at most
+  // kScaleOctaves; a running mean that halves its distance to each new |s|, in quarters.
+  static constexpr int kScaleOctaves = 10;
+  int magnitude_context(std::int32_t parent) const {
+    const std::uint64_t scale = (scale_ >> 2) + magnitude_of(parent);
+    return kind_ * (kScaleOctaves + 1) +
+           std::min(static_cast<int>(std::bit_width(scale)), kScaleOctaves);
+  }
+  void follow_scale(std::uint64_t magnitude) { scale_ = (scale_ + (magnitude << 2)) >> 1; }
   static constexpr int kActivityClasses = 5;
   // A component's nonzero symbols among those coded so far.
   struct Activity {
@@ -147,17 +147,18 @@ class SymbolCoder {
     }
   };
   struct Magnitude {
-    std::array<CountingBitModel, kUnary> unary;
-    std::array<CountingBitModel, kPrefixModels> prefix;
+    std::array<CountingBitModel, kWidthModels> width;  // [w]: whether |s| is wider than w bits
+    std::array<CountingBitModel, kWidthModels> top;    // [w]: the bit below the top of w bits
   };
   std::array<CountingBitModel, kNeighbourContexts * kActivityClasses> zero_{};
   std::array<CountingBitModel, kNeighbourContexts> sign_{};
-  std::array<Magnitude, kNeighbourContexts> magnitude_{};
+  std::array<Magnitude, kSymbolKinds*(kScaleOctaves + 1)> magnitude_{};
   std::vector<Activity> activity_;
   Activity no_component_{0, 0, false};
   Activity* activity_of_run_ = &no_component_;
   int kind_ = 0;
-  int neighbours_ = 0;
+  std::uint64_t scale_ = 0;                   // the run's running mean of |s|, in quarters
+  Magnitude* magnitude_of_symbol_ = nullptr;  // between zero() and get()
 };
 
 // Every symbol a run names, and its parents, lie in a section of `count` symbols.
@@ -226,16 +227,15 @@ Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::i
         previous = 0;
         return;
       }
-      std::uint64_t magnitude = 0;
       bool negative = false;
-      const bool fits = code.get(rc, previous, parent, magnitude, negative);
-      // |s| = magnitude + 1 must fit an int32 of the sign read.
+      const std::uint64_t magnitude = code.get(rc, previous, parent, negative);
+      // |s| must fit an int32 of the sign read.
       const std::uint64_t limit = negative ? std::uint64_t{1} << 31 : (std::uint64_t{1} << 31) - 1;
-      if (!fits || magnitude + 1 > limit) {
+      if (magnitude > limit) {
         outside = static_cast<std::int64_t>(index);
         return;
       }
-      const auto size = static_cast<std::int64_t>(magnitude + 1);
+      const auto size = static_cast<std::int64_t>(magnitude);
       previous = static_cast<std::int32_t>(negative ? -size : size);
       symbols[index] = previous;
     });

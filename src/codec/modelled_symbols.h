@@ -3,11 +3,11 @@
 // probabilities that count first (CountingBitModel), in a context the decoder can rebuild: the
 // symbol's kind (its pyramid level) and two symbols it already has, the previous symbol of its
 // component on that level and its parent (the same component's nearest symbol one level
-// coarser): their sizes for the zero flag and the magnitude, their signs for the sign. The zero
-// flag also sees its component's activity so far. Past a flag for |s| > 1, a magnitude takes an
-// Exp-Golomb code whose prefix is modelled. Pyramid details shrink level by level and cluster in
-// time, so these contexts tell a likely zero from a likely large value; zstd sees only bytes
-// (docs/codec.md).
+// coarser): their sizes for the zero flag, their signs for the sign. The zero flag also sees its
+// component's activity so far. A magnitude is its width in unary and the bit below its top, both
+// modelled by the octave of the run's recent magnitudes and the parent's, then raw bits. Pyramid
+// details shrink level by level and cluster in time, so these contexts tell a likely zero from a
+// likely large value; zstd sees only bytes (docs/codec.md).
 #pragma once
 
 #include <cstdint>

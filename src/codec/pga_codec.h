@@ -19,8 +19,8 @@
 //                  tolerance and where a distortion target is met more cheaply with them
 // Each section is raw varints, zstd, or context-modelled symbols (codec/symbol_coding.h,
 // codec/modelled_symbols.h), whichever is smallest.
-// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 7. Formats
-// 1 to 6 were never released: their blobs are refused as corrupt (re-ingest the clip).
+// Header blob BlobKind::kPgaHeader and block blobs BlobKind::kPgaBlock, format version 8. Formats
+// 1 to 7 were never released: their blobs are refused as corrupt (re-ingest the clip).
 #pragma once
 
 #include <cstdint>
@@ -32,7 +32,7 @@
 
 namespace mocarc::codec {
 
-inline constexpr std::uint16_t kPgaFormatVersion = 7;
+inline constexpr std::uint16_t kPgaFormatVersion = 8;
 // The stream name of every block row (one blob holds all the block's streams;
 // block_stream_bytes tells them apart).
 inline constexpr std::string_view kPgaBlockStream = "pga";

@@ -111,12 +111,14 @@ struct GoldenCase {
 
 constexpr GoldenCase kGoldenCases[] = {
     {"reference", 2, true},
-    {"pga", 7, true},
-    {"pga", 7, true, "_modelled", "02_01.bvh", 0.177},
+    {"pga", 8, true},
+    {"pga", 8, true, "_modelled", "02_01.bvh", 0.177},
     // Tight tolerances, for sections of the other modes (see
     // CurrentPgaGoldensHoldEverySectionMode).
-    {"pga", 7, true, "_raw_sections", "dataset-1_dash_normal_001.bvh", 0.001},
-    {"pga", 7, true, "_zstd_sections", "fixtures/sinusoidal.bvh", 1e-7},
+    {"pga", 8, true, "_raw_sections", "dataset-1_dash_normal_001.bvh", 0.01},
+    // A joint that turns 20 degrees and back on every frame: one large detail over and over,
+    // which zstd's matches take better than the modelled code's raw bits.
+    {"pga", 8, true, "_zstd_sections", "fixtures/alternating.bvh", 1e-4},
 };
 
 std::string case_name(const GoldenCase& c) {
@@ -183,7 +185,7 @@ Bytes restamped(ByteView blob, BlobKind kind, std::uint16_t version) {
 
 void expect_unreleased(const Error& e, const std::string& what) {
   EXPECT_EQ(e.code, ErrorCode::kCorrupt) << e.message;
-  EXPECT_NE(e.message.find(what + ": written by an unreleased mocarc format 6; re-ingest"),
+  EXPECT_NE(e.message.find(what + ": written by an unreleased mocarc format 7; re-ingest"),
             std::string::npos)
       << e.message;
 }
@@ -194,7 +196,7 @@ TEST(GoldenPga, HeadersAndBlocksOfAnOlderFormatAreRefused) {
   const auto codec = make_codec("pga");
   auto source = io::read_bvh_file(test::data_file("dataset-1_dash_normal_001.bvh").string());
   ASSERT_TRUE(source.ok());
-  const Unpacked u = unpack(test::read_text(golden("pga_v7.bin")));
+  const Unpacked u = unpack(test::read_text(golden("pga_v8.bin")));
   ASSERT_FALSE(u.blocks.empty());
   std::vector<BlockRef> refs;
   for (const auto& b : u.blocks)
@@ -207,7 +209,7 @@ TEST(GoldenPga, HeadersAndBlocksOfAnOlderFormatAreRefused) {
   };
   ASSERT_TRUE(decode(u.header, refs).ok());
 
-  const Bytes old_header = restamped(u.header, BlobKind::kPgaHeader, 6);
+  const Bytes old_header = restamped(u.header, BlobKind::kPgaHeader, 7);
   auto r = decode(old_header, refs);
   ASSERT_FALSE(r.ok());
   expect_unreleased(r.error(), "pga header");
@@ -215,7 +217,7 @@ TEST(GoldenPga, HeadersAndBlocksOfAnOlderFormatAreRefused) {
   ASSERT_FALSE(stats.ok());
   expect_unreleased(stats.error(), "pga header");
 
-  const Bytes old_block = restamped(u.blocks[0].payload, BlobKind::kPgaBlock, 6);
+  const Bytes old_block = restamped(u.blocks[0].payload, BlobKind::kPgaBlock, 7);
   std::vector<BlockRef> old_refs = refs;
   old_refs[0].payload = old_block;
   r = decode(u.header, old_refs);

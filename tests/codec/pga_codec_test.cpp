@@ -580,7 +580,7 @@ TEST(PgaCodec, ChoosingFineDetailsOnJointsOfOneOrTwoChannelsKeepsEveryFrameWithi
 
 // The payload of a clip's header blob, which must be of the current format.
 Bytes header_payload(const EncodedClip& e) {
-  static_assert(kPgaFormatVersion == 7);
+  static_assert(kPgaFormatVersion == 8);
   auto opened = open_blob(e.header, BlobKind::kPgaHeader, kPgaFormatVersion, "test");
   EXPECT_TRUE(opened.ok());
   if (!opened) return {};
@@ -682,7 +682,7 @@ TEST(PgaCodec, CurrentBlocksCodeLongSectionsContextModelled) {
   for (const EncodedBlock& block : e->blocks) {
     auto opened = open_blob(block.payload, BlobKind::kPgaBlock, kPgaFormatVersion, "test");
     ASSERT_TRUE(opened.ok());
-    EXPECT_EQ(opened->format_version, 7);
+    EXPECT_EQ(opened->format_version, 8);
     test::count_section_modes(block.payload, modes);
   }
   EXPECT_GT(modes[2], 0);

@@ -172,7 +172,7 @@ TEST(BvhReader, LoadsEveryTestDataFile) {
     }
     ++count;
   }
-  EXPECT_EQ(count, 10);  // 4 in tests/data, 6 in fixtures/
+  EXPECT_EQ(count, 11);  // 4 in tests/data, 7 in fixtures/
 }
 
 TEST(BvhReader, LoadsEveryCorpusFile) {

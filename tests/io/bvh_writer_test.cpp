@@ -137,7 +137,7 @@ TEST(BvhWriter, RoundTripsEveryFixture) {
   std::vector<std::filesystem::path> files = bvh_files_in(test::data_dir());
   const std::vector<std::filesystem::path> fixtures = bvh_files_in(test::data_dir() / "fixtures");
   files.insert(files.end(), fixtures.begin(), fixtures.end());
-  ASSERT_EQ(files.size(), 10u);  // 4 in tests/data, 6 in fixtures/
+  ASSERT_EQ(files.size(), 11u);  // 4 in tests/data, 7 in fixtures/
   for (const auto& path : files) {
     const Result<MotionFile> file = read_bvh_file(path.string());
     ASSERT_TRUE(file.ok()) << file.error().message;

@@ -174,7 +174,7 @@ TEST(UnitDetection, OneOddFrameAmongTheFirstDoesNotDecide) {
 // BVH conversion keeps the ASF's units; Bandai Namco's dataset is in centimetres; GAMES-105 and
 // fairmotion's PFNN data are in metres; the bvh-python fixtures (Mixamo, mocapbank) in
 // centimetres; DeepMotionEditing's rest pose is a CMU skeleton; HDM05's ASF has CMU's 0.45
-// length unit. fairmotion's sinusoidal test file is 8 units of no human.
+// length unit. fairmotion's sinusoidal test file is 8 units of no human, and our alternating one 9.
 const std::map<std::string, std::string>& expected_units() {
   static const std::map<std::string, std::string> units = {
       {"02_01.bvh", "cmu"},
@@ -187,6 +187,7 @@ const std::map<std::string, std::string>& expected_units() {
       {"fixtures/pfnn_hierarchy_crlf.bvh", "m"},
       {"fixtures/rest_one_frame.bvh", "cmu"},
       {"fixtures/sinusoidal.bvh", ""},
+      {"fixtures/alternating.bvh", ""},
       {"fixtures/hdm05_dg_06-03_03_120.amc", "cmu"},
   };
   return units;
