@@ -6,8 +6,10 @@ shell (End Sites counted as joints), prints mocarc's bytes per frame, the share 
 largest shell error reached (cm) and the decode speed of `mocarc bench` (one thread), then the
 same tolerances on joint positions (--shell-distance 0) for the joint-metric figures.
 
-Usage: bench/acl_shell_metric.py MOCARC CORPUS [--joints-only | --shell-only]
+Usage: bench/acl_shell_metric.py MOCARC CORPUS [--joints-only | --shell-only | --markdown]
   MOCARC: the mocarc binary; CORPUS: the corpus folder (cmu/ and bandai1/ in it).
+  --markdown: both metrics, printed as the table of docs/performance.md ("Joint and shell
+  metric"), then the range of each precision's share of ACL's bytes and largest shell error.
 """
 import json
 import subprocess
@@ -43,11 +45,51 @@ def bench(mocarc, corpus, units, files, tolerance, shell):
     return json.loads(run.stdout)["clips"]
 
 
+def label(name):
+    return f"CMU {name}" if name[0].isdigit() else "Bandai " + name.removeprefix("dataset-1_")
+
+
+def markdown(mocarc, corpus):
+    """The page's table: per clip, joints at three precisions, then the shell beside ACL."""
+    per_frame, shell_err = {}, {}
+    for shell in ("0", "3cm"):
+        for i, precision in enumerate(PRECISIONS):
+            for units, cm, files in GROUPS:
+                for c in bench(mocarc, corpus, units, files, precision, shell):
+                    if "error" in c:
+                        sys.exit(f"{c['name']} at {precision}, shell {shell}: {c['error']}")
+                    per_frame[(c["name"], shell, i)] = c["stored_bytes"] / c["frames"]
+                    if shell != "0":
+                        shell_err.setdefault(i, []).append(c["metric_max_err"] * cm)
+                        if c["metric_max_err"] * cm > float(precision[:-2]):
+                            sys.exit(f"{c['name']} at {precision}: a frame past the bound")
+    head = ["clip"] + [f"joints {p[:-2]} cm" for p in PRECISIONS]
+    for p in PRECISIONS:
+        head += [f"shell {p[:-2]} cm", "ACL", "share"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    shares = {}
+    for name, acl in ACL.items():
+        row = [label(name)] + [f"{per_frame[(name, '0', i)]:.2f}" for i in range(3)]
+        for i in range(3):
+            ours = per_frame[(name, "3cm", i)]
+            shares.setdefault(i, []).append(ours / acl[i])
+            row += [f"{ours:.2f}", f"{acl[i]:.2f}", f"{ours / acl[i]:.1%}"]
+        print("| " + " | ".join(row) + " |")
+    print()
+    for i, p in enumerate(PRECISIONS):
+        print(f"{p}: share of ACL {min(shares[i]):.1%} to {max(shares[i]):.1%}; largest shell "
+              f"error {min(shell_err[i]):.4f} to {max(shell_err[i]):.4f} cm")
+
+
 def main():
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     if len(args) != 2:
         sys.exit(__doc__)
     mocarc, corpus = args
+    if "--markdown" in sys.argv:
+        markdown(mocarc, corpus)
+        return
     metrics = [("3cm", "ACL's metric: 3 cm shell"), ("0", "joint positions")]
     if "--joints-only" in sys.argv:
         metrics = metrics[1:]
