@@ -219,7 +219,7 @@ Status decode_modelled(ByteView data, const SymbolPlan& plan, std::vector<std::i
   for (const SymbolRun& run : plan.runs()) {
     code.start_run(run);
     std::int32_t previous = 0;
-    std::int64_t outside = -1;  // the index of a symbol whose magnitude left 32 bits
+    std::int64_t outside = -1;  // the index of a symbol that does not fit an int32
     for_each_in_run(run, [&](std::size_t index, std::int64_t parent_index) {
       if (outside >= 0) return;
       const std::int32_t parent = parent_index >= 0 ? symbols[parent_index] : 0;

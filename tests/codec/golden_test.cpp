@@ -115,6 +115,7 @@ constexpr GoldenCase kGoldenCases[] = {
     {"pga", 8, true, "_modelled", "02_01.bvh", 0.177},
     // Tight tolerances, for sections of the other modes (see
     // CurrentPgaGoldensHoldEverySectionMode).
+    // 0.01: a tolerance at which one of the clip's short sections codes smallest as varints.
     {"pga", 8, true, "_raw_sections", "dataset-1_dash_normal_001.bvh", 0.01},
     // A joint that turns 20 degrees and back on every frame: one large detail over and over,
     // which zstd's matches take better than the modelled code's raw bits.

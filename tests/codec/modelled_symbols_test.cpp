@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -110,17 +111,64 @@ TEST(ModelledSymbols, ModelsSignsByTheirNeighbours) {
   EXPECT_EQ(back, runs);
 }
 
+// A magnitude's models follow the scale of its run's recent magnitudes: runs of wide and of
+// narrow symbols, whose previous symbols and parents are all "2 or more" alike, code smaller in
+// runs than with the same symbols shuffled across them (without the scale, both code to the
+// same size). Each run starts its scale afresh.
+TEST(ModelledSymbols, LearnsEachRunsScale) {
+  std::mt19937 rng(5);
+  constexpr std::uint32_t kRun = 16;
+  std::vector<std::int32_t> symbols(16000);
+  for (std::size_t i = 0; i < symbols.size(); ++i) {
+    const bool wide = (i / kRun) % 2 == 1;
+    const auto size = static_cast<std::int32_t>(wide ? 256 + rng() % 768 : 2 + rng() % 6);
+    symbols[i] = rng() % 2 ? size : -size;
+  }
+  std::vector<std::int32_t> shuffled = symbols;
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  SymbolPlan plan;
+  for (std::uint32_t first = 0; first < symbols.size(); first += kRun) {
+    SymbolRun run;
+    run.first = first;
+    run.count = kRun;
+    plan.add(run);
+  }
+  std::size_t sizes[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const std::vector<std::int32_t>& s = i == 0 ? symbols : shuffled;
+    const Bytes coded = encode_modelled(s, plan);
+    std::vector<std::int32_t> back;
+    ASSERT_TRUE(decode_modelled(coded, plan, back, "test").ok());
+    EXPECT_EQ(back, s);
+    sizes[i] = coded.size();
+  }
+  EXPECT_LT(static_cast<double>(sizes[0]), 0.95 * static_cast<double>(sizes[1]));
+}
+
+// Magnitudes at each edge of the code: widths 1 to 3, the last width with a model of its own
+// (14 bits) and the first sharing one, raw bits in one piece and in two (past 16), and int32's
+// extremes.
 TEST(ModelledSymbols, ExtremeValuesRoundTrip) {
   const std::vector<std::int32_t> symbols = {0,
                                              1,
                                              -1,
+                                             2,
+                                             3,
+                                             -4,
+                                             7,
                                              14,
                                              15,
                                              -15,
                                              16,
                                              1000,
+                                             16383,
+                                             16384,
+                                             -16384,
                                              65551,
                                              -65552,
+                                             (1 << 18) - 1,
+                                             1 << 18,
+                                             -(1 << 19),
                                              std::numeric_limits<std::int32_t>::max(),
                                              std::numeric_limits<std::int32_t>::min(),
                                              std::numeric_limits<std::int32_t>::min() + 1,
@@ -148,7 +196,7 @@ TEST(ModelledSymbols, HostileBytesGiveSymbolsOrANamedError) {
       EXPECT_EQ(out.size(), plan.size());
     }
   }
-  // All-0xFF bytes escape to the largest magnitudes, which leave 32 bits.
+  // All-0xFF bytes escape to the largest magnitudes, which do not fit an int32.
   EXPECT_GT(errors, 0);
 }
 

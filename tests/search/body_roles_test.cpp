@@ -109,14 +109,16 @@ TEST(BodyRoles, MapsLowerCaseNamesWithTheSideInTheWord) {
 }
 
 TEST(BodyRoles, ASkeletonWithoutRolesSaysWhichAreMissing) {
-  auto file = io::read_bvh_file(test::data_file("fixtures/sinusoidal.bvh").string());
-  ASSERT_TRUE(file) << file.error().message;
-  auto roles = find_roles(file->skeleton);
-  ASSERT_FALSE(roles);
-  EXPECT_EQ(roles.error().code, ErrorCode::kInvalidInput);
-  EXPECT_NE(roles.error().message.find("head: no joint named Head"), std::string::npos)
-      << roles.error().message;
-  EXPECT_NE(roles.error().message.find("left_hand"), std::string::npos);
+  for (const char* name : {"fixtures/sinusoidal.bvh", "fixtures/alternating.bvh"}) {
+    auto file = io::read_bvh_file(test::data_file(name).string());
+    ASSERT_TRUE(file) << file.error().message;
+    auto roles = find_roles(file->skeleton);
+    ASSERT_FALSE(roles) << name;
+    EXPECT_EQ(roles.error().code, ErrorCode::kInvalidInput);
+    EXPECT_NE(roles.error().message.find("head: no joint named Head"), std::string::npos)
+        << roles.error().message;
+    EXPECT_NE(roles.error().message.find("left_hand"), std::string::npos) << name;
+  }
 }
 
 TEST(BodyRoles, AMappingFileOverridesTheTable) {
