@@ -343,6 +343,10 @@ Status BvhParser::read_name(const char* keyword_pos, std::string_view keyword,
     if (u < 0x20 || u == 0x7f) {
       return error_at(&c, "control byte " + hex_byte(c) + " in joint name " + quoted(name));
     }
+    // A brace would end the name when the file is written again ("JOINT Sit {" then "{").
+    if (c == '{' || c == '}') {
+      return error_at(&c, std::string("'") + c + "' in joint name " + quoted(name));
+    }
   }
   return Status::success();
 }

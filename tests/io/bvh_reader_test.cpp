@@ -389,6 +389,15 @@ TEST(BvhReader, RejectsBadNames) {
   text.replace(text.find("JOINT Spine"), 11, "JOINT Sp\x01ne");
   expect_rejected(text, 6, 10, "control byte 0x01 in joint name");
 
+  // Found by bvh_fuzz: "JOINT Sit {  {" named the joint "Sit {", which the writer's "JOINT Sit {"
+  // then read as "Sit" and a brace.
+  text = kSmall;
+  text.replace(text.find("JOINT Spine"), 11, "JOINT Sp {  {");
+  expect_rejected(text, 6, 11, "'{' in joint name 'Sp {'");
+  text = kSmall;
+  text.replace(text.find("JOINT Spine"), 11, "JOINT Sp}ne");
+  expect_rejected(text, 6, 10, "'}' in joint name 'Sp}ne'");
+
   text = kSmall;
   text.replace(text.find("JOINT Spine"), 11, "JOINT   ");
   expect_rejected(text, 6, 2, "JOINT without a joint name");
