@@ -82,6 +82,9 @@ Status Skeleton::validate() const {
     for (unsigned char ch : j.name) {
       if (ch < 0x20 || ch == 0x7f)
         return invalid("joint " + std::to_string(i) + " name holds a control character");
+      // A BVH written of it would end the name at the brace (io/bvh_writer.h).
+      if (ch == '{' || ch == '}')
+        return invalid("joint " + std::to_string(i) + " name holds a brace");
     }
     if (!names.insert(j.name).second) return invalid("duplicate joint name '" + j.name + "'");
     if (i == 0 && j.parent != -1) return invalid(who + " is first but has a parent");

@@ -56,6 +56,10 @@ TEST(Skeleton, ValidateRejects) {
       "ad");
   EXPECT_NE(control.validate().error().message.find("control character"), std::string::npos);
 
+  Skeleton brace = testing::small_skeleton();
+  brace.joints[2].name = "head {";
+  EXPECT_NE(brace.validate().error().message.find("joint 2 name holds a brace"), std::string::npos);
+
   Skeleton order = testing::small_skeleton();
   order.joints[1].parent = 3;
   EXPECT_NE(order.validate().error().message.find("parents must precede"), std::string::npos);
