@@ -74,6 +74,13 @@ struct PgaOptions {
   // Under a tolerance, raise each joint's rotation step on its own while every frame stays
   // within it (after the common multiplier's search).
   bool refine_steps = true;
+  // Under a tolerance at most 5% of the shell distance (of the median bone on joint positions),
+  // also try each joint's residual coded about the rotation that restores its original global
+  // rotation under its parent as decoded, and keep what codes smaller: an ancestor's error then
+  // moves the points below it by a bone's length, not by their whole reach (docs/codec.md,
+  // Design decisions: Each joint coded under its decoded parent). The encoder's choice only:
+  // the decoder is the same either way.
+  bool compensate_ancestors = true;
   // Under a tolerance, then choose the residual symbols of this many of the finest pyramid
   // levels frame by frame: 0, or one step nearer 0, wherever every point of the frame stays
   // within the tolerance (0: every symbol stays rounded). Why 4: docs/codec.md, Design

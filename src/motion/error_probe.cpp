@@ -101,8 +101,9 @@ double ErrorProbe::max_err() const {
 // The same operations in the same order as ForwardKinematics, so that the figures match
 // ErrorMeter's to the last bit.
 double ErrorProbe::subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
-                                 double stop_above, const Eigen::Vector3d* translation) const {
-  const Eigen::Quaterniond* local = decoded_.frame_rotations(f);
+                                 double stop_above, const Eigen::Vector3d* translation,
+                                 const Eigen::Quaterniond* locals) const {
+  const Eigen::Quaterniond* local = locals != nullptr ? locals : decoded_.frame_rotations(f);
   const Eigen::Vector3d* translations = decoded_.frame_translations(f);
   const Eigen::Quaterniond* cached_rotation = global_rotation_.data() + f * joints_;
   const Eigen::Vector3d* cached_position = global_position_.data() + f * joints_;
@@ -160,6 +161,23 @@ bool ErrorProbe::surely_within(int joint, std::size_t f, const Eigen::Quaternion
   return frame_max_[f] + moved <= room || subtree_error(joint, f) + moved <= room;
 }
 
+bool ErrorProbe::surely_within_subtree(int joint, std::size_t f, const Eigen::Quaterniond* locals,
+                                       double limit) const {
+  // A point below the joint is the joint's position plus bone vectors (and its shell or End Site
+  // offset) each turned by a global rotation of the subtree: each moves by at most that
+  // rotation's chord times its length.
+  const Eigen::Quaterniond* cached = global_rotation_.data() + f * joints_;
+  double chord = 0.0;
+  for (int d : subtree_[joint]) {
+    const int p = parent_[d];
+    rotation_[d] = p < 0 ? locals[d] : (d == joint ? cached[p] : rotation_[p]) * locals[d];
+    chord = std::max(chord, 2.0 * (rotation_[d] * cached[d].conjugate()).vec().norm());
+  }
+  const double moved = chord * reach_[joint] * (1.0 + kBoundMargin);
+  const double room = limit * (1.0 - kBoundMargin);
+  return frame_max_[f] + moved <= room || subtree_error(joint, f) + moved <= room;
+}
+
 bool ErrorProbe::within(int joint, std::span<const Eigen::Quaterniond> rotations,
                         double limit) const {
   if (joint < 0 || joint >= joints_ || rotations.size() < decoded_.frame_count) return false;
@@ -186,6 +204,39 @@ void ErrorProbe::set(int joint, std::span<const Eigen::Quaterniond> rotations) {
   for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
     decoded_.frame_rotations(f)[joint] = rotations[f];
     subtree_frame(joint, f, rotations[f]);
+    store_frame(joint, f);
+  }
+}
+
+bool ErrorProbe::within_subtree(int joint, std::span<const Eigen::Quaterniond> locals,
+                                double limit) const {
+  const std::size_t frames = decoded_.frame_count;
+  const auto J = static_cast<std::size_t>(joints_);
+  if (joint < 0 || joint >= joints_ || locals.size() < frames * J) return false;
+  for (int p = 0; p < points_; ++p) {
+    if (!in_subtree_[joint][p] && point_max_[p] > limit) return false;
+  }
+  const std::size_t start = miss_frame_[joint];
+  for (std::size_t i = 0; i < frames; ++i) {
+    const std::size_t f = start + i < frames ? start + i : start + i - frames;
+    const Eigen::Quaterniond* local = locals.data() + f * J;
+    if (surely_within_subtree(joint, f, local, limit)) continue;
+    if (!(subtree_frame(joint, f, local[joint], limit, nullptr, local) <= limit)) {
+      miss_frame_[joint] = f;
+      return false;
+    }
+  }
+  return true;
+}
+
+void ErrorProbe::set_subtree(int joint, std::span<const Eigen::Quaterniond> locals) {
+  const auto J = static_cast<std::size_t>(joints_);
+  if (joint < 0 || joint >= joints_ || locals.size() < decoded_.frame_count * J) return;
+  for (int p : subtree_points_[joint]) point_max_[p] = 0.0;
+  for (std::size_t f = 0; f < decoded_.frame_count; ++f) {
+    const Eigen::Quaterniond* local = locals.data() + f * J;
+    for (int d : subtree_[joint]) decoded_.frame_rotations(f)[d] = local[d];
+    subtree_frame(joint, f, local[joint]);
     store_frame(joint, f);
   }
 }
@@ -220,6 +271,32 @@ double ErrorProbe::frame_error(int joint, std::size_t f, const Eigen::Quaternion
   if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count)
     return std::numeric_limits<double>::infinity();
   return std::max(outside_error(joint, f), subtree_frame(joint, f, rotation));
+}
+
+double ErrorProbe::frame_error_with(int joint, std::size_t f,
+                                    const Eigen::Quaterniond* locals) const {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count)
+    return std::numeric_limits<double>::infinity();
+  return std::max(outside_error(joint, f),
+                  subtree_frame(joint, f, locals[joint], std::numeric_limits<double>::infinity(),
+                                nullptr, locals));
+}
+
+bool ErrorProbe::frame_within_with(int joint, std::size_t f, const Eigen::Quaterniond* locals,
+                                   double limit) const {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count) return false;
+  if (frame_max_[f] > limit && outside_error(joint, f) > limit) return false;
+  if (surely_within_subtree(joint, f, locals, limit)) return true;
+  return subtree_frame(joint, f, locals[joint], limit, nullptr, locals) <= limit;
+}
+
+double ErrorProbe::set_frame_subtree(int joint, std::size_t f, const Eigen::Quaterniond* locals) {
+  if (joint < 0 || joint >= joints_ || f >= decoded_.frame_count)
+    return std::numeric_limits<double>::infinity();
+  for (int d : subtree_[joint]) decoded_.frame_rotations(f)[d] = locals[d];
+  subtree_frame(joint, f, locals[joint], std::numeric_limits<double>::infinity(), nullptr, locals);
+  store_frame(joint, f);  // as in set_frame: point_max_ only grows
+  return frame_max_[f];
 }
 
 double ErrorProbe::set_frame_rotations(std::size_t f, std::span<const int> joints,

@@ -31,6 +31,11 @@ class ErrorProbe {
   bool within(int joint, std::span<const Eigen::Quaterniond> rotations, double limit) const;
   // Makes `rotations` joint `joint`'s current ones.
   void set(int joint, std::span<const Eigen::Quaterniond> rotations);
+  // The same when every joint below `joint` may change too (as under an encoder that codes each
+  // joint under its parent as decoded): `locals` holds every frame's local rotations
+  // (frame-major, one per joint), of which those of joint's subtree are read.
+  bool within_subtree(int joint, std::span<const Eigen::Quaterniond> locals, double limit) const;
+  void set_subtree(int joint, std::span<const Eigen::Quaterniond> locals);
 
   // The same for one frame: whether every point of frame f stays within `limit` when joint
   // `joint` has `rotation` there, and making it so.
@@ -39,6 +44,12 @@ class ErrorProbe {
   void set_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation);
   // The largest error of frame f when joint `joint` has `rotation` there.
   double frame_error(int joint, std::size_t f, const Eigen::Quaterniond& rotation) const;
+  // The same when the joints of joint's subtree have `locals` (frame f's local rotations, one
+  // per joint) there, and making it so (returning that error).
+  double frame_error_with(int joint, std::size_t f, const Eigen::Quaterniond* locals) const;
+  bool frame_within_with(int joint, std::size_t f, const Eigen::Quaterniond* locals,
+                         double limit) const;
+  double set_frame_subtree(int joint, std::size_t f, const Eigen::Quaterniond* locals);
   // Gives `joints` the rotations `rotations` on frame f; returns the frame's largest error.
   double set_frame_rotations(std::size_t f, std::span<const int> joints,
                              std::span<const Eigen::Quaterniond> rotations);
@@ -62,9 +73,11 @@ class ErrorProbe {
   // arrays; returns the largest error of the subtree's points, or, as soon as one exceeds
   // `stop_above`, that error (the scratch then holds part of the frame).
   // `translation`, when given, stands for joint's own.
+  // `locals`, when given, holds the frame's local rotations of the joints below `joint`.
   double subtree_frame(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
                        double stop_above = std::numeric_limits<double>::infinity(),
-                       const Eigen::Vector3d* translation = nullptr) const;
+                       const Eigen::Vector3d* translation = nullptr,
+                       const Eigen::Quaterniond* locals = nullptr) const;
   bool translated_root(int joint, std::size_t f) const;
   // Largest current error on frame f among the points of joint's subtree, and among the others.
   double subtree_error(int joint, std::size_t f) const;
@@ -73,6 +86,11 @@ class ErrorProbe {
   // `joint`: the rigid-motion bound of within().
   bool surely_within(int joint, std::size_t f, const Eigen::Quaterniond& rotation,
                      double limit) const;
+  // The same bound when every joint of joint's subtree may change (`locals`, the frame's): the
+  // largest chord of a change of global rotation among them, times joint's reach. Leaves the
+  // subtree's global rotations in the scratch.
+  bool surely_within_subtree(int joint, std::size_t f, const Eigen::Quaterniond* locals,
+                             double limit) const;
   // Stores the scratch arrays of subtree_frame(joint, f, ...) as frame f's state.
   void store_frame(int joint, std::size_t f);
 

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "codec/block_sections.h"
+#include "codec/pga/encoder.h"
 #include "io/bvh_reader.h"
 #include "motion/metrics.h"
 #include "support/test_support.h"
@@ -483,6 +484,50 @@ TEST(PgaCodec, RaisingStepsJointByJointShrinksAndKeepsTheTolerance) {
     const auto stats = motion::measure_error(m.skeleton, m.clip, decode_all(refined, m, *after));
     EXPECT_LE(stats.max_err, t) << file;
   }
+}
+
+// Each joint coded under its parent as decoded: an ancestor's error then moves the points below
+// it by a bone's length rather than by their whole reach, so under a tight tolerance on ACL's
+// shell the clip codes smaller, every frame within, for the same decoder.
+TEST(PgaCodec, CodingEachJointUnderItsDecodedParentShrinksAndKeepsEveryFrameWithin) {
+  PgaOptions uncompensated_options;
+  uncompensated_options.compensate_ancestors = false;
+  const PgaCodec uncompensated(uncompensated_options);
+  const PgaCodec compensated;
+  ASSERT_TRUE(PgaOptions{}.compensate_ancestors);
+  // 02_01 in CMU units at 0.01 cm on a 3 cm shell (the units are 0.45 in): 6.7% smaller
+  // measured, every stage (rate search, step refinement, detail choice) compensating.
+  const double unit_cm = 2.54 / 0.45;
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  const ErrorTarget target{ErrorTargetKind::kTolerance, 0.01 / unit_cm, 3.0 / unit_cm};
+  auto before = uncompensated.encode(m.skeleton, m.clip, target);
+  auto after = compensated.encode(m.skeleton, m.clip, target);
+  ASSERT_TRUE(before.ok() && after.ok());
+  EXPECT_LT(total_bytes(*after), 0.98 * static_cast<double>(total_bytes(*before)));
+  const motion::Clip decoded = decode_all(compensated, m, *after);
+  const motion::ErrorMeter meter(m.skeleton, m.clip, target.shell_distance);
+  const double reached = meter.measure(decoded).metric_max_err;
+  EXPECT_LE(reached, target.value);
+  // The encoder's own decode, whose error it reports, is the decoder's.
+  EXPECT_EQ(after->achieved.metric_max_err, reached);
+}
+
+// Where the tolerance is coarse against the shell, compensation is not tried (it measured larger,
+// at several times the encode time): the bytes are those without it.
+TEST(PgaCodec, CompensationIsNotTriedUnderACoarseTolerance) {
+  PgaOptions uncompensated_options;
+  uncompensated_options.compensate_ancestors = false;
+  const PgaCodec uncompensated(uncompensated_options);
+  const PgaCodec compensated;
+  const double unit_cm = 2.54 / 0.45;
+  const io::MotionFile m = test::load_data_bvh("02_01.bvh");
+  // 1 cm on a 3 cm shell: past pga::kCompensatedToleranceShare of the shell.
+  ASSERT_GT(1.0 / 3.0, pga::kCompensatedToleranceShare);
+  const ErrorTarget target{ErrorTargetKind::kTolerance, 1.0 / unit_cm, 3.0 / unit_cm};
+  auto plain = uncompensated.encode(m.skeleton, m.clip, target);
+  auto tried = compensated.encode(m.skeleton, m.clip, target);
+  ASSERT_TRUE(plain.ok() && tried.ok());
+  EXPECT_EQ(total_bytes(*tried), total_bytes(*plain));
 }
 
 TEST(PgaCodec, ChoosingFineDetailsPerFrameShrinksAndKeepsEveryFrameWithin) {

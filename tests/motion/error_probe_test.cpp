@@ -143,6 +143,45 @@ TEST_P(ErrorProbeOnMetric, FrameSettersAgreeWithMeasuringTheChangedFrame) {
   EXPECT_TRUE(std::isinf(probe.set_frame_rotations(12, joints, rotations)));
 }
 
+// A joint and every joint below it changed at once (as under compensation, codec/pga): the
+// subtree functions agree with the meter, for whole trajectories and for one frame.
+TEST_P(ErrorProbeOnMetric, SubtreeSettersAgreeWithMeasuringTheChangedClip) {
+  const Skeleton s = testing::small_skeleton();
+  const Clip original = swinging_clip(s, 12, 20.0);
+  const ErrorMeter meter(s, original, GetParam());
+  std::mt19937 rng(6);
+  Clip current = original;
+  ErrorProbe probe(s, meter, current);
+  for (int joint = 0; joint < s.joint_count(); ++joint) {
+    Clip candidate = current;
+    for (int d = joint; d < s.joint_count(); ++d) {
+      bool below = false;
+      for (int a = d; a >= 0 && !below; a = s.joints[a].parent) below = a == joint;
+      if (below) candidate = with_rotations(candidate, d, jittered(candidate, d, 0.003, rng));
+    }
+    const double truth = meter.measure(candidate).metric_max_err;
+    EXPECT_TRUE(probe.within_subtree(joint, candidate.rotations, truth)) << joint;
+    EXPECT_FALSE(probe.within_subtree(joint, candidate.rotations, truth * (1 - 1e-9))) << joint;
+    probe.set_subtree(joint, candidate.rotations);
+    current = candidate;
+    EXPECT_EQ(probe.max_err(), truth) << joint;
+    EXPECT_EQ(probe.decoded().rotations.back().coeffs(), current.rotations.back().coeffs());
+  }
+  // One frame: the error with the spine's subtree (spine and head) changed, then the same once
+  // set.
+  Clip frame_changed = current;
+  for (int d : {1, 2}) frame_changed.frame_rotations(4)[d] = jittered(current, d, 0.01, rng)[4];
+  const double truth4 = frame_truth(s, original, frame_changed, 4, GetParam());
+  EXPECT_EQ(probe.frame_error_with(1, 4, frame_changed.frame_rotations(4)), truth4);
+  EXPECT_EQ(probe.set_frame_subtree(1, 4, frame_changed.frame_rotations(4)), truth4);
+  EXPECT_EQ(probe.frame_error(0, 4, frame_changed.frame_rotations(4)[0]), truth4);
+  // Too few rotations or a bad joint: never within, and nothing is set.
+  EXPECT_FALSE(probe.within_subtree(1, std::span(current.rotations).first(3), 1e9));
+  EXPECT_FALSE(probe.within_subtree(-1, current.rotations, 1e9));
+  EXPECT_TRUE(std::isinf(probe.frame_error_with(1, 12, frame_changed.frame_rotations(4))));
+  EXPECT_TRUE(std::isinf(probe.set_frame_subtree(-1, 0, frame_changed.frame_rotations(4))));
+}
+
 // The root's translation moves every point of its frame: the translation setters agree with the
 // meter too, and refuse a joint that is not a translated root.
 TEST_P(ErrorProbeOnMetric, RootTranslationSettersAgreeWithMeasuringTheChangedFrame) {

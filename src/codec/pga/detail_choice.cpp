@@ -3,7 +3,9 @@
 #include "codec/pga/encoder.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "codec/pga/assembler.h"
 #include "codec/pga/detail_choice.h"
@@ -141,11 +143,14 @@ SegmentEncoding Encoder::choose_details(SegmentEncoding e, const ErrorTarget& ta
                         t.rounds,
                         t.root_slack,
                         false,
+                        {},
+                        {},
                         {}};
     Trial chosen = trial({.params = e.params,
                           .zstd_level = options_.zstd_level,
                           .want_blocks = true,
-                          .detail = &choice});
+                          .detail = &choice,
+                          .compensated = e.candidate.compensated});
     if (!passes(chosen.stats, target)) continue;
     const std::size_t bytes = chosen.bytes + segment_bytes(e.params) + e.model_bytes;
     if (bytes >= e.bytes) return e;
@@ -220,7 +225,6 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
                                    Eigen::Ref<const Eigen::VectorXd> value,
                                    const motion::Clip& decoded,
                                    std::span<std::int32_t> symbols) const {
-  const motion::Skeleton& skeleton = source_.skeleton;
   const std::vector<int>& governed = source_.layout.governed;
   const Eigen::Quaterniond* base = decoded.frame_rotations(f);
   // Joint j's rotation with residual symbols v, as trial() assembles it.
@@ -231,9 +235,7 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
       r[a] = (prediction[static_cast<Eigen::Index>(c)] + v[a] * 1.0) * steps[c];
     }
     const int j = governed[g];
-    const Eigen::Quaterniond q = base[j] * math::so3_exp(r);
-    const motion::RotationOrder order = skeleton.rotation_order(j);
-    return order.count == 1 || order.count == 2 ? Assembler::expressible(order, q) : q;
+    return with_residual(j, base[j], r);
   };
   motion::ErrorProbe& probe = choice.probe;
   const double limit = choice.tolerance;
@@ -266,6 +268,156 @@ void Encoder::choose_frame_details(DetailChoice& choice, const std::vector<doubl
   // A frame the repair and the moves left past the tolerance fails the meter's measure: the
   // trial stops here.
   if (error > limit && probe.frame_max_err(f) > limit) choice.missed = true;
+}
+
+void Encoder::choose_compensated_frame(DetailChoice& choice, const std::vector<double>& steps,
+                                       std::size_t f, const Eigen::VectorXd& prediction,
+                                       const motion::Clip& decoded,
+                                       std::span<std::int32_t> symbols) const {
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const std::vector<int>& governed = source_.layout.governed;
+  const std::vector<int>& governed_index = source_.governed_index;
+  const int J = skeleton.joint_count();
+  const Eigen::Quaterniond* base = decoded.frame_rotations(f);
+  motion::ErrorProbe& probe = choice.probe;
+  const double limit = choice.tolerance;
+  using State = DetailChoice::FrameState;
+  State& kept = choice.kept;
+  State& tried = choice.tried;
+  // Joint d's rotations in `s` from its symbols there (its base when it has none).
+  auto place = [&](State& s, int d) {
+    const int g = governed_index[d];
+    if (g >= 0) {
+      Eigen::Vector3d r;
+      for (int a = 0; a < 3; ++a) {
+        const std::size_t c = 3 * static_cast<std::size_t>(g) + a;
+        r[a] = (prediction[static_cast<Eigen::Index>(c)] + s.symbols[c] * 1.0) * steps[c];
+      }
+      s.local[d] = with_residual(d, base[d], r);
+    } else {
+      s.local[d] = without_residual(d, base[d]);
+    }
+    const int parent = skeleton.joints[d].parent;
+    s.global[d] = parent < 0 ? s.local[d] : s.global[parent] * s.local[d];
+  };
+  // Governed joint d's exact value (in steps, less the prediction) under its parent in `s`.
+  auto exact = [&](const State& s, int d) {
+    const std::size_t g = static_cast<std::size_t>(governed_index[d]);
+    const Eigen::Vector3d r =
+        compensated_residual(d, f, base[d], s.global[skeleton.joints[d].parent]);
+    Eigen::Vector3d x;
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t c = 3 * g + a;
+      x[a] = r[a] / steps[c] - prediction[static_cast<Eigen::Index>(c)];
+    }
+    return x;
+  };
+  // Joint d's symbols in `s` rounded from its exact value, as the pyramid rounds.
+  auto round = [&](State& s, int d) {
+    const Eigen::Vector3d x = exact(s, d);
+    for (int a = 0; a < 3; ++a) {
+      const double q = std::round(x[a]);
+      if (!(std::abs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max()))) {
+        choice.missed = true;  // the trial fails, as the pyramid fails such a symbol
+        return;
+      }
+      s.symbols[3 * static_cast<std::size_t>(governed_index[d]) + a] = static_cast<std::int32_t>(q);
+    }
+  };
+  // Joint j with symbols w in `tried`, the governed joints below rounded again under it.
+  auto set_tried = [&](int j, const std::int32_t* w) {
+    tried.local = kept.local;
+    tried.global = kept.global;
+    tried.symbols = kept.symbols;
+    std::copy_n(w, 3, tried.symbols.begin() + 3 * governed_index[j]);
+    for (int d : source_.subtree[j]) {
+      if (d != j && governed_index[d] >= 0) round(tried, d);
+      place(tried, d);
+    }
+  };
+  // The frame's error with that.
+  auto error_with = [&](int j, const std::int32_t* w) {
+    set_tried(j, w);
+    return probe.frame_error_with(j, f, tried.local.data());
+  };
+
+  auto keep = [&](int j, const std::int32_t* w) {
+    set_tried(j, w);
+    // Copied, not swapped: the moves hold pointers into kept.symbols.
+    kept.local = tried.local;
+    kept.global = tried.global;
+    kept.symbols = tried.symbols;
+    probe.set_frame_subtree(j, f, kept.local.data());
+  };
+  // The frame rounded, every joint under its parent as rounded.
+  kept.local.resize(J);
+  kept.global.resize(J);
+  kept.symbols.assign(symbols.begin(), symbols.end());
+  for (int d = 0; d < J; ++d) {
+    if (governed_index[d] >= 0) round(kept, d);
+    place(kept, d);
+  }
+  if (choice.missed) return;
+  for (int root = 0; root < J; ++root) {
+    if (skeleton.joints[root].parent < 0) probe.set_frame_subtree(root, f, kept.local.data());
+  }
+  // Where the frame misses, the symbol that helps most moves to its other neighbour of its exact
+  // value, one at a time, as in choose_frame_details (a joint's move rounds those below it
+  // again). Then, parents first (a joint's exact value is known once its parent is chosen),
+  // each joint makes its moves towards 0.
+  const std::size_t count = kept.symbols.size();
+  std::vector<std::int32_t>& v = kept.symbols;
+  for (std::size_t round = 0; probe.frame_max_err(f) > limit && round < count; ++round) {
+    double best_error = probe.frame_max_err(f);
+    std::size_t best = count;
+    std::int32_t best_symbols[3] = {0, 0, 0};
+    for (std::size_t g = 0; g < governed.size(); ++g) {
+      const Eigen::Vector3d x = exact(kept, governed[g]);
+      for (int a = 0; a < 3; ++a) {
+        std::int32_t w[3] = {v[3 * g], v[3 * g + 1], v[3 * g + 2]};
+        w[a] += x[a] > w[a] ? 1 : -1;
+        if (const double e = error_with(governed[g], w); e < best_error) {
+          best_error = e;
+          best = g;
+          std::copy_n(w, 3, best_symbols);
+        }
+      }
+    }
+    if (best == count) break;
+    keep(governed[best], best_symbols);
+  }
+  // A move towards 0 at a joint makes those below it compensate, with symbols that may grow: it
+  // is kept only where the subtree's symbols then cost less, by an estimate of their bits (about
+  // an Elias gamma code's: 1 + 2 log2(1 + |s|) for s != 0).
+  auto cost = [&](const State& s, int j) {
+    double bits = 0.0;
+    for (int d : source_.subtree[j]) {
+      const int g = governed_index[d];
+      for (int a = 0; a < 3 && g >= 0; ++a) {
+        const std::int32_t q = s.symbols[3 * static_cast<std::size_t>(g) + a];
+        if (q != 0) bits += 1.0 + 2.0 * std::log2(1.0 + std::abs(static_cast<double>(q)));
+      }
+    }
+    return bits;
+  };
+  for (const int j : governed) {
+    zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
+      std::int32_t* v = kept.symbols.data() + 3 * governed_index[j];
+      std::int32_t w[3] = {v[0], v[1], v[2]};
+      const bool moved = move_towards_zero(
+          move, w,
+          [&](const std::int32_t* t) {
+            set_tried(j, t);
+            return cost(tried, j) < cost(kept, j) &&
+                   probe.frame_within_with(j, f, tried.local.data(), limit);
+          },
+          [&](const std::int32_t* t) { keep(j, t); });
+      return moved;
+    });
+  }
+  if (choice.missed) return;
+  std::copy(kept.symbols.begin(), kept.symbols.end(), symbols.begin());
+  if (probe.frame_max_err(f) > limit) choice.missed = true;
 }
 
 }  // namespace mocarc::codec::pga

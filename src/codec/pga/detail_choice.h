@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <vector>
 
 #include "motion/error_probe.h"
@@ -25,6 +26,13 @@ struct DetailChoice {
   double root_slack = 1.0;
   bool missed = false;                        // a frame stays past the tolerance: the trial fails
   std::vector<Eigen::Quaterniond> rotations;  // scratch: one per governed joint
+  // Scratch of the compensated choice: a frame's local and global rotations (one per joint)
+  // and its residual symbols, as kept and as tried.
+  struct FrameState {
+    std::vector<Eigen::Quaterniond> local, global;
+    std::vector<std::int32_t> symbols;
+  };
+  FrameState kept, tried;
 };
 
 }  // namespace mocarc::codec::pga

@@ -25,6 +25,7 @@
 #include "codec/pga_codec.h"
 #include "codec/pose_model.h"
 #include "codec/step_allocation.h"
+#include "math/pyramid.h"
 #include "motion/clip.h"
 #include "motion/metrics.h"
 #include "motion/skeleton.h"
@@ -42,6 +43,12 @@ struct Source {
   Eigen::MatrixXd targets;       // 3m x F
   Eigen::MatrixXd translations;  // 3 moving x F
   std::optional<motion::ErrorMeter> meter;  // the original's global positions
+  // Frame-major, per joint: the original's global rotations (compensation.cpp).
+  std::vector<Eigen::Quaterniond> global_rotations;
+  // Per joint: itself and its descendants, ascending; its index in layout.governed, or -1.
+  std::vector<std::vector<int>> subtree;
+  std::vector<int> governed_index;
+  std::vector<motion::RotationOrder> rotation_orders;  // per joint
 };
 
 // What the rate search tries: a variant with k components, with residuals or not, and the
@@ -51,6 +58,9 @@ struct Candidate {
   int k = 0;
   bool residuals = false;
   int dropped_levels = 0;
+  // Each joint's residuals coded under its parent as decoded (compensation.cpp): the encoder's
+  // choice, which the decoder does not see.
+  bool compensated = false;
   bool operator==(const Candidate&) const = default;
 };
 
@@ -74,11 +84,15 @@ struct SegmentEncoding {
   std::vector<Tried> tried;
 };
 
+// Compensation is tried under a tolerance at most this share of the lever (prepare_bound).
+inline constexpr double kCompensatedToleranceShare = 0.05;
+
 class Encoder {
  public:
   Encoder(const motion::Skeleton& skeleton, const motion::Clip& segment, const PgaOptions& options,
           const QuantisedPoseModel* fixed_model, std::uint32_t frame_offset)
-      : source_{skeleton, segment, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt},
+      : source_{skeleton, segment, layout_of(skeleton), {}, {}, {}, {}, {}, std::nullopt, {}, {},
+                {},       {}},
         options_(options),
         fixed_model_(fixed_model),
         frame_offset_(frame_offset) {}
@@ -140,9 +154,32 @@ class Encoder {
   // trial.cpp.
   Trial trial(const TrialRequest& request) const;
 
-  // step_refinement.cpp. Under a tolerance: raises the rotation steps one joint axis at a time
-  // while every frame stays within.
-  void refine_rotation_steps(Params& p, const ErrorTarget& target) const;
+  // compensation.cpp (docs/codec.md, Design decisions: Each joint coded under its decoded
+  // parent).
+  // Joint j's residual on frame f about `base` (its base rotation there) that restores the
+  // original's global rotation under `parent_global`, its parent as decoded.
+  Eigen::Vector3d compensated_residual(int joint, std::size_t f, const Eigen::Quaterniond& base,
+                                       const Eigen::Quaterniond& parent_global) const;
+  // Joint j's decoded local rotation from `base` and its residual, as the decoder makes it.
+  Eigen::Quaterniond with_residual(int joint, const Eigen::Quaterniond& base,
+                                   const Eigen::Vector3d& residual) const;
+  // Joint j's decoded local rotation without residuals (a joint that has none).
+  Eigen::Quaterniond without_residual(int joint, const Eigen::Quaterniond& base) const;
+  // The residuals of frames [first, first + n) coded joint by joint, parents first, each under
+  // its parent as decoded; `decoded` holds those frames' base rotations. Fills `wanted` (the
+  // residuals coded, 3 rows per governed joint), `residuals` (as decoded) and `pyramid` (every
+  // governed joint's, as the stream lays them out). False when a symbol left int32.
+  bool code_compensated_residuals(const Params& p, std::size_t first, std::size_t n,
+                                  const motion::Clip& decoded, Eigen::MatrixXd& wanted,
+                                  Eigen::MatrixXd& residuals,
+                                  math::QuantisedPyramid& pyramid) const;
+
+  // step_refinement.cpp. `e` refined as refined() says, coded as it is (with compensation or
+  // without).
+  SegmentEncoding refined_alone(SegmentEncoding e, const ErrorTarget& target) const;
+  // Under a tolerance: raises the rotation steps one joint axis at a time while every frame stays
+  // within.
+  void refine_rotation_steps(Params& p, const ErrorTarget& target, bool compensated) const;
 
   // detail_choice.cpp. Under a tolerance: `e` with the residual symbols of the finest pyramid
   // levels moved towards 0 wherever every point of their frame stays within, when that is
@@ -154,6 +191,12 @@ class Encoder {
                             const Eigen::VectorXd& prediction,
                             Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
                             std::span<std::int32_t> symbols) const;
+  // The same under compensation (compensation.cpp), where a joint's exact value follows its
+  // parent's choice: the symbols are rounded again from it, and chosen joint by joint, parents
+  // first, each try rounding the joints below it again.
+  void choose_compensated_frame(DetailChoice& choice, const std::vector<double>& steps,
+                                std::size_t f, const Eigen::VectorXd& prediction,
+                                const motion::Clip& decoded, std::span<std::int32_t> symbols) const;
   // The same for the root's orientation (its symbols at `step`), chosen before the residuals.
   void choose_root_details(DetailChoice& choice, double step, std::size_t f,
                            const Eigen::Quaterniond& prediction, const Eigen::Quaterniond& value,
@@ -180,6 +223,8 @@ class Encoder {
   std::vector<double> rotation_step_;
   std::vector<bool> rotation_scalable_;
   double min_position_step_ = 0.0;
+  // Whether the rate search tries each candidate with compensation too (prepare_bound).
+  bool tries_compensation_ = false;
   // The plans of the final encodings' modelled sections. A memo of its keys alone (the same
   // plans whoever asks first), so const trials may fill it.
   mutable SymbolPlans plans_;

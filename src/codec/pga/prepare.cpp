@@ -32,6 +32,16 @@ Status Encoder::prepare(double shell_distance) {
   source_.meter.emplace(skeleton, clip, shell_distance);
   const motion::ErrorMeter& meter = *source_.meter;
 
+  source_.subtree.assign(skeleton.joint_count(), {});
+  for (int d = 0; d < skeleton.joint_count(); ++d) {
+    for (int a = d; a >= 0; a = skeleton.joints[a].parent) source_.subtree[a].push_back(d);
+  }
+  source_.rotation_orders.clear();
+  for (int j = 0; j < skeleton.joint_count(); ++j)
+    source_.rotation_orders.push_back(skeleton.rotation_order(j));
+  source_.governed_index.assign(skeleton.joint_count(), -1);
+  for (std::size_t g = 0; g < l.governed.size(); ++g)
+    source_.governed_index[l.governed[g]] = static_cast<int>(g);
   source_.root_position.resize(F);
   source_.root_rotation.resize(F);
   for (std::size_t f = 0; f < F; ++f) {
@@ -130,6 +140,33 @@ void Encoder::prepare_bound(double tolerance, double shell_distance) {
                             : kFreeRotationStepDeg * to_rad;
   }
   if (!std::isfinite(min_position_step_)) min_position_step_ = tolerance;
+  // Compensation pays only where the tolerance is small against the lever a rotation error has
+  // below a joint: the shell distance, or on joint positions the median bone (docs/codec.md,
+  // Design decisions: Each joint coded under its decoded parent).
+  double lever = shell_distance;
+  if (!(lever > 0.0)) {
+    std::vector<double> bones;
+    for (const motion::Joint& joint : s.joints) {
+      if (joint.parent >= 0 && joint.offset.norm() > 0.0) bones.push_back(joint.offset.norm());
+    }
+    std::nth_element(bones.begin(), bones.begin() + bones.size() / 2, bones.end());
+    lever = bones.empty() ? 0.0 : bones[bones.size() / 2];
+  }
+  tries_compensation_ =
+      options_.compensate_ancestors && tolerance <= kCompensatedToleranceShare * lever;
+  if (tries_compensation_ && source_.global_rotations.empty()) {
+    const motion::Clip& clip = source_.clip;
+    const std::size_t J = s.joint_count();
+    source_.global_rotations.resize(clip.frame_count * J);
+    for (std::size_t f = 0; f < clip.frame_count; ++f) {
+      const Eigen::Quaterniond* local = clip.frame_rotations(f);
+      Eigen::Quaterniond* global = source_.global_rotations.data() + f * J;
+      for (std::size_t j = 0; j < J; ++j) {
+        const int parent = s.joints[j].parent;
+        global[j] = parent < 0 ? local[j] : global[parent] * local[j];
+      }
+    }
+  }
 }
 
 // Non-root translations that do not move (to within a small fraction of what the target allows:

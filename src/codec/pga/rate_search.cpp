@@ -94,10 +94,13 @@ Params Encoder::params_for(const Candidate& c, const ErrorTarget& target, double
 
 // Multipliers 2^-19 to 2^11 of the bound's steps, then 6 bisections.
 constexpr MultiplierSchedule kRateSearch{11, 19, 6, true};
+// The compensated candidate's multiplier: near the best's, then this many bisections.
+constexpr int kCompensatedBisections = 3;
 
 std::optional<double> Encoder::search(const Candidate& c, const ErrorTarget& target) const {
   return search_multiplier(kRateSearch, [&](double m) {
-    return passes(trial({.params = params_for(c, target, m)}).stats, target);
+    return passes(trial({.params = params_for(c, target, m), .compensated = c.compensated}).stats,
+                  target);
   });
 }
 
@@ -125,7 +128,8 @@ bool Encoder::offer(const Candidate& c, std::optional<double> multiplier, const 
                     Chosen& best) const {
   if (!multiplier) return false;
   const Params p = params_for(c, target, *multiplier);
-  const Trial sized = trial({.params = p, .zstd_level = options_.search_zstd_level});
+  const Trial sized =
+      trial({.params = p, .zstd_level = options_.search_zstd_level, .compensated = c.compensated});
   const std::size_t bytes = sized.bytes + segment_bytes(p) + model_bytes(c.k);
   if (!passes(sized.stats, target)) return false;
   best.tried.push_back({c, *multiplier, bytes});
@@ -141,8 +145,10 @@ Result<SegmentEncoding> Encoder::finish(const Chosen& best, const ErrorTarget& t
   if (!best.params) {
     return make_error(ErrorCode::kToleranceMissed, "pga: no setting meets " + target.describe());
   }
-  Trial final_trial =
-      trial({.params = *best.params, .zstd_level = options_.zstd_level, .want_blocks = true});
+  Trial final_trial = trial({.params = *best.params,
+                             .zstd_level = options_.zstd_level,
+                             .want_blocks = true,
+                             .compensated = best.candidate->compensated});
   if (!passes(final_trial.stats, target)) {
     return make_error(ErrorCode::kToleranceMissed,
                       "pga: the final encoding misses " + target.describe());
@@ -195,6 +201,14 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
     if (c.variant == PgaVariant::kIk && c.k == 0) continue;
     offer(c, search(c, target), target, best);
   }
+  // Under a tolerance, the best coded again with each joint under its decoded parent, its
+  // multiplier searched near the best's (docs/codec.md, Design decisions: Each joint coded under
+  // its decoded parent): the one that codes smaller is refined and chosen.
+  if (best.candidate && target.kind == ErrorTargetKind::kTolerance && tries_compensation_) {
+    Candidate c = *best.candidate;
+    c.compensated = true;
+    offer(c, search_near(c, target, best.multiplier, kCompensatedBisections), target, best);
+  }
   // Under a distortion target, the paper omits the finest levels of detail: try dropping 1, 2,
   // 3 levels of the best candidate while that keeps shrinking it (a tolerance bounds every
   // frame, which interpolated samples cannot promise, so it keeps all levels).
@@ -221,7 +235,9 @@ std::optional<double> Encoder::search_near(const Candidate& c, const ErrorTarget
   const auto near = [seed](double x) { return seed * std::pow(kNearStep, std::log2(x)); };
   const MultiplierSchedule schedule{kNearSteps, kNearStepsDown, bisections, true};
   const auto found = search_multiplier(schedule, [&](double x) {
-    return passes(trial({.params = params_for(c, target, near(x))}).stats, target);
+    return passes(
+        trial({.params = params_for(c, target, near(x)), .compensated = c.compensated}).stats,
+        target);
   });
   if (!found) return std::nullopt;
   return near(*found);

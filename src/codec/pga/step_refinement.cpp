@@ -28,10 +28,12 @@ constexpr int kMaxRefinementPasses = 32;
 // much after each miss down to an eighth of an octave, for as long as every frame stays within
 // the tolerance and its axis still codes some non-zero symbol. A joint's decoded rotations
 // depend on its own steps only (the residual pyramid codes each component alone), so each try
-// re-quantises one joint and measures only the points below it (motion/error_probe.h).
-void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const {
+// re-quantises one joint and measures only the points below it (motion/error_probe.h). Under
+// compensation the joints below it follow its decoded rotations, so a try re-codes its whole
+// subtree, each joint under its parent's new rotations.
+void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target, bool compensated) const {
   if (target.kind != ErrorTargetKind::kTolerance || !p.residuals) return;
-  const Trial start = trial({.params = p, .keep_base = true});
+  const Trial start = trial({.params = p, .keep_base = true, .compensated = compensated});
   if (!passes(start.stats, target)) return;
   const motion::Skeleton& skeleton = source_.skeleton;
   const motion::Clip& original = source_.clip;
@@ -77,15 +79,86 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
     }
     return true;
   };
-  // Every governed joint's residuals about the base, as trial() computes them.
-  Eigen::MatrixXd residuals(3 * l.governed.size(), F);
-  for (std::size_t f = 0; f < F; ++f) {
+  // Every governed joint's residuals about the base, as trial() computes them (without
+  // compensation: with it they follow the parent's rotations and are computed on each try).
+  Eigen::MatrixXd residuals(3 * l.governed.size(), compensated ? 0 : F);
+  for (std::size_t f = 0; f < F && !compensated; ++f) {
     for (std::size_t g = 0; g < l.governed.size(); ++g) {
       const int j = l.governed[g];
       residuals.block<3, 1>(3 * g, f) =
           math::so3_log_at(start.base_rotations[f * J + j], original.frame_rotations(f)[j]);
     }
   }
+  // Under compensation: every frame's decoded local and global rotations (frame-major, per
+  // joint), as kept, and those of a try, which differ from them only in the tried subtree.
+  std::vector<Eigen::Quaterniond> kept_local, kept_global, tried_local, tried_global;
+  const std::vector<int>& governed_index = source_.governed_index;
+  const std::vector<std::vector<int>>& subtree = source_.subtree;
+  if (compensated) {
+    kept_local = start.decoded.rotations;
+    kept_global.resize(F * J);
+    for (std::size_t f = 0; f < F; ++f) {
+      for (std::size_t j = 0; j < J; ++j) {
+        const int parent = skeleton.joints[j].parent;
+        kept_global[f * J + j] = parent < 0 ? kept_local[f * J + j]
+                                            : kept_global[f * J + parent] * kept_local[f * J + j];
+      }
+    }
+    tried_local = kept_local;
+    tried_global = kept_global;
+  }
+  // The subtree of `joint` re-coded into tried_*, joint `joint` with residual steps `steps`
+  // (the root: its rotations already in tried_local) and the others with theirs.
+  Eigen::MatrixXd wanted;
+  auto decode_subtree = [&](int joint, const std::vector<double>& steps, int axis) {
+    for (const int d : subtree[joint]) {
+      const int parent = skeleton.joints[d].parent;
+      const int g = governed_index[d];
+      for (std::size_t first = 0; first < F && g >= 0; first += p.block_frames) {
+        const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
+        wanted.resize(3, n);
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t f = first + i;
+          wanted.col(i) = compensated_residual(d, f, start.base_rotations[f * J + d],
+                                               tried_global[f * J + parent]);
+        }
+        std::vector<double> own(p.residual_steps.begin() + 3 * g,
+                                p.residual_steps.begin() + 3 * g + 3);
+        math::QuantisedPyramid q;
+        Eigen::MatrixXd recon;
+        if (!math::encode_closed_loop(normalised(wanted, d == joint ? steps : own),
+                                      unit_quantisation(n, 1.0, p.dropped_levels), &q, &recon)) {
+          return false;
+        }
+        if (d == joint) raised_axis_silent = raised_axis_silent && silent(q, axis);
+        denormalise(recon, d == joint ? steps : own);
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t f = first + i;
+          tried_local[f * J + d] = with_residual(d, start.base_rotations[f * J + d], recon.col(i));
+        }
+      }
+      for (std::size_t f = 0; f < F; ++f) {
+        tried_global[f * J + d] = parent < 0
+                                      ? tried_local[f * J + d]
+                                      : tried_global[f * J + parent] * tried_local[f * J + d];
+      }
+    }
+    return true;
+  };
+  // A try's outcome: kept, or undone.
+  auto settle = [&](int joint, bool keep) {
+    for (const int d : subtree[joint]) {
+      for (std::size_t f = 0; f < F; ++f) {
+        if (keep) {
+          kept_local[f * J + d] = tried_local[f * J + d];
+          kept_global[f * J + d] = tried_global[f * J + d];
+        } else {
+          tried_local[f * J + d] = kept_local[f * J + d];
+          tried_global[f * J + d] = kept_global[f * J + d];
+        }
+      }
+    }
+  };
   // Governed joint g's decoded rotations with its residual axes at `steps`.
   auto decode_joint = [&](std::size_t g, const std::vector<double>& steps, int axis) {
     const int joint = l.governed[g];
@@ -131,9 +204,17 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
       const int u = tunables[t];
       bool within = false;
       raised_axis_silent = true;
+      const int joint = u < 0 ? 0 : l.governed[static_cast<std::size_t>(u) / 3];
       if (u < 0) {
         const double step = stored(p.root_rotation_step * eighth_octaves(raise[t]));
-        within = decode_root(step) && probe.within(0, rotations, target.value);
+        if (compensated) {
+          within = decode_root(step);
+          for (std::size_t f = 0; f < F && within; ++f) tried_local[f * J] = rotations[f];
+          within = within && decode_subtree(0, steps, -1) &&
+                   probe.within_subtree(0, tried_local, target.value);
+        } else {
+          within = decode_root(step) && probe.within(0, rotations, target.value);
+        }
         if (within) p.root_rotation_step = step;
       } else {
         const std::size_t g = static_cast<std::size_t>(u) / 3;
@@ -141,16 +222,25 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
         if (exponent <= static_cast<int>(kMaxResidualExponent)) {
           for (int a = 0; a < 3; ++a) steps[a] = p.residual_steps[3 * g + a];
           steps[u % 3] = residual_step(p.residual_base, exponent);
-          within =
-              decode_joint(g, steps, u % 3) && probe.within(l.governed[g], rotations, target.value);
+          if (compensated) {
+            within = decode_subtree(joint, steps, u % 3) &&
+                     probe.within_subtree(joint, tried_local, target.value);
+          } else {
+            within = decode_joint(g, steps, u % 3) && probe.within(joint, rotations, target.value);
+          }
           if (within) {
             p.residual_exponents[u] = exponent;
             p.residual_steps[u] = steps[u % 3];
           }
         }
       }
+      if (compensated) settle(joint, within);
       if (within) {
-        probe.set(u < 0 ? 0 : l.governed[static_cast<std::size_t>(u) / 3], rotations);
+        if (compensated) {
+          probe.set_subtree(joint, kept_local);
+        } else {
+          probe.set(joint, rotations);
+        }
         if (raised_axis_silent) {
           raise[t] = 0;
           silent_axis[t] = true;
@@ -169,10 +259,37 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target) const 
 
 SegmentEncoding Encoder::refined(SegmentEncoding e, const ErrorTarget& target) const {
   if (target.kind != ErrorTargetKind::kTolerance) return e;
+  SegmentEncoding kept = refined_alone(std::move(e), target);
+  // The same candidate coded the other way (with compensation or without), as the search sized
+  // it, is refined too, and the smaller kept: the refinement and the detail choice gain more on
+  // one or the other than the search's sizes tell (docs/codec.md, Design decisions: Each joint
+  // coded under its decoded parent).
+  Candidate other = kept.candidate;
+  other.compensated = !other.compensated;
+  for (const SegmentEncoding::Tried& t : kept.tried) {
+    if (t.candidate != other) continue;
+    Chosen alternative;
+    alternative.params = params_for(other, target, t.multiplier);
+    alternative.candidate = other;
+    alternative.multiplier = t.multiplier;
+    alternative.tried = kept.tried;
+    Result<SegmentEncoding> start = finish(alternative, target);
+    if (!start) break;
+    SegmentEncoding refined_other = refined_alone(std::move(*start), target);
+    if (refined_other.bytes < kept.bytes) kept = std::move(refined_other);
+    break;
+  }
+  return kept;
+}
+
+SegmentEncoding Encoder::refined_alone(SegmentEncoding e, const ErrorTarget& target) const {
   if (options_.refine_steps) {
     Params p = e.params;
-    refine_rotation_steps(p, target);
-    Trial t = trial({.params = p, .zstd_level = options_.zstd_level, .want_blocks = true});
+    refine_rotation_steps(p, target, e.candidate.compensated);
+    Trial t = trial({.params = p,
+                     .zstd_level = options_.zstd_level,
+                     .want_blocks = true,
+                     .compensated = e.candidate.compensated});
     // The probe measures as the meter does; should the two still disagree, `e` stands.
     const std::size_t bytes = t.bytes + segment_bytes(p) + e.model_bytes;
     if (passes(t.stats, target) && bytes < e.bytes) {

@@ -60,7 +60,12 @@ Trial Encoder::trial(const TrialRequest& request) const {
     Eigen::MatrixXd root(3, n);
     for (std::size_t i = 0; i < n; ++i) root.col(i) = source_.root_position[first + i];
     math::DetailChooser choose_position;
-    if (choice && l.root_slot >= 0) {
+    // Under compensation the root's symbols stay rounded: every joint below would compensate
+    // a move of its rotation, at a cost the choice does not see, and measured, choosing its
+    // position saved nothing either (docs/codec.md, Design decisions: Each joint coded under its
+    // decoded parent).
+    const bool choose_root = choice && !request.compensated;
+    if (choose_root && l.root_slot >= 0) {
       choose_position = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
                                    Eigen::Ref<const Eigen::VectorXd> value,
                                    std::span<std::int32_t> symbols) {
@@ -73,7 +78,7 @@ Trial Encoder::trial(const TrialRequest& request) const {
     code_rows(kRoot, root, position_steps, s.root_position, choose_position);
     {
       math::RotationDetailChooser choose;
-      if (choice) {
+      if (choose_root) {
         choose = [&, first](int level, std::size_t i, const Eigen::Quaterniond& prediction,
                             const Eigen::Quaterniond& value, std::span<std::int32_t> symbols) {
           if (level <= choice->levels) {
@@ -110,27 +115,48 @@ Trial Encoder::trial(const TrialRequest& request) const {
                                 decoded.frame_rotations(first) + n * J);
     }
     if (p.residuals && !l.governed.empty()) {
-      Eigen::MatrixXd residual(3 * l.governed.size(), n);
-      for (std::size_t i = 0; i < n; ++i) {
-        const Eigen::Quaterniond* base = decoded.frame_rotations(first + i);
-        const Eigen::Quaterniond* original = source_.clip.frame_rotations(first + i);
-        for (std::size_t g = 0; g < l.governed.size(); ++g) {
-          const int j = l.governed[g];
-          residual.block<3, 1>(3 * g, i) = math::so3_log_at(base[j], original[j]);
+      if (request.compensated) {
+        // Coded joint by joint, then, with a choice, again as one pyramid, the chooser rounding
+        // each joint's symbols from its exact value under its parent as chosen (frames of the
+        // levels not chosen keep the values of the first coding).
+        Eigen::MatrixXd wanted;
+        math::QuantisedPyramid pyramid;
+        failed = !code_compensated_residuals(p, first, n, decoded, wanted, s.residuals, pyramid);
+        if (!failed && !choice) append_symbols(pyramid, true, symbols[kResiduals]);
+        if (!failed && choice) {
+          const math::DetailChooser choose =
+              [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
+                         Eigen::Ref<const Eigen::VectorXd>, std::span<std::int32_t> symbols) {
+                if (level <= choice->levels && !choice->missed) {
+                  choose_compensated_frame(*choice, residual_steps, first + i, prediction, decoded,
+                                           symbols);
+                }
+              };
+          code_rows(kResiduals, wanted, residual_steps, s.residuals, choose);
         }
-      }
-      math::DetailChooser choose;
-      if (choice) {
-        choose = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
-                            Eigen::Ref<const Eigen::VectorXd> value,
-                            std::span<std::int32_t> symbols) {
-          if (level <= choice->levels && !choice->missed) {
-            choose_frame_details(*choice, residual_steps, first + i, prediction, value, decoded,
-                                 symbols);
+      } else {
+        Eigen::MatrixXd residual(3 * l.governed.size(), n);
+        for (std::size_t i = 0; i < n; ++i) {
+          const Eigen::Quaterniond* base = decoded.frame_rotations(first + i);
+          const Eigen::Quaterniond* original = source_.clip.frame_rotations(first + i);
+          for (std::size_t g = 0; g < l.governed.size(); ++g) {
+            const int j = l.governed[g];
+            residual.block<3, 1>(3 * g, i) = math::so3_log_at(base[j], original[j]);
           }
-        };
+        }
+        math::DetailChooser choose;
+        if (choice) {
+          choose = [&, first](int level, std::size_t i, const Eigen::VectorXd& prediction,
+                              Eigen::Ref<const Eigen::VectorXd> value,
+                              std::span<std::int32_t> symbols) {
+            if (level <= choice->levels && !choice->missed) {
+              choose_frame_details(*choice, residual_steps, first + i, prediction, value, decoded,
+                                   symbols);
+            }
+          };
+        }
+        code_rows(kResiduals, residual, residual_steps, s.residuals, choose);
       }
-      code_rows(kResiduals, residual, residual_steps, s.residuals, choose);
       if (failed || (choice && choice->missed)) {
         out.stats.max_err = out.stats.metric_max_err = out.stats.d =
             std::numeric_limits<double>::infinity();

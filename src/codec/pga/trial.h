@@ -24,6 +24,8 @@ struct TrialRequest {
   bool keep_base = false;  // keep every frame's rotations before residuals (Trial::base_rotations)
   // Choose the residual symbols of the finest levels frame by frame (pga/detail_choice.h).
   DetailChoice* detail = nullptr;
+  // Code each joint's residuals under its parent as decoded (Candidate::compensated).
+  bool compensated = false;
 };
 
 struct Trial {
