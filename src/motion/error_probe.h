@@ -1,8 +1,9 @@
-// The max_err of a decoded clip when the local rotations of one joint change, computed over that
-// joint's subtree only: what lets an encoder raise each joint's quantisation step on its own
-// while every frame stays within a tolerance (codec/pga/step_refinement.cpp, docs/codec.md). A
-// point's error is on the meter's metric: its position, or with a shell distance its shell points
-// (motion/shell.h), as the meter's metric_max_err.
+// The max_err of a decoded clip when the local rotations of one joint change (or of a joint and
+// those below it), computed over that joint's subtree only: what lets an encoder raise each joint's
+// quantisation step on its own while every frame stays within a tolerance
+// (codec/pga/step_refinement.cpp, docs/codec.md). A point's error is on the meter's metric: its
+// position, or with a shell distance its shell points (motion/shell.h), as the meter's
+// metric_max_err.
 #pragma once
 
 #include <Eigen/Core>

@@ -70,6 +70,37 @@ Eigen::Quaterniond Encoder::without_residual(int joint, const Eigen::Quaterniond
   return is_subset(order) ? Assembler::expressible(order, base) : base;
 }
 
+bool Encoder::code_under_parent(int joint, std::size_t first, std::size_t n,
+                                const Eigen::Quaterniond* base,
+                                const Eigen::Quaterniond* parent_global, std::size_t stride,
+                                const std::vector<double>& steps, int dropped_levels,
+                                Eigen::MatrixXd& wanted, math::QuantisedPyramid& pyramid,
+                                Eigen::MatrixXd& recon) const {
+  wanted.resize(3, static_cast<Eigen::Index>(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    wanted.col(static_cast<Eigen::Index>(i)) =
+        compensated_residual(joint, first + i, base[i * stride], parent_global[i * stride]);
+  }
+  if (!math::encode_closed_loop(normalised(wanted, steps),
+                                unit_quantisation(n, 1.0, dropped_levels), &pyramid, &recon)) {
+    return false;
+  }
+  denormalise(recon, steps);
+  return true;
+}
+
+void Encoder::global_rotations(const Eigen::Quaterniond* local, std::size_t frames,
+                               Eigen::Quaterniond* global) const {
+  const motion::Skeleton& skeleton = source_.skeleton;
+  const std::size_t J = skeleton.joint_count();
+  for (std::size_t f = 0; f < frames; ++f) {
+    for (std::size_t j = 0; j < J; ++j) {
+      const int parent = skeleton.joints[j].parent;
+      global[f * J + j] = parent < 0 ? local[f * J + j] : global[f * J + parent] * local[f * J + j];
+    }
+  }
+}
+
 bool Encoder::code_compensated_residuals(const Params& p, std::size_t first, std::size_t n,
                                          const motion::Clip& decoded, Eigen::MatrixXd& wanted,
                                          Eigen::MatrixXd& residuals,
@@ -82,6 +113,7 @@ bool Encoder::code_compensated_residuals(const Params& p, std::size_t first, std
   std::vector<math::QuantisedPyramid> pyramids(G);
   wanted.resize(3 * G, n);
   residuals.resize(3 * G, n);
+  Eigen::MatrixXd joint_wanted;
   Eigen::MatrixXd recon;
   std::vector<double> steps(3);
   for (std::size_t j = 0; j < J; ++j) {
@@ -89,17 +121,13 @@ bool Encoder::code_compensated_residuals(const Params& p, std::size_t first, std
     const int parent = skeleton.joints[j].parent;
     const int g = source_.governed_index[j];
     if (g >= 0) {
-      for (std::size_t i = 0; i < n; ++i) {
-        wanted.block<3, 1>(3 * g, i) = compensated_residual(
-            joint, first + i, decoded.frame_rotations(first + i)[j], global[i * J + parent]);
-      }
       std::copy_n(p.residual_steps.begin() + 3 * g, 3, steps.begin());
-      if (!math::encode_closed_loop(normalised(wanted.middleRows(3 * g, 3), steps),
-                                    unit_quantisation(n, 1.0, p.dropped_levels), &pyramids[g],
-                                    &recon)) {
+      if (!code_under_parent(joint, first, n, decoded.frame_rotations(first) + j,
+                             global.data() + parent, J, steps, p.dropped_levels, joint_wanted,
+                             pyramids[g], recon)) {
         return false;
       }
-      denormalise(recon, steps);
+      wanted.middleRows(3 * g, 3) = joint_wanted;
       residuals.middleRows(3 * g, 3) = recon;
     }
     for (std::size_t i = 0; i < n; ++i) {

@@ -96,7 +96,13 @@ double repair(std::int32_t* v, std::size_t count, std::size_t rounds, const Exac
     for (std::size_t i = 0; i < count; ++i) {
       const std::int32_t* group = v + i / 3 * 3;
       std::int32_t w[3] = {group[0], group[1], group[2]};
-      w[i % 3] += exact(i) > w[i % 3] ? 1 : -1;
+      const bool up = exact(i) > w[i % 3];
+      // A symbol at int32's end has no neighbour past it.
+      if (w[i % 3] == (up ? std::numeric_limits<std::int32_t>::max()
+                          : std::numeric_limits<std::int32_t>::min())) {
+        continue;
+      }
+      w[i % 3] += up ? 1 : -1;
       if (const double e = error_with(i, w); e < error) {
         error = e;
         best = i;
@@ -300,50 +306,42 @@ void Encoder::choose_compensated_frame(DetailChoice& choice, const std::vector<d
     const int parent = skeleton.joints[d].parent;
     s.global[d] = parent < 0 ? s.local[d] : s.global[parent] * s.local[d];
   };
-  // Governed joint d's exact value (in steps, less the prediction) under its parent in `s`.
-  auto exact = [&](const State& s, int d) {
-    const std::size_t g = static_cast<std::size_t>(governed_index[d]);
+  // Symbol c's exact value (in steps, less the prediction) under its joint's parent in `s`.
+  auto exact = [&](const State& s, std::size_t c) {
+    const int d = governed[c / 3];
     const Eigen::Vector3d r =
         compensated_residual(d, f, base[d], s.global[skeleton.joints[d].parent]);
-    Eigen::Vector3d x;
-    for (int a = 0; a < 3; ++a) {
-      const std::size_t c = 3 * g + a;
-      x[a] = r[a] / steps[c] - prediction[static_cast<Eigen::Index>(c)];
-    }
-    return x;
+    return r[static_cast<Eigen::Index>(c % 3)] / steps[c] -
+           prediction[static_cast<Eigen::Index>(c)];
   };
-  // Joint d's symbols in `s` rounded from its exact value, as the pyramid rounds.
-  auto round = [&](State& s, int d) {
-    const Eigen::Vector3d x = exact(s, d);
-    for (int a = 0; a < 3; ++a) {
-      const double q = std::round(x[a]);
-      if (!(std::abs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max()))) {
-        choice.missed = true;  // the trial fails, as the pyramid fails such a symbol
-        return;
-      }
-      s.symbols[3 * static_cast<std::size_t>(governed_index[d]) + a] = static_cast<std::int32_t>(q);
+  // Joint d's symbols in `s` rounded from its exact value, as the pyramid rounds; false where
+  // one leaves int32.
+  auto round_joint = [&](State& s, int d) {
+    const std::size_t first = 3 * static_cast<std::size_t>(governed_index[d]);
+    for (std::size_t c = first; c < first + 3; ++c) {
+      const double q = std::round(exact(s, c));
+      if (!(std::abs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max())))
+        return false;
+      s.symbols[c] = static_cast<std::int32_t>(q);
     }
+    return true;
   };
-  // Joint j with symbols w in `tried`, the governed joints below rounded again under it.
+  // Joint j with symbols w in `tried`, the governed joints below rounded again under it; false
+  // where that leaves int32 (the try is refused).
   auto set_tried = [&](int j, const std::int32_t* w) {
     tried.local = kept.local;
     tried.global = kept.global;
     tried.symbols = kept.symbols;
     std::copy_n(w, 3, tried.symbols.begin() + 3 * governed_index[j]);
     for (int d : source_.subtree[j]) {
-      if (d != j && governed_index[d] >= 0) round(tried, d);
+      if (d != j && governed_index[d] >= 0 && !round_joint(tried, d)) return false;
       place(tried, d);
     }
+    return true;
   };
-  // The frame's error with that.
-  auto error_with = [&](int j, const std::int32_t* w) {
-    set_tried(j, w);
-    return probe.frame_error_with(j, f, tried.local.data());
-  };
-
+  // Copied, not swapped: repair() holds a pointer into kept.symbols.
   auto keep = [&](int j, const std::int32_t* w) {
     set_tried(j, w);
-    // Copied, not swapped: the moves hold pointers into kept.symbols.
     kept.local = tried.local;
     kept.global = tried.global;
     kept.symbols = tried.symbols;
@@ -354,41 +352,32 @@ void Encoder::choose_compensated_frame(DetailChoice& choice, const std::vector<d
   kept.global.resize(J);
   kept.symbols.assign(symbols.begin(), symbols.end());
   for (int d = 0; d < J; ++d) {
-    if (governed_index[d] >= 0) round(kept, d);
+    if (governed_index[d] >= 0 && !round_joint(kept, d)) {
+      choice.missed = true;  // the trial fails, as the pyramid fails such a symbol
+      return;
+    }
     place(kept, d);
   }
-  if (choice.missed) return;
   for (int root = 0; root < J; ++root) {
     if (skeleton.joints[root].parent < 0) probe.set_frame_subtree(root, f, kept.local.data());
   }
-  // Where the frame misses, the symbol that helps most moves to its other neighbour of its exact
-  // value, one at a time, as in choose_frame_details (a joint's move rounds those below it
-  // again). Then, parents first (a joint's exact value is known once its parent is chosen),
-  // each joint makes its moves towards 0.
-  const std::size_t count = kept.symbols.size();
-  std::vector<std::int32_t>& v = kept.symbols;
-  for (std::size_t round = 0; probe.frame_max_err(f) > limit && round < count; ++round) {
-    double best_error = probe.frame_max_err(f);
-    std::size_t best = count;
-    std::int32_t best_symbols[3] = {0, 0, 0};
-    for (std::size_t g = 0; g < governed.size(); ++g) {
-      const Eigen::Vector3d x = exact(kept, governed[g]);
-      for (int a = 0; a < 3; ++a) {
-        std::int32_t w[3] = {v[3 * g], v[3 * g + 1], v[3 * g + 2]};
-        w[a] += x[a] > w[a] ? 1 : -1;
-        if (const double e = error_with(governed[g], w); e < best_error) {
-          best_error = e;
-          best = g;
-          std::copy_n(w, 3, best_symbols);
-        }
-      }
-    }
-    if (best == count) break;
-    keep(governed[best], best_symbols);
-  }
-  // A move towards 0 at a joint makes those below it compensate, with symbols that may grow: it
-  // is kept only where the subtree's symbols then cost less, by an estimate of their bits (about
-  // an Elias gamma code's: 1 + 2 log2(1 + |s|) for s != 0).
+  // Where the frame misses, the symbol that helps most moves to the other neighbour of its
+  // exact value, one at a time, as in choose_frame_details (a joint's move rounds those below it
+  // again).
+  std::int32_t* v = kept.symbols.data();
+  repair(
+      v, kept.symbols.size(), kept.symbols.size(), [&](std::size_t c) { return exact(kept, c); },
+      probe.frame_max_err(f), limit,
+      [&](std::size_t c, const std::int32_t* w) {
+        return set_tried(governed[c / 3], w)
+                   ? probe.frame_error_with(governed[c / 3], f, tried.local.data())
+                   : std::numeric_limits<double>::infinity();
+      },
+      [&](std::size_t c) { keep(governed[c / 3], v + c / 3 * 3); });
+  // Then, parents first (a joint's exact value is known once its parent is chosen), each joint's
+  // moves towards 0. Such a move makes the joints below compensate, with symbols that may grow:
+  // it is kept only where the subtree's symbols then cost less, by an estimate of their bits
+  // (about an Elias gamma code's: 1 + 2 log2(1 + |s|) for s != 0).
   auto cost = [&](const State& s, int j) {
     double bits = 0.0;
     for (int d : source_.subtree[j]) {
@@ -402,20 +391,17 @@ void Encoder::choose_compensated_frame(DetailChoice& choice, const std::vector<d
   };
   for (const int j : governed) {
     zero_rounds(choice.rounds, 1, [&](ZeroMove move, std::size_t) {
-      std::int32_t* v = kept.symbols.data() + 3 * governed_index[j];
-      std::int32_t w[3] = {v[0], v[1], v[2]};
-      const bool moved = move_towards_zero(
+      const std::int32_t* at = kept.symbols.data() + 3 * governed_index[j];
+      std::int32_t w[3] = {at[0], at[1], at[2]};
+      return move_towards_zero(
           move, w,
           [&](const std::int32_t* t) {
-            set_tried(j, t);
-            return cost(tried, j) < cost(kept, j) &&
+            return set_tried(j, t) && cost(tried, j) < cost(kept, j) &&
                    probe.frame_within_with(j, f, tried.local.data(), limit);
           },
           [&](const std::int32_t* t) { keep(j, t); });
-      return moved;
     });
   }
-  if (choice.missed) return;
   std::copy(kept.symbols.begin(), kept.symbols.end(), symbols.begin());
   if (probe.frame_max_err(f) > limit) choice.missed = true;
 }

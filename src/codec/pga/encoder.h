@@ -84,8 +84,11 @@ struct SegmentEncoding {
   std::vector<Tried> tried;
 };
 
-// Compensation is tried under a tolerance at most this share of the lever (prepare_bound).
+// Compensation is tried under a tolerance at most this share of the lever (prepare_bound), and
+// under one at most kCompensatedOnlyShare of it only the compensated coding is refined, when it
+// searched smaller (docs/codec.md, Design decisions: Each joint coded under its decoded parent).
 inline constexpr double kCompensatedToleranceShare = 0.05;
+inline constexpr double kCompensatedOnlyShare = 0.005;
 
 class Encoder {
  public:
@@ -119,7 +122,8 @@ class Encoder {
   // prepare.cpp. `shell_distance`: the metric a tolerance holds (0: joint positions).
   Status prepare(double shell_distance);
   // The bound's steps for `tolerance` (rotation_step_, rotation_scalable_, min_position_step_).
-  void prepare_bound(double tolerance, double shell_distance);
+  // `under_tolerance`: the target is a tolerance alone (compensation is tried only there).
+  void prepare_bound(double tolerance, double shell_distance, bool under_tolerance);
   void classify_slots(double threshold);
 
   // rate_search.cpp. The segment prepared for `clip_target`, and the target its trials meet.
@@ -165,6 +169,18 @@ class Encoder {
                                    const Eigen::Vector3d& residual) const;
   // Joint j's decoded local rotation without residuals (a joint that has none).
   Eigen::Quaterniond without_residual(int joint, const Eigen::Quaterniond& base) const;
+  // Governed joint j's residuals of frames [first, first + n) coded at `steps` under its
+  // parent's decoded global rotations: `base` and `parent_global` point at frame first's base
+  // rotation and parent's, the next frames' `stride` further on. Fills `wanted` (the residuals
+  // coded, 3 x n), `pyramid` and `recon` (as decoded); false when a symbol left int32.
+  bool code_under_parent(int joint, std::size_t first, std::size_t n,
+                         const Eigen::Quaterniond* base, const Eigen::Quaterniond* parent_global,
+                         std::size_t stride, const std::vector<double>& steps, int dropped_levels,
+                         Eigen::MatrixXd& wanted, math::QuantisedPyramid& pyramid,
+                         Eigen::MatrixXd& recon) const;
+  // The global rotations of `frames` frames of local rotations (frame-major, one per joint).
+  void global_rotations(const Eigen::Quaterniond* local, std::size_t frames,
+                        Eigen::Quaterniond* global) const;
   // The residuals of frames [first, first + n) coded joint by joint, parents first, each under
   // its parent as decoded; `decoded` holds those frames' base rotations. Fills `wanted` (the
   // residuals coded, 3 rows per governed joint), `residuals` (as decoded) and `pyramid` (every
@@ -223,8 +239,10 @@ class Encoder {
   std::vector<double> rotation_step_;
   std::vector<bool> rotation_scalable_;
   double min_position_step_ = 0.0;
-  // Whether the rate search tries each candidate with compensation too (prepare_bound).
+  // Whether the rate search tries each candidate with compensation too, and whether then the
+  // compensated coding alone is refined (prepare_bound).
   bool tries_compensation_ = false;
+  bool compensation_suffices_ = false;
   // The plans of the final encodings' modelled sections. A memo of its keys alone (the same
   // plans whoever asks first), so const trials may fill it.
   mutable SymbolPlans plans_;

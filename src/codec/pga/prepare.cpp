@@ -115,7 +115,7 @@ Status Encoder::prepare(double shell_distance) {
   return Status::success();
 }
 
-void Encoder::prepare_bound(double tolerance, double shell_distance) {
+void Encoder::prepare_bound(double tolerance, double shell_distance, bool under_tolerance) {
   tolerance_steps_ = tolerance_steps(source_.skeleton, source_.clip, tolerance, shell_distance);
   // Per joint, the bound's rotation step in tangent form: a rotation vector quantised with
   // step s per component errs by at most sqrt(3) s / 2, as an Euler triple of step s / sqrt(3).
@@ -152,20 +152,13 @@ void Encoder::prepare_bound(double tolerance, double shell_distance) {
     std::nth_element(bones.begin(), bones.begin() + bones.size() / 2, bones.end());
     lever = bones.empty() ? 0.0 : bones[bones.size() / 2];
   }
-  tries_compensation_ =
-      options_.compensate_ancestors && tolerance <= kCompensatedToleranceShare * lever;
+  tries_compensation_ = options_.compensate_ancestors && under_tolerance &&
+                        tolerance <= kCompensatedToleranceShare * lever;
+  compensation_suffices_ = tolerance <= kCompensatedOnlyShare * lever;
   if (tries_compensation_ && source_.global_rotations.empty()) {
-    const motion::Clip& clip = source_.clip;
-    const std::size_t J = s.joint_count();
-    source_.global_rotations.resize(clip.frame_count * J);
-    for (std::size_t f = 0; f < clip.frame_count; ++f) {
-      const Eigen::Quaterniond* local = clip.frame_rotations(f);
-      Eigen::Quaterniond* global = source_.global_rotations.data() + f * J;
-      for (std::size_t j = 0; j < J; ++j) {
-        const int parent = s.joints[j].parent;
-        global[j] = parent < 0 ? local[j] : global[parent] * local[j];
-      }
-    }
+    source_.global_rotations.resize(source_.clip.rotations.size());
+    global_rotations(source_.clip.rotations.data(), source_.clip.frame_count,
+                     source_.global_rotations.data());
   }
 }
 

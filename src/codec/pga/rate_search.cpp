@@ -119,7 +119,7 @@ Result<ErrorTarget> Encoder::begin(const ErrorTarget& clip_target, double refere
                          ? target.value
                          : std::max(target.value / 100.0 * rms_spread(), 1e-9);
   if (target.tolerance_cap > 0.0) tolerance = std::min(tolerance, target.tolerance_cap);
-  prepare_bound(tolerance, shell);
+  prepare_bound(tolerance, shell, target.kind == ErrorTargetKind::kTolerance);
   classify_slots(0.01 * tolerance);
   return target;
 }
@@ -201,10 +201,10 @@ Result<SegmentEncoding> Encoder::run(const ErrorTarget& clip_target, double refe
     if (c.variant == PgaVariant::kIk && c.k == 0) continue;
     offer(c, search(c, target), target, best);
   }
-  // Under a tolerance, the best coded again with each joint under its decoded parent, its
+  // Under a tight tolerance, the best coded again with each joint under its decoded parent, its
   // multiplier searched near the best's (docs/codec.md, Design decisions: Each joint coded under
-  // its decoded parent): the one that codes smaller is refined and chosen.
-  if (best.candidate && target.kind == ErrorTargetKind::kTolerance && tries_compensation_) {
+  // its decoded parent); refined() refines both.
+  if (best.candidate && tries_compensation_) {
     Candidate c = *best.candidate;
     c.compensated = true;
     offer(c, search_near(c, target, best.multiplier, kCompensatedBisections), target, best);
@@ -264,6 +264,7 @@ Result<SegmentEncoding> Encoder::run_like(const SegmentEncoding& like, const Nea
         static_cast<double>(t.bytes) > near.shortlist * static_cast<double>(least))
       continue;
     Candidate c = t.candidate;
+    if (c.compensated && !tries_compensation_) continue;
     c.k = std::min(c.k, base_.k());
     if (c.variant == PgaVariant::kIk && c.k == 0) continue;
     // Two of like's candidates can be one here, where k is clamped to this model's.

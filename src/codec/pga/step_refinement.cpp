@@ -97,41 +97,28 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target, bool c
   if (compensated) {
     kept_local = start.decoded.rotations;
     kept_global.resize(F * J);
-    for (std::size_t f = 0; f < F; ++f) {
-      for (std::size_t j = 0; j < J; ++j) {
-        const int parent = skeleton.joints[j].parent;
-        kept_global[f * J + j] = parent < 0 ? kept_local[f * J + j]
-                                            : kept_global[f * J + parent] * kept_local[f * J + j];
-      }
-    }
+    global_rotations(kept_local.data(), F, kept_global.data());
     tried_local = kept_local;
     tried_global = kept_global;
   }
   // The subtree of `joint` re-coded into tried_*, joint `joint` with residual steps `steps`
   // (the root: its rotations already in tried_local) and the others with theirs.
-  Eigen::MatrixXd wanted;
+  Eigen::MatrixXd wanted, recon;
+  std::vector<double> own(3);
   auto decode_subtree = [&](int joint, const std::vector<double>& steps, int axis) {
     for (const int d : subtree[joint]) {
       const int parent = skeleton.joints[d].parent;
       const int g = governed_index[d];
+      if (g >= 0) std::copy_n(p.residual_steps.begin() + 3 * g, 3, own.begin());
       for (std::size_t first = 0; first < F && g >= 0; first += p.block_frames) {
         const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
-        wanted.resize(3, n);
-        for (std::size_t i = 0; i < n; ++i) {
-          const std::size_t f = first + i;
-          wanted.col(i) = compensated_residual(d, f, start.base_rotations[f * J + d],
-                                               tried_global[f * J + parent]);
-        }
-        std::vector<double> own(p.residual_steps.begin() + 3 * g,
-                                p.residual_steps.begin() + 3 * g + 3);
         math::QuantisedPyramid q;
-        Eigen::MatrixXd recon;
-        if (!math::encode_closed_loop(normalised(wanted, d == joint ? steps : own),
-                                      unit_quantisation(n, 1.0, p.dropped_levels), &q, &recon)) {
+        if (!code_under_parent(d, first, n, start.base_rotations.data() + first * J + d,
+                               tried_global.data() + first * J + parent, J,
+                               d == joint ? steps : own, p.dropped_levels, wanted, q, recon)) {
           return false;
         }
         if (d == joint) raised_axis_silent = raised_axis_silent && silent(q, axis);
-        denormalise(recon, d == joint ? steps : own);
         for (std::size_t i = 0; i < n; ++i) {
           const std::size_t f = first + i;
           tried_local[f * J + d] = with_residual(d, start.base_rotations[f * J + d], recon.col(i));
@@ -162,8 +149,6 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target, bool c
   // Governed joint g's decoded rotations with its residual axes at `steps`.
   auto decode_joint = [&](std::size_t g, const std::vector<double>& steps, int axis) {
     const int joint = l.governed[g];
-    const motion::RotationOrder order = skeleton.rotation_order(joint);
-    const bool subset = order.count == 1 || order.count == 2;
     for (std::size_t first = 0; first < F; first += p.block_frames) {
       const std::size_t n = std::min<std::size_t>(p.block_frames, F - first);
       math::QuantisedPyramid q;
@@ -175,9 +160,8 @@ void Encoder::refine_rotation_steps(Params& p, const ErrorTarget& target, bool c
       raised_axis_silent = raised_axis_silent && silent(q, axis);
       denormalise(recon, steps);
       for (std::size_t i = 0; i < n; ++i) {
-        const Eigen::Quaterniond r = start.base_rotations[(first + i) * J + joint] *
-                                     math::so3_exp(Eigen::Vector3d(recon.col(i)));
-        rotations[first + i] = subset ? Assembler::expressible(order, r) : r;
+        rotations[first + i] =
+            with_residual(joint, start.base_rotations[(first + i) * J + joint], recon.col(i));
       }
     }
     return true;
@@ -262,23 +246,25 @@ SegmentEncoding Encoder::refined(SegmentEncoding e, const ErrorTarget& target) c
   SegmentEncoding kept = refined_alone(std::move(e), target);
   // The same candidate coded the other way (with compensation or without), as the search sized
   // it, is refined too, and the smaller kept: the refinement and the detail choice gain more on
-  // one or the other than the search's sizes tell (docs/codec.md, Design decisions: Each joint
-  // coded under its decoded parent).
+  // one or the other than the search's sizes tell. Under the tightest tolerances compensation won
+  // so nearly always that a compensated winner stands alone (docs/codec.md, Design decisions:
+  // Each joint coded under its decoded parent).
+  if (kept.candidate.compensated && compensation_suffices_) return kept;
   Candidate other = kept.candidate;
   other.compensated = !other.compensated;
-  for (const SegmentEncoding::Tried& t : kept.tried) {
-    if (t.candidate != other) continue;
-    Chosen alternative;
-    alternative.params = params_for(other, target, t.multiplier);
-    alternative.candidate = other;
-    alternative.multiplier = t.multiplier;
-    alternative.tried = kept.tried;
-    Result<SegmentEncoding> start = finish(alternative, target);
-    if (!start) break;
-    SegmentEncoding refined_other = refined_alone(std::move(*start), target);
-    if (refined_other.bytes < kept.bytes) kept = std::move(refined_other);
-    break;
-  }
+  const auto sized =
+      std::find_if(kept.tried.begin(), kept.tried.end(),
+                   [&](const SegmentEncoding::Tried& t) { return t.candidate == other; });
+  if (sized == kept.tried.end()) return kept;
+  Chosen alternative;
+  alternative.multiplier = sized->multiplier;
+  alternative.params = params_for(other, target, alternative.multiplier);
+  alternative.candidate = other;
+  alternative.tried = kept.tried;
+  Result<SegmentEncoding> start = finish(alternative, target);
+  if (!start) return kept;
+  SegmentEncoding refined_other = refined_alone(std::move(*start), target);
+  if (refined_other.bytes < kept.bytes) return refined_other;
   return kept;
 }
 
