@@ -1,8 +1,9 @@
 // One segment's encoder (a segment is a clip of its own), with a model of its own or a given
 // one. Its stages, a file each: prepare.cpp (the source's signals, the model, the bound's steps),
 // rate_search.cpp (candidates and their step multiplier), trial.cpp (one encoding, decoded as the
-// decoder does), step_refinement.cpp (rotation steps raised axis by axis) and detail_choice.cpp
-// (the finest residual symbols chosen frame by frame).
+// decoder does), compensation.cpp (each joint coded under its decoded parent),
+// step_refinement.cpp (rotation steps raised axis by axis) and detail_choice.cpp (the finest
+// residual symbols chosen frame by frame).
 #pragma once
 
 #include <Eigen/Core>
@@ -207,9 +208,9 @@ class Encoder {
                             const Eigen::VectorXd& prediction,
                             Eigen::Ref<const Eigen::VectorXd> value, const motion::Clip& decoded,
                             std::span<std::int32_t> symbols) const;
-  // The same under compensation (compensation.cpp), where a joint's exact value follows its
-  // parent's choice: the symbols are rounded again from it, and chosen joint by joint, parents
-  // first, each try rounding the joints below it again.
+  // The same under compensation, where a joint's exact value follows its parent's choice: the
+  // symbols are rounded again from it, and chosen joint by joint, parents first, each try rounding
+  // the joints below it again.
   void choose_compensated_frame(DetailChoice& choice, const std::vector<double>& steps,
                                 std::size_t f, const Eigen::VectorXd& prediction,
                                 const motion::Clip& decoded, std::span<std::int32_t> symbols) const;
